@@ -1,0 +1,2 @@
+//! Implicit geometry.
+pub mod image;

@@ -1,0 +1,1 @@
+//! Structured background grids and tensor-product Lagrange bases.

@@ -1,0 +1,3 @@
+//! Quadrature for implicitly defined domains.
+pub mod bernstein;
+pub mod gauss;
