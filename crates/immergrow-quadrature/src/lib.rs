@@ -1,3 +1,34 @@
-//! Quadrature for implicitly defined domains.
+//! Quadrature for implicitly defined domains, with no knowledge of meshes: a box and a
+//! polynomial in, a rule out.
+//!
+//! - [`gauss`]: Gauss–Legendre rules on [0, 1] of any order (cached).
+//! - [`bernstein`]: tensor-product polynomials in Bernstein form on the unit box in 1, 2
+//!   and 3 dimensions: evaluation, derivatives, bounds, restriction, subdivision, and
+//!   robust one-dimensional roots.
+//! - [`saye`]: Saye's high-order volume and surface rules on {ψ > 0}, {ψ < 0}, {ψ = 0}.
+//! - [`rule`]: the rules as structures of arrays.
+//!
+//! Conventions: polynomials live on the local coordinates [0, 1]^d of a box; ψ > 0 is the
+//! body; surface normals point out of the body (n = −∇ψ/|∇ψ|).
+//!
+//! ```
+//! use immergrow_quadrature::bernstein::Bernstein;
+//! use immergrow_quadrature::saye::{Phase, Saye};
+//!
+//! // Quarter disc x² + y² < 1 in the box [0, 1.2]²: ψ = 1 − x² − y², exactly quadratic.
+//! let (lo, hi) = ([0.0, 0.0], [1.2, 1.2]);
+//! let psi = Bernstein::interpolate(2, &[2, 2], |t| 1.0 - (1.2 * t[0]).powi(2) - (1.2 * t[1]).powi(2)).unwrap();
+//! let saye = Saye::new(8).unwrap();
+//! let (area, _) = saye.volume(&psi, &lo, &hi, Phase::Inside).unwrap();
+//! let (arc, _) = saye.surface(&psi, &lo, &hi).unwrap();
+//! assert!((area.measure() - std::f64::consts::FRAC_PI_4).abs() < 1e-10);
+//! assert!((arc.measure() - std::f64::consts::FRAC_PI_2).abs() < 1e-10);
+//! ```
+
 pub mod bernstein;
+pub mod error;
 pub mod gauss;
+pub mod rule;
+pub mod saye;
+
+pub use error::QuadratureError;

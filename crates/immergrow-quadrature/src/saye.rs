@@ -1,0 +1,725 @@
+//! Saye's high-order quadrature for implicitly defined volumes and surfaces in a box
+//! (R. I. Saye, SIAM J. Sci. Comput. 37 (2015) A993–A1019), implemented from the paper;
+//! the steps are those of `QUADRATURE.md` ("Saye's recursion (our words)").
+//!
+//! The input is a polynomial ψ in Bernstein form on the local coordinates `[0,1]^d` of a
+//! physical box `[lo, hi]`. The volume rule integrates over {ψ > 0} (or {ψ < 0}); the
+//! surface rule over {ψ = 0}, with unit normals pointing *out of* {ψ > 0}, i.e.
+//! n = −∇ψ/|∇ψ| (ψ > 0 is the body). For a smooth ψ the error falls exponentially with the
+//! order q of the one-dimensional Gauss rules.
+//!
+//! **Degenerate faces.** When ψ vanishes identically on a face of the box perpendicular to
+//! the height direction, the surface lying on that face is owned by the box for which the
+//! face is its *upper* face in that direction, so that of two boxes sharing the face
+//! exactly one returns it. Volume rules are unaffected (the face has no volume).
+
+use crate::bernstein::{eval_1d, roots_1d, Bernstein};
+use crate::gauss::gauss_legendre;
+use crate::rule::{SurfaceRule, VolumeRule};
+use crate::QuadratureError;
+
+/// Which side of the zero set a volume rule covers.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Phase {
+    /// {ψ > 0}: the body.
+    Inside,
+    /// {ψ < 0}: the complement of the body.
+    Outside,
+}
+
+impl Phase {
+    fn sign(self) -> i8 {
+        match self {
+            Phase::Inside => 1,
+            Phase::Outside => -1,
+        }
+    }
+}
+
+/// Counters of what the recursion had to do; `fallbacks > 0` means some tiny sub-box got
+/// the low-order rule because no height direction was found within `max_depth`
+/// subdivisions (e.g. at a singular point of ψ).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct SayeStats {
+    /// Boxes bisected because no height direction existed.
+    pub subdivisions: usize,
+    /// Boxes past the depth limit that got the low-order rule.
+    pub fallbacks: usize,
+}
+
+/// Saye's method with `order` Gauss points per one-dimensional segment.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Saye {
+    order: usize,
+    max_depth: usize,
+}
+
+/// A polynomial with the sign it must have (+1, −1) or 0 ("either sign; its roots only
+/// split the integration intervals").
+#[derive(Debug, Clone)]
+struct Constraint {
+    poly: Bernstein,
+    sign: i8,
+}
+
+/// Shared state of one rule construction.
+struct Context<'a> {
+    nodes: &'a [f64],
+    weights: &'a [f64],
+    max_depth: usize,
+    /// Coefficients below this magnitude count as zero (1e-14 of the input's scale).
+    zero_tol: f64,
+    stats: SayeStats,
+}
+
+impl Saye {
+    /// Default limit on bisections when no height direction exists.
+    pub const DEFAULT_MAX_DEPTH: usize = 16;
+
+    /// Saye's method with `order` ≥ 1 points per segment.
+    pub fn new(order: usize) -> Result<Self, QuadratureError> {
+        if order == 0 {
+            return Err(QuadratureError::InvalidOrder { order });
+        }
+        Ok(Self {
+            order,
+            max_depth: Self::DEFAULT_MAX_DEPTH,
+        })
+    }
+
+    /// Sets the maximum number of bisections before the low-order fallback.
+    pub fn with_max_depth(mut self, max_depth: usize) -> Self {
+        self.max_depth = max_depth;
+        self
+    }
+
+    /// The one-dimensional order q.
+    pub fn order(&self) -> usize {
+        self.order
+    }
+
+    /// The volume rule of `{ψ > 0}` (`Phase::Inside`) or `{ψ < 0}` within `[lo, hi]`.
+    pub fn volume(
+        &self,
+        psi: &Bernstein,
+        lo: &[f64],
+        hi: &[f64],
+        phase: Phase,
+    ) -> Result<(VolumeRule, SayeStats), QuadratureError> {
+        check_box(psi, lo, hi)?;
+        let gauss = gauss_legendre(self.order);
+        let mut ctx = self.context(psi, &gauss.nodes, &gauss.weights);
+        let mut out = VolumeRule::new(lo.len());
+        let list = vec![Constraint {
+            poly: psi.clone(),
+            sign: phase.sign(),
+        }];
+        volume_recursive(&mut ctx, list, lo, hi, 0, &mut out);
+        Ok((out, ctx.stats))
+    }
+
+    /// The surface rule of `{ψ = 0}` within `[lo, hi]`, normals out of `{ψ > 0}`.
+    pub fn surface(
+        &self,
+        psi: &Bernstein,
+        lo: &[f64],
+        hi: &[f64],
+    ) -> Result<(SurfaceRule, SayeStats), QuadratureError> {
+        check_box(psi, lo, hi)?;
+        let gauss = gauss_legendre(self.order);
+        let mut ctx = self.context(psi, &gauss.nodes, &gauss.weights);
+        let mut out = SurfaceRule::new(lo.len());
+        surface_recursive(&mut ctx, psi.clone(), lo, hi, 0, &mut out);
+        Ok((out, ctx.stats))
+    }
+
+    fn context<'a>(&self, psi: &Bernstein, nodes: &'a [f64], weights: &'a [f64]) -> Context<'a> {
+        let scale = psi.coeffs().iter().fold(0.0f64, |m, c| m.max(c.abs()));
+        Context {
+            nodes,
+            weights,
+            max_depth: self.max_depth,
+            zero_tol: 1e-14 * scale,
+            stats: SayeStats::default(),
+        }
+    }
+}
+
+fn check_box(psi: &Bernstein, lo: &[f64], hi: &[f64]) -> Result<(), QuadratureError> {
+    let d = psi.dim();
+    if lo.len() != d || hi.len() != d {
+        return Err(QuadratureError::DimensionMismatch {
+            expected: d,
+            actual: lo.len().max(hi.len()),
+        });
+    }
+    if (0..d).any(|a| !(lo[a] < hi[a]) || !lo[a].is_finite() || !hi[a].is_finite()) {
+        return Err(QuadratureError::InvalidBox {
+            lo: lo.to_vec(),
+            hi: hi.to_vec(),
+        });
+    }
+    if psi.coeffs().iter().any(|c| !c.is_finite()) {
+        return Err(QuadratureError::NonFinite);
+    }
+    Ok(())
+}
+
+fn is_zero(poly: &Bernstein, tol: f64) -> bool {
+    poly.coeffs().iter().all(|c| c.abs() <= tol)
+}
+
+/// Step 1 (prune): drops constraints that hold on the whole box; `None` when one of them
+/// fails on the whole box (the domain is empty).
+fn prune(list: Vec<Constraint>, zero_tol: f64) -> Option<Vec<Constraint>> {
+    let mut kept = Vec::with_capacity(list.len());
+    for c in list {
+        if is_zero(&c.poly, zero_tol) {
+            // {ψ > 0} and {ψ < 0} are empty where ψ ≡ 0.
+            if c.sign != 0 {
+                return None;
+            }
+            continue;
+        }
+        let (min, max) = c.poly.bounds();
+        if min > 0.0 {
+            if c.sign < 0 {
+                return None;
+            }
+        } else if max < 0.0 {
+            if c.sign > 0 {
+                return None;
+            }
+        } else {
+            kept.push(c);
+        }
+    }
+    Some(kept)
+}
+
+/// Step 2: an axis along which every polynomial of the list is strictly monotone on the
+/// box (Bernstein bounds of the derivative exclude 0), with the sign σ of each derivative.
+/// Axes are tried in order of decreasing |∂ₖψ|/|∇ψ| at the centre, summed over the list.
+fn height_direction(list: &[Constraint], dim: usize) -> Option<(usize, Vec<i8>)> {
+    let centre = [0.5; 3];
+    let mut score = [0.0f64; 3];
+    for c in list {
+        let g = c.poly.gradient(&centre[..dim]);
+        let n = g[..dim].iter().map(|v| v * v).sum::<f64>().sqrt();
+        if n > 0.0 {
+            for k in 0..dim {
+                score[k] += g[k].abs() / n;
+            }
+        }
+    }
+    let mut axes: Vec<usize> = (0..dim).collect();
+    axes.sort_by(|&a, &b| score[b].total_cmp(&score[a]));
+    'axes: for k in axes {
+        let mut sigmas = Vec::with_capacity(list.len());
+        for c in list {
+            let (min, max) = c.poly.derivative(k).bounds();
+            if min > 0.0 {
+                sigmas.push(1);
+            } else if max < 0.0 {
+                sigmas.push(-1);
+            } else {
+                continue 'axes;
+            }
+        }
+        return Some((k, sigmas));
+    }
+    None
+}
+
+fn without_axis(v: &[f64], k: usize) -> Vec<f64> {
+    v.iter().enumerate().filter(|(a, _)| *a != k).map(|(_, x)| *x).collect()
+}
+
+fn longest_axis(lo: &[f64], hi: &[f64]) -> usize {
+    (0..lo.len())
+        .max_by(|&a, &b| (hi[a] - lo[a]).total_cmp(&(hi[b] - lo[b])))
+        .unwrap_or(0)
+}
+
+/// The tensor Gauss rule of the box.
+fn tensor_gauss(ctx: &Context, lo: &[f64], hi: &[f64], out: &mut VolumeRule, keep: impl Fn(&[f64]) -> bool) {
+    let d = lo.len();
+    let q = ctx.nodes.len();
+    let mut idx = [0usize; 3];
+    let mut x = [0.0; 3];
+    let mut xi = [0.0; 3];
+    for _ in 0..q.pow(d as u32) {
+        let mut w = 1.0;
+        for a in 0..d {
+            xi[a] = ctx.nodes[idx[a]];
+            x[a] = lo[a] + xi[a] * (hi[a] - lo[a]);
+            w *= ctx.weights[idx[a]] * (hi[a] - lo[a]);
+        }
+        if keep(&xi[..d]) {
+            out.push(&x[..d], w);
+        }
+        for i in idx.iter_mut().take(d) {
+            *i += 1;
+            if *i < q {
+                break;
+            }
+            *i = 0;
+        }
+    }
+}
+
+fn split_list(list: &[Constraint], axis: usize) -> (Vec<Constraint>, Vec<Constraint>) {
+    list.iter()
+        .map(|c| {
+            let (l, r) = c.poly.split(axis, 0.5);
+            (
+                Constraint { poly: l, sign: c.sign },
+                Constraint { poly: r, sign: c.sign },
+            )
+        })
+        .unzip()
+}
+
+fn halves(lo: &[f64], hi: &[f64], axis: usize) -> [(Vec<f64>, Vec<f64>); 2] {
+    let mid = 0.5 * (lo[axis] + hi[axis]);
+    let mut left_hi = hi.to_vec();
+    left_hi[axis] = mid;
+    let mut right_lo = lo.to_vec();
+    right_lo[axis] = mid;
+    [(lo.to_vec(), left_hi), (right_lo, hi.to_vec())]
+}
+
+fn satisfies(list: &[Constraint], xi: &[f64]) -> bool {
+    list.iter().all(|c| {
+        let v = c.poly.eval(xi);
+        c.sign == 0 || (c.sign > 0 && v > 0.0) || (c.sign < 0 && v < 0.0)
+    })
+}
+
+/// Steps 1–5 for a volume: appends to `out` (physical points of the box `[lo, hi]`) the
+/// rule of the set where every constraint of `list` has its sign.
+fn volume_recursive(
+    ctx: &mut Context,
+    list: Vec<Constraint>,
+    lo: &[f64],
+    hi: &[f64],
+    depth: usize,
+    out: &mut VolumeRule,
+) {
+    let Some(list) = prune(list, ctx.zero_tol) else {
+        return;
+    };
+    if list.is_empty() {
+        tensor_gauss(ctx, lo, hi, out, |_| true);
+        return;
+    }
+    let d = lo.len();
+    match height_direction(&list, d) {
+        Some((k, sigmas)) => {
+            let mut reduced = VolumeRule::new(d - 1);
+            if d == 1 {
+                reduced.push(&[], 1.0);
+            } else {
+                let mut reduced_list = Vec::with_capacity(2 * list.len());
+                for (c, &sigma) in list.iter().zip(&sigmas) {
+                    // Step 3, volume: a sign is required on the face where the set must
+                    // reach, nothing on the other (its roots still split intervals).
+                    let lower = if c.sign == -sigma { c.sign } else { 0 };
+                    let upper = if c.sign == sigma { c.sign } else { 0 };
+                    reduced_list.push(Constraint {
+                        poly: c.poly.face(k, 0),
+                        sign: lower,
+                    });
+                    reduced_list.push(Constraint {
+                        poly: c.poly.face(k, 1),
+                        sign: upper,
+                    });
+                }
+                volume_recursive(
+                    ctx,
+                    reduced_list,
+                    &without_axis(lo, k),
+                    &without_axis(hi, k),
+                    depth,
+                    &mut reduced,
+                );
+            }
+            lift_volume(ctx, &list, k, lo, hi, &reduced, out);
+        }
+        None if depth >= ctx.max_depth => {
+            ctx.stats.fallbacks += 1;
+            tensor_gauss(ctx, lo, hi, out, |xi| satisfies(&list, xi));
+        }
+        None => {
+            ctx.stats.subdivisions += 1;
+            let axis = longest_axis(lo, hi);
+            let (left, right) = split_list(&list, axis);
+            let [(llo, lhi), (rlo, rhi)] = halves(lo, hi, axis);
+            volume_recursive(ctx, left, &llo, &lhi, depth + 1, out);
+            volume_recursive(ctx, right, &rlo, &rhi, depth + 1, out);
+        }
+    }
+}
+
+/// Local coordinates of the line through the reduced point `xt` (physical, axis k removed).
+fn line_base(xt: &[f64], k: usize, lo: &[f64], hi: &[f64], xi: &mut [f64]) {
+    let mut r = 0;
+    for a in 0..lo.len() {
+        if a == k {
+            xi[a] = 0.0;
+        } else {
+            xi[a] = (xt[r] - lo[a]) / (hi[a] - lo[a]);
+            r += 1;
+        }
+    }
+}
+
+/// Step 5 for a volume: on each line above a reduced point, splits [0, 1] at the roots of
+/// every constraint and puts the Gauss rule on the sub-intervals where all signs hold.
+fn lift_volume(
+    ctx: &Context,
+    list: &[Constraint],
+    k: usize,
+    lo: &[f64],
+    hi: &[f64],
+    reduced: &VolumeRule,
+    out: &mut VolumeRule,
+) {
+    let d = lo.len();
+    let hk = hi[k] - lo[k];
+    let mut xi = [0.0; 3];
+    let mut x = [0.0; 3];
+    let mut lines: Vec<Vec<f64>> = vec![Vec::new(); list.len()];
+    let mut breaks: Vec<f64> = Vec::new();
+    for j in 0..reduced.len() {
+        line_base(reduced.point(j), k, lo, hi, &mut xi[..d]);
+        breaks.clear();
+        breaks.push(0.0);
+        for (c, line) in list.iter().zip(lines.iter_mut()) {
+            c.poly.line(k, &xi[..d], line);
+            roots_1d(line, &mut breaks);
+        }
+        breaks.push(1.0);
+        breaks.iter_mut().for_each(|t| *t = t.clamp(0.0, 1.0));
+        breaks.sort_by(f64::total_cmp);
+        for a in 0..d {
+            x[a] = lo[a] + xi[a] * (hi[a] - lo[a]);
+        }
+        for seg in breaks.windows(2) {
+            let (t0, t1) = (seg[0], seg[1]);
+            if t1 <= t0 {
+                continue;
+            }
+            let tm = 0.5 * (t0 + t1);
+            let ok = list.iter().zip(&lines).all(|(c, line)| {
+                let v = eval_1d(line, tm);
+                c.sign == 0 || (c.sign > 0 && v > 0.0) || (c.sign < 0 && v < 0.0)
+            });
+            if !ok {
+                continue;
+            }
+            for (t, w) in ctx.nodes.iter().zip(ctx.weights) {
+                x[k] = lo[k] + (t0 + t * (t1 - t0)) * hk;
+                out.push(&x[..d], reduced.weights[j] * w * (t1 - t0) * hk);
+            }
+        }
+    }
+}
+
+/// The surface analogue of [`volume_recursive`] for a single polynomial.
+fn surface_recursive(ctx: &mut Context, psi: Bernstein, lo: &[f64], hi: &[f64], depth: usize, out: &mut SurfaceRule) {
+    if is_zero(&psi, ctx.zero_tol) {
+        // ψ ≡ 0 on a d-dimensional box: no well-defined surface.
+        return;
+    }
+    let (min, max) = psi.bounds();
+    if min > 0.0 || max < 0.0 {
+        return;
+    }
+    let d = lo.len();
+    let list = [Constraint { poly: psi, sign: 0 }];
+    match height_direction(&list, d) {
+        Some((k, sigmas)) => {
+            let [c] = list;
+            let sigma = sigmas[0];
+            let mut reduced = VolumeRule::new(d - 1);
+            if d == 1 {
+                reduced.push(&[], 1.0);
+            } else {
+                // Step 3, surface: ψ must change sign between the faces.
+                let lower = c.poly.face(k, 0);
+                let upper = c.poly.face(k, 1);
+                if is_zero(&lower, ctx.zero_tol) {
+                    return; // the surface on this face belongs to the box below it
+                }
+                let mut reduced_list = vec![Constraint {
+                    poly: lower,
+                    sign: -sigma,
+                }];
+                if !is_zero(&upper, ctx.zero_tol) {
+                    reduced_list.push(Constraint {
+                        poly: upper,
+                        sign: sigma,
+                    });
+                }
+                volume_recursive(
+                    ctx,
+                    reduced_list,
+                    &without_axis(lo, k),
+                    &without_axis(hi, k),
+                    depth,
+                    &mut reduced,
+                );
+            }
+            lift_surface(&c.poly, k, lo, hi, &reduced, out);
+        }
+        None if depth >= ctx.max_depth => {
+            ctx.stats.fallbacks += 1;
+            let [c] = list;
+            surface_fallback(&c.poly, lo, hi, out);
+        }
+        None => {
+            ctx.stats.subdivisions += 1;
+            let [c] = list;
+            let axis = longest_axis(lo, hi);
+            let (l, r) = c.poly.split(axis, 0.5);
+            let [(llo, lhi), (rlo, rhi)] = halves(lo, hi, axis);
+            surface_recursive(ctx, l, &llo, &lhi, depth + 1, out);
+            surface_recursive(ctx, r, &rlo, &rhi, depth + 1, out);
+        }
+    }
+}
+
+/// Physical gradient of ψ at local point `xi` of the box.
+fn physical_gradient(psi: &Bernstein, xi: &[f64], lo: &[f64], hi: &[f64]) -> [f64; 3] {
+    let g = psi.gradient(xi);
+    let mut out = [0.0; 3];
+    for a in 0..lo.len() {
+        out[a] = g[a] / (hi[a] - lo[a]);
+    }
+    out
+}
+
+fn push_surface_point(
+    psi: &Bernstein,
+    xi: &[f64],
+    lo: &[f64],
+    hi: &[f64],
+    weight_factor: impl Fn(&[f64; 3], f64) -> f64,
+    out: &mut SurfaceRule,
+) {
+    let d = lo.len();
+    let g = physical_gradient(psi, xi, lo, hi);
+    let norm = g[..d].iter().map(|v| v * v).sum::<f64>().sqrt();
+    if norm == 0.0 {
+        return;
+    }
+    let mut x = [0.0; 3];
+    let mut n = [0.0; 3];
+    for a in 0..d {
+        x[a] = lo[a] + xi[a] * (hi[a] - lo[a]);
+        n[a] = -g[a] / norm;
+    }
+    out.push(&x[..d], weight_factor(&g, norm), &n[..d]);
+}
+
+/// Step 5 for the surface: the root on each line, weight w̃ |∇ψ| / |∂ₖψ| (physical).
+fn lift_surface(psi: &Bernstein, k: usize, lo: &[f64], hi: &[f64], reduced: &VolumeRule, out: &mut SurfaceRule) {
+    let d = lo.len();
+    let mut xi = [0.0; 3];
+    let mut line = Vec::new();
+    let mut roots = Vec::new();
+    for j in 0..reduced.len() {
+        line_base(reduced.point(j), k, lo, hi, &mut xi[..d]);
+        psi.line(k, &xi[..d], &mut line);
+        roots.clear();
+        roots_1d(&line, &mut roots);
+        // Monotone along k: at most one root (several only as round-off duplicates).
+        let Some(&t) = roots.first() else {
+            continue;
+        };
+        xi[k] = t.clamp(0.0, 1.0);
+        let w = reduced.weights[j];
+        push_surface_point(psi, &xi[..d], lo, hi, |g, norm| w * norm / g[k].abs(), out);
+    }
+}
+
+/// Low-order surface rule on a tiny box: one point at the zero of the linearisation
+/// through the centre, weighted with the area of a plane with that normal through a box,
+/// estimated as V / Σₐ |nₐ| hₐ (exact for axis-aligned normals).
+fn surface_fallback(psi: &Bernstein, lo: &[f64], hi: &[f64], out: &mut SurfaceRule) {
+    let d = lo.len();
+    let centre = [0.5; 3];
+    let v = psi.eval(&centre[..d]);
+    let g = physical_gradient(psi, &centre[..d], lo, hi);
+    let g2: f64 = g[..d].iter().map(|c| c * c).sum();
+    if g2 == 0.0 {
+        return;
+    }
+    let mut xi = [0.0; 3];
+    for a in 0..d {
+        let h = hi[a] - lo[a];
+        xi[a] = (0.5 - v * g[a] / g2 / h).clamp(0.0, 1.0);
+    }
+    let volume: f64 = (0..d).map(|a| hi[a] - lo[a]).product();
+    push_surface_point(
+        psi,
+        &xi[..d],
+        lo,
+        hi,
+        |g, norm| volume / (0..d).map(|a| g[a].abs() / norm * (hi[a] - lo[a])).sum::<f64>(),
+        out,
+    );
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+    use std::f64::consts::PI;
+
+    /// ψ = 1 − |x|² on the box, exactly as a degree-2 Bernstein polynomial.
+    fn unit_ball(lo: &[f64], hi: &[f64]) -> Bernstein {
+        let d = lo.len();
+        Bernstein::interpolate(d, &vec![2; d], |xi| {
+            1.0 - (0..d).map(|a| (lo[a] + xi[a] * (hi[a] - lo[a])).powi(2)).sum::<f64>()
+        })
+        .unwrap()
+    }
+
+    #[test]
+    fn eighth_ball_volume_and_area_converge_exponentially_with_the_order() {
+        let (lo, hi) = ([0.0; 3], [1.25; 3]);
+        let psi = unit_ball(&lo, &hi);
+        let mut last = (1.0, 1.0);
+        for q in [2, 4, 8, 12] {
+            let saye = Saye::new(q).unwrap();
+            let (vol, _) = saye.volume(&psi, &lo, &hi, Phase::Inside).unwrap();
+            let (surf, _) = saye.surface(&psi, &lo, &hi).unwrap();
+            let ev = (vol.measure() - PI / 6.0).abs() / (PI / 6.0);
+            let ea = (surf.measure() - PI / 2.0).abs() / (PI / 2.0);
+            assert!(ev < last.0 && ea < last.1, "q={q}: not decreasing ({ev:e}, {ea:e})");
+            last = (ev.max(1e-16), ea.max(1e-16));
+        }
+        assert!(last.0 < 1e-12 && last.1 < 1e-12, "order 12: {last:?}");
+    }
+
+    #[test]
+    fn normals_of_the_sphere_point_outwards() {
+        let (lo, hi) = ([0.0; 3], [1.25; 3]);
+        let (surf, _) = Saye::new(4).unwrap().surface(&unit_ball(&lo, &hi), &lo, &hi).unwrap();
+        for j in 0..surf.len() {
+            let x = surf.point(j);
+            let r = x.iter().map(|c| c * c).sum::<f64>().sqrt();
+            assert!((r - 1.0).abs() < 1e-12);
+            for a in 0..3 {
+                assert!((surf.normal(j)[a] - x[a]).abs() < 1e-12);
+            }
+        }
+    }
+
+    #[test]
+    fn quarter_disc_in_two_dimensions() {
+        let (lo, hi) = ([0.0; 2], [1.1, 1.3]);
+        let psi = unit_ball(&lo, &hi);
+        let saye = Saye::new(10).unwrap();
+        let area = saye.volume(&psi, &lo, &hi, Phase::Inside).unwrap().0.measure();
+        let arc = saye.surface(&psi, &lo, &hi).unwrap().0.measure();
+        assert!((area - PI / 4.0).abs() < 1e-12, "{area}");
+        assert!((arc - PI / 2.0).abs() < 1e-12, "{arc}");
+    }
+
+    /// Monomial x^e over the box, exactly.
+    fn monomial_integral(lo: &[f64], hi: &[f64], e: &[i32]) -> f64 {
+        (0..lo.len())
+            .map(|a| (hi[a].powi(e[a] + 1) - lo[a].powi(e[a] + 1)) / (e[a] + 1) as f64)
+            .product()
+    }
+
+    proptest! {
+        #[test]
+        fn inside_and_outside_rules_partition_the_box(
+            coeffs in prop::collection::vec(-1.0..1.0f64, 27),
+            e in prop::array::uniform3(0i32..8),
+            q in 4usize..8,
+        ) {
+            let (lo, hi) = ([0.1, -0.2, 0.3], [0.6, 0.4, 1.0]);
+            let psi = Bernstein::new(3, &[2, 2, 2], coeffs).unwrap();
+            let saye = Saye::new(q).unwrap();
+            let ein: Vec<i32> = e.iter().map(|&k| k.min(2 * q as i32 - 1)).collect();
+            let g = |x: &[f64]| (0..3).map(|a| x[a].powi(ein[a])).product::<f64>();
+            let (inside, _) = saye.volume(&psi, &lo, &hi, Phase::Inside).unwrap();
+            let (outside, _) = saye.volume(&psi, &lo, &hi, Phase::Outside).unwrap();
+            let sum = inside.integrate(g) + outside.integrate(g);
+            let exact = monomial_integral(&lo, &hi, &ein);
+            // Each sub-rule is exact for this degree; round-off of a few thousand terms.
+            prop_assert!((sum - exact).abs() <= 1e-12 * exact.abs().max(1e-3), "{} vs {}", sum, exact);
+            prop_assert!(inside.weights.iter().all(|w| *w > 0.0));
+        }
+    }
+
+    #[test]
+    fn surface_on_a_shared_face_is_owned_by_exactly_one_box() {
+        // ψ = 0.5 − x vanishes on the face x = 0.5 shared by [0.25, 0.5] and [0.5, 0.75].
+        let saye = Saye::new(3).unwrap();
+        let area = |lo: [f64; 3], hi: [f64; 3]| {
+            let psi = Bernstein::interpolate(3, &[1, 1, 1], |xi| 0.5 - (lo[0] + xi[0] * (hi[0] - lo[0]))).unwrap();
+            saye.surface(&psi, &lo, &hi).unwrap().0.measure()
+        };
+        let below = area([0.25, 0.0, 0.0], [0.5, 0.25, 0.25]);
+        let above = area([0.5, 0.0, 0.0], [0.75, 0.25, 0.25]);
+        assert!((below + above - 0.0625).abs() < 1e-15, "{below} + {above}");
+        assert!(below == 0.0 || above == 0.0);
+    }
+
+    #[test]
+    fn tiny_cuts_give_tiny_finite_rules() {
+        // Plane x = 1 − ε through the unit cube: volume ε of {ψ > 0} with ψ = x − (1 − ε).
+        for eps in [1e-4, 1e-8, 1e-12, 1e-16] {
+            let psi = Bernstein::new(3, &[1, 0, 0], vec![-(1.0 - eps), eps]).unwrap();
+            let saye = Saye::new(2).unwrap();
+            let v = saye
+                .volume(&psi, &[0.0; 3], &[1.0; 3], Phase::Inside)
+                .unwrap()
+                .0
+                .measure();
+            let a = saye.surface(&psi, &[0.0; 3], &[1.0; 3]).unwrap().0.measure();
+            assert!((v - eps).abs() <= 4.0 * f64::EPSILON, "eps={eps}: {v}");
+            assert!((a - 1.0).abs() < 1e-14, "eps={eps}: {a}");
+        }
+    }
+
+    #[test]
+    fn constant_and_double_root_polynomials_are_handled() {
+        let saye = Saye::new(3).unwrap();
+        let one = Bernstein::constant(2, 1.0);
+        let (v, _) = saye.volume(&one, &[0.0; 2], &[2.0; 2], Phase::Inside).unwrap();
+        assert!((v.measure() - 4.0).abs() < 1e-14);
+        assert!(saye
+            .volume(&one, &[0.0; 2], &[2.0; 2], Phase::Outside)
+            .unwrap()
+            .0
+            .is_empty());
+        assert!(saye.surface(&one, &[0.0; 2], &[2.0; 2]).unwrap().0.is_empty());
+        // ψ = (x − 0.5)² ≥ 0 touches zero along a line: the whole box is {ψ > 0} up to measure zero.
+        let sq = Bernstein::interpolate(2, &[2, 0], |x| (x[0] - 0.5).powi(2)).unwrap();
+        let (v, stats) = saye.volume(&sq, &[0.0; 2], &[1.0; 2], Phase::Inside).unwrap();
+        assert!((v.measure() - 1.0).abs() < 1e-12, "{} {stats:?}", v.measure());
+        let zero = Bernstein::constant(3, 0.0);
+        assert!(saye
+            .volume(&zero, &[0.0; 3], &[1.0; 3], Phase::Inside)
+            .unwrap()
+            .0
+            .is_empty());
+    }
+
+    #[test]
+    fn bad_boxes_and_orders_are_errors() {
+        assert!(Saye::new(0).is_err());
+        let psi = Bernstein::constant(2, 1.0);
+        let saye = Saye::new(2).unwrap();
+        assert!(saye.volume(&psi, &[0.0; 2], &[0.0, 1.0], Phase::Inside).is_err());
+        assert!(saye.volume(&psi, &[0.0; 3], &[1.0; 3], Phase::Inside).is_err());
+        assert!(saye.surface(&psi, &[f64::NAN, 0.0], &[1.0; 2]).is_err());
+    }
+}
