@@ -153,7 +153,7 @@ fn check_box(psi: &Bernstein, lo: &[f64], hi: &[f64]) -> Result<(), QuadratureEr
             actual: lo.len().max(hi.len()),
         });
     }
-    if (0..d).any(|a| !(lo[a] < hi[a]) || !lo[a].is_finite() || !hi[a].is_finite()) {
+    if (0..d).any(|a| !lo[a].is_finite() || !hi[a].is_finite() || lo[a] >= hi[a]) {
         return Err(QuadratureError::InvalidBox {
             lo: lo.to_vec(),
             hi: hi.to_vec(),
@@ -612,8 +612,8 @@ mod tests {
             let x = surf.point(j);
             let r = x.iter().map(|c| c * c).sum::<f64>().sqrt();
             assert!((r - 1.0).abs() < 1e-12);
-            for a in 0..3 {
-                assert!((surf.normal(j)[a] - x[a]).abs() < 1e-12);
+            for (n, c) in surf.normal(j).iter().zip(x) {
+                assert!((n - c).abs() < 1e-12);
             }
         }
     }

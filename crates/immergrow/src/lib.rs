@@ -1,1 +1,21 @@
-//! immergrow facade.
+//! immergrow: immersed (unfitted) finite elements for finite growth with contact.
+//!
+//! This facade re-exports the workspace's crates under short names:
+//! - [`mesh`]: structured background grids and Q1/Q2 Lagrange bases;
+//! - [`geometry`]: level sets (f > 0 inside), CSG, discrete level sets, voxel images;
+//! - [`quadrature`]: Bernstein polynomials, Gauss rules and Saye's quadrature for
+//!   implicitly defined domains.
+//!
+//! ```
+//! use immergrow::geometry::{DiscreteLevelSet, LevelSet, Sphere};
+//! use immergrow::mesh::{Grid, LagrangeSpace};
+//!
+//! let grid = Grid::new([0.0; 3], [1.25; 3], [8; 3]).unwrap();
+//! let ball = Sphere::new([0.0; 3], 1.0).unwrap();
+//! let f_h = DiscreteLevelSet::interpolate(LagrangeSpace::new(grid, 1).unwrap(), &ball);
+//! assert!(f_h.value([0.0; 3]) > 0.0);
+//! ```
+
+pub use immergrow_geometry as geometry;
+pub use immergrow_mesh as mesh;
+pub use immergrow_quadrature as quadrature;
