@@ -14,6 +14,7 @@
 //!   cargo run --release --example levelset_convergence
 //!   cargo run --release --example levelset_convergence -- --json
 //!   cargo run --release --example levelset_convergence -- --max-n 32 --plot out/levelset.svg
+//!   cargo run --release --example levelset_convergence -- --measure-order 16
 //!
 //! The table goes to stdout; a log-log plot of both errors against h is written as SVG
 //! (default `out/levelset_convergence.svg`).
@@ -56,7 +57,7 @@ struct Row {
 
 /// Gauss points per axis of the eq-10 average.
 const AVERAGE_ORDER: usize = 4;
-/// Saye order used to measure the enclosed volume.
+/// Default Saye order used to measure the enclosed volume (`--measure-order`).
 const MEASURE_ORDER: usize = 12;
 
 /// Restricts a cell polynomial to the edge along `axis` at the other two local
@@ -92,7 +93,12 @@ fn cell_interface_error(poly: &Bernstein, lo: [f64; 3], hi: [f64; 3], radius: f6
     worst
 }
 
-fn measure(construction: Construction, degree: usize, n: usize) -> Result<Row, Box<dyn std::error::Error>> {
+fn measure(
+    construction: Construction,
+    degree: usize,
+    n: usize,
+    measure_order: usize,
+) -> Result<Row, Box<dyn std::error::Error>> {
     let start = std::time::Instant::now();
     let radius = 1.0;
     let sphere = Sphere::new([0.0; 3], radius)?;
@@ -102,7 +108,7 @@ fn measure(construction: Construction, degree: usize, n: usize) -> Result<Row, B
         Construction::Nodal => DiscreteLevelSet::interpolate(space, &sphere),
         Construction::Average => DiscreteLevelSet::indicator_average(space, &sphere, AVERAGE_ORDER)?,
     };
-    let saye = Saye::new(MEASURE_ORDER)?;
+    let saye = Saye::new(measure_order)?;
     let per_cell: Vec<(f64, f64, bool)> = (0..grid.n_cells())
         .into_par_iter()
         .map(|cell| -> Result<(f64, f64, bool), String> {
@@ -173,10 +179,16 @@ fn plot(rows: &[Row], path: &std::path::Path) -> Result<(), Box<dyn std::error::
             .x_label_area_size(45)
             .y_label_area_size(70)
             .build_cartesian_2d(
-                (hmin * 0.8..hmax * 1.25).log_scale(),
+                (hmin * 0.8..hmax * 4.0).log_scale(),
                 (emin * 0.5..emax * 2.0).log_scale(),
             )?;
-        chart.configure_mesh().x_desc("h").y_desc("error").draw()?;
+        chart
+            .configure_mesh()
+            .x_desc("cell size h")
+            .y_desc("error")
+            .x_label_formatter(&|v| format!("{v:.3}"))
+            .y_label_formatter(&|v| format!("{v:.0e}"))
+            .draw()?;
         let colours = [RED, BLUE, GREEN];
         let cases: Vec<(&str, usize)> = rows.iter().fold(Vec::new(), |mut v, r| {
             if !v.contains(&(r.construction, r.degree)) {
@@ -203,6 +215,7 @@ fn plot(rows: &[Row], path: &std::path::Path) -> Result<(), Box<dyn std::error::
         }
         chart
             .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
             .background_style(WHITE)
             .border_style(BLACK)
             .draw()?;
@@ -219,6 +232,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         Some(i) => args.get(i + 1).ok_or("--max-n needs a value")?.parse::<usize>()?,
         None => 64,
     };
+    let measure_order = match args.iter().position(|a| a == "--measure-order") {
+        Some(i) => args
+            .get(i + 1)
+            .ok_or("--measure-order needs a value")?
+            .parse::<usize>()?,
+        None => MEASURE_ORDER,
+    };
     let sizes: Vec<usize> = [8, 16, 32, 64].into_iter().filter(|&n| n <= max_n).collect();
     let cases = [
         (Construction::Nodal, 1),
@@ -228,7 +248,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut rows = Vec::new();
     for (construction, degree) in cases {
         for &n in &sizes {
-            rows.push(measure(construction, degree, n)?);
+            rows.push(measure(construction, degree, n, measure_order)?);
         }
     }
     let plot_path = match args.iter().position(|a| a == "--plot") {
@@ -240,7 +260,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         println!("{}", serde_json::json!({ "rows": rows }));
         return Ok(());
     }
-    println!("Sphere R = 1 on [0, 1.25]^3, n^3 cells; volume by Saye order {MEASURE_ORDER}; eq 10 with {AVERAGE_ORDER} Gauss points/axis");
+    println!("Sphere R = 1 on [0, 1.25]^3, n^3 cells; volume by Saye order {measure_order}; eq 10 with {AVERAGE_ORDER} Gauss points/axis");
     println!(
         "{:<12} {:>3} {:>5} {:>9} {:>12} {:>6} {:>12} {:>6} {:>9}",
         "levelset", "deg", "n", "cut cells", "interface", "rate", "volume", "rate", "seconds"

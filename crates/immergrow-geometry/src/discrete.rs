@@ -320,6 +320,26 @@ mod tests {
     }
 
     #[test]
+    fn nodal_q2_circle_in_two_dimensions_converges_at_third_order() {
+        // Largest |f_h − φ| on the zero set of φ: sample the circle R = 0.7.
+        let error = |n: usize| {
+            let grid = Grid::new([-1.0; 2], [1.0; 2], [n; 2]).unwrap();
+            let circle = Sphere::new([0.05, -0.02], 0.7).unwrap();
+            let f_h = DiscreteLevelSet::interpolate(LagrangeSpace::new(grid, 2).unwrap(), &circle);
+            (0..720)
+                .map(|k| {
+                    let t = k as f64 * std::f64::consts::PI / 360.0;
+                    f_h.value([0.05 + 0.7 * t.cos(), -0.02 + 0.7 * t.sin()]).abs()
+                })
+                .fold(0.0, f64::max)
+        };
+        let (e1, e2) = (error(16), error(32));
+        let rate = (e1 / e2).log2();
+        // Interpolation error of a smooth function by Q2: O(h³).
+        assert!(rate > 2.7 && rate < 3.5, "rate {rate} ({e1:e}, {e2:e})");
+    }
+
+    #[test]
     fn average_reproduces_constants() {
         for p in 1..=2 {
             for c in [-2.5, 0.0, 1.0, 7.25] {

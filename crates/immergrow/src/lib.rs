@@ -19,3 +19,8 @@
 pub use immergrow_geometry as geometry;
 pub use immergrow_mesh as mesh;
 pub use immergrow_quadrature as quadrature;
+
+/// The README's example, compiled and run as a doc test so that it cannot go stale.
+#[cfg(doctest)]
+#[doc = include_str!("../../../README.md")]
+pub struct ReadmeDoctests;
