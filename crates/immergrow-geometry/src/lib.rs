@@ -10,7 +10,9 @@
 //!   interpolation (eq 22) or the quasi-interpolant of eq 10 (indicator of eq 20, or a
 //!   voxel image);
 //! - voxel images ([`image`]): NIfTI-1 and raw readers;
-//! - cell classification ([`classify_cells`]) that never calls a cut cell uncut.
+//! - cell classification ([`classify_cells`]) that never calls a cut cell uncut, and the
+//!   cached quadrature rules of all cells ([`CellRules`]): only cut cells pay for cut
+//!   quadrature.
 //!
 //! ```
 //! use immergrow_geometry::{classify_cells, CellKind, DiscreteLevelSet, LevelSet, Sphere};
@@ -25,6 +27,7 @@
 //! ```
 
 pub mod analytic;
+pub mod cell_rules;
 pub mod classify;
 pub mod csg;
 pub mod discrete;
@@ -33,6 +36,7 @@ pub mod image;
 pub mod levelset;
 
 pub use analytic::{AxisBox, Cylinder, Ellipsoid, HalfSpace, Sphere, Torus};
+pub use cell_rules::{CellRules, CellSurfaceRule, CellVolumeRule, RuleOptions};
 pub use classify::{classify_cells, classify_polynomial, CellKind};
 pub use csg::{Complement, Difference, DynLevelSet, Intersection, RigidTransform, Union};
 pub use discrete::DiscreteLevelSet;

@@ -61,4 +61,18 @@ pub enum QuadratureError {
         /// Upper corner given.
         hi: Vec<f64>,
     },
+    /// The method has no surface rule (the indicator method).
+    #[error("the {method} method has no surface rule; use saye or octree for surface integrals")]
+    NoSurfaceRule {
+        /// The method's name.
+        method: &'static str,
+    },
+    /// An octree depth beyond the supported maximum.
+    #[error("octree depth {depth} exceeds the maximum {max}")]
+    DepthTooLarge {
+        /// The depth asked for.
+        depth: usize,
+        /// The largest supported depth.
+        max: usize,
+    },
 }

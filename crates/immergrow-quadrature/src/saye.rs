@@ -14,27 +14,10 @@
 //! exactly one returns it. Volume rules are unaffected (the face has no volume).
 
 use crate::bernstein::{eval_1d, roots_1d, Bernstein};
+use crate::cut::{check_box, tensor_gauss_into, CutQuadrature, Phase};
 use crate::gauss::gauss_legendre;
 use crate::rule::{SurfaceRule, VolumeRule};
 use crate::QuadratureError;
-
-/// Which side of the zero set a volume rule covers.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Phase {
-    /// {ψ > 0}: the body.
-    Inside,
-    /// {ψ < 0}: the complement of the body.
-    Outside,
-}
-
-impl Phase {
-    fn sign(self) -> i8 {
-        match self {
-            Phase::Inside => 1,
-            Phase::Outside => -1,
-        }
-    }
-}
 
 /// Counters of what the recursion had to do; `fallbacks > 0` means some tiny sub-box got
 /// the low-order rule because no height direction was found within `max_depth`
@@ -98,8 +81,9 @@ impl Saye {
         self.order
     }
 
-    /// The volume rule of `{ψ > 0}` (`Phase::Inside`) or `{ψ < 0}` within `[lo, hi]`.
-    pub fn volume(
+    /// The volume rule of `{ψ > 0}` (`Phase::Inside`) or `{ψ < 0}` within `[lo, hi]`,
+    /// with the counters of subdivisions and fallbacks.
+    pub fn volume_with_stats(
         &self,
         psi: &Bernstein,
         lo: &[f64],
@@ -118,8 +102,9 @@ impl Saye {
         Ok((out, ctx.stats))
     }
 
-    /// The surface rule of `{ψ = 0}` within `[lo, hi]`, normals out of `{ψ > 0}`.
-    pub fn surface(
+    /// The surface rule of `{ψ = 0}` within `[lo, hi]`, normals out of `{ψ > 0}`, with the
+    /// counters of subdivisions and fallbacks.
+    pub fn surface_with_stats(
         &self,
         psi: &Bernstein,
         lo: &[f64],
@@ -145,24 +130,16 @@ impl Saye {
     }
 }
 
-fn check_box(psi: &Bernstein, lo: &[f64], hi: &[f64]) -> Result<(), QuadratureError> {
-    let d = psi.dim();
-    if lo.len() != d || hi.len() != d {
-        return Err(QuadratureError::DimensionMismatch {
-            expected: d,
-            actual: lo.len().max(hi.len()),
-        });
+impl CutQuadrature for Saye {
+    fn name(&self) -> String {
+        format!("saye(q={})", self.order)
     }
-    if (0..d).any(|a| !lo[a].is_finite() || !hi[a].is_finite() || lo[a] >= hi[a]) {
-        return Err(QuadratureError::InvalidBox {
-            lo: lo.to_vec(),
-            hi: hi.to_vec(),
-        });
+    fn volume(&self, psi: &Bernstein, lo: &[f64], hi: &[f64], phase: Phase) -> Result<VolumeRule, QuadratureError> {
+        Ok(self.volume_with_stats(psi, lo, hi, phase)?.0)
     }
-    if psi.coeffs().iter().any(|c| !c.is_finite()) {
-        return Err(QuadratureError::NonFinite);
+    fn surface(&self, psi: &Bernstein, lo: &[f64], hi: &[f64]) -> Result<SurfaceRule, QuadratureError> {
+        Ok(self.surface_with_stats(psi, lo, hi)?.0)
     }
-    Ok(())
 }
 
 fn is_zero(poly: &Bernstein, tol: f64) -> bool {
@@ -241,31 +218,9 @@ fn longest_axis(lo: &[f64], hi: &[f64]) -> usize {
         .unwrap_or(0)
 }
 
-/// The tensor Gauss rule of the box.
-fn tensor_gauss(ctx: &Context, lo: &[f64], hi: &[f64], out: &mut VolumeRule, keep: impl Fn(&[f64]) -> bool) {
-    let d = lo.len();
-    let q = ctx.nodes.len();
-    let mut idx = [0usize; 3];
-    let mut x = [0.0; 3];
-    let mut xi = [0.0; 3];
-    for _ in 0..q.pow(d as u32) {
-        let mut w = 1.0;
-        for a in 0..d {
-            xi[a] = ctx.nodes[idx[a]];
-            x[a] = lo[a] + xi[a] * (hi[a] - lo[a]);
-            w *= ctx.weights[idx[a]] * (hi[a] - lo[a]);
-        }
-        if keep(&xi[..d]) {
-            out.push(&x[..d], w);
-        }
-        for i in idx.iter_mut().take(d) {
-            *i += 1;
-            if *i < q {
-                break;
-            }
-            *i = 0;
-        }
-    }
+/// The tensor Gauss rule of the box, filtered by `keep` (local coordinates).
+fn tensor_gauss(ctx: &Context, lo: &[f64], hi: &[f64], out: &mut VolumeRule, keep: impl FnMut(&[f64]) -> bool) {
+    tensor_gauss_into(ctx.nodes, ctx.weights, lo, hi, out, keep);
 }
 
 fn split_list(list: &[Constraint], axis: usize) -> (Vec<Constraint>, Vec<Constraint>) {
@@ -575,6 +530,7 @@ fn surface_fallback(psi: &Bernstein, lo: &[f64], hi: &[f64], out: &mut SurfaceRu
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::CutQuadrature;
     use proptest::prelude::*;
     use std::f64::consts::PI;
 
@@ -594,8 +550,8 @@ mod tests {
         let mut last = (1.0, 1.0);
         for q in [2, 4, 8, 12] {
             let saye = Saye::new(q).unwrap();
-            let (vol, _) = saye.volume(&psi, &lo, &hi, Phase::Inside).unwrap();
-            let (surf, _) = saye.surface(&psi, &lo, &hi).unwrap();
+            let (vol, _) = saye.volume_with_stats(&psi, &lo, &hi, Phase::Inside).unwrap();
+            let (surf, _) = saye.surface_with_stats(&psi, &lo, &hi).unwrap();
             let ev = (vol.measure() - PI / 6.0).abs() / (PI / 6.0);
             let ea = (surf.measure() - PI / 2.0).abs() / (PI / 2.0);
             assert!(ev < last.0 && ea < last.1, "q={q}: not decreasing ({ev:e}, {ea:e})");
@@ -607,7 +563,7 @@ mod tests {
     #[test]
     fn normals_of_the_sphere_point_outwards() {
         let (lo, hi) = ([0.0; 3], [1.25; 3]);
-        let (surf, _) = Saye::new(4).unwrap().surface(&unit_ball(&lo, &hi), &lo, &hi).unwrap();
+        let surf = Saye::new(4).unwrap().surface(&unit_ball(&lo, &hi), &lo, &hi).unwrap();
         for j in 0..surf.len() {
             let x = surf.point(j);
             let r = x.iter().map(|c| c * c).sum::<f64>().sqrt();
@@ -623,8 +579,8 @@ mod tests {
         let (lo, hi) = ([0.0; 2], [1.1, 1.3]);
         let psi = unit_ball(&lo, &hi);
         let saye = Saye::new(10).unwrap();
-        let area = saye.volume(&psi, &lo, &hi, Phase::Inside).unwrap().0.measure();
-        let arc = saye.surface(&psi, &lo, &hi).unwrap().0.measure();
+        let area = saye.volume(&psi, &lo, &hi, Phase::Inside).unwrap().measure();
+        let arc = saye.surface(&psi, &lo, &hi).unwrap().measure();
         assert!((area - PI / 4.0).abs() < 1e-12, "{area}");
         assert!((arc - PI / 2.0).abs() < 1e-12, "{arc}");
     }
@@ -648,8 +604,8 @@ mod tests {
             let saye = Saye::new(q).unwrap();
             let ein: Vec<i32> = e.iter().map(|&k| k.min(2 * q as i32 - 1)).collect();
             let g = |x: &[f64]| (0..3).map(|a| x[a].powi(ein[a])).product::<f64>();
-            let (inside, _) = saye.volume(&psi, &lo, &hi, Phase::Inside).unwrap();
-            let (outside, _) = saye.volume(&psi, &lo, &hi, Phase::Outside).unwrap();
+            let inside = saye.volume(&psi, &lo, &hi, Phase::Inside).unwrap();
+            let outside = saye.volume(&psi, &lo, &hi, Phase::Outside).unwrap();
             let sum = inside.integrate(g) + outside.integrate(g);
             let exact = monomial_integral(&lo, &hi, &ein);
             // Each sub-rule is exact for this degree; round-off of a few thousand terms.
@@ -664,7 +620,7 @@ mod tests {
         let saye = Saye::new(3).unwrap();
         let area = |lo: [f64; 3], hi: [f64; 3]| {
             let psi = Bernstein::interpolate(3, &[1, 1, 1], |xi| 0.5 - (lo[0] + xi[0] * (hi[0] - lo[0]))).unwrap();
-            saye.surface(&psi, &lo, &hi).unwrap().0.measure()
+            saye.surface(&psi, &lo, &hi).unwrap().measure()
         };
         let below = area([0.25, 0.0, 0.0], [0.5, 0.25, 0.25]);
         let above = area([0.5, 0.0, 0.0], [0.75, 0.25, 0.25]);
@@ -681,9 +637,8 @@ mod tests {
             let v = saye
                 .volume(&psi, &[0.0; 3], &[1.0; 3], Phase::Inside)
                 .unwrap()
-                .0
                 .measure();
-            let a = saye.surface(&psi, &[0.0; 3], &[1.0; 3]).unwrap().0.measure();
+            let a = saye.surface(&psi, &[0.0; 3], &[1.0; 3]).unwrap().measure();
             assert!((v - eps).abs() <= 4.0 * f64::EPSILON, "eps={eps}: {v}");
             assert!((a - 1.0).abs() < 1e-14, "eps={eps}: {a}");
         }
@@ -693,23 +648,23 @@ mod tests {
     fn constant_and_double_root_polynomials_are_handled() {
         let saye = Saye::new(3).unwrap();
         let one = Bernstein::constant(2, 1.0);
-        let (v, _) = saye.volume(&one, &[0.0; 2], &[2.0; 2], Phase::Inside).unwrap();
+        let v = saye.volume(&one, &[0.0; 2], &[2.0; 2], Phase::Inside).unwrap();
         assert!((v.measure() - 4.0).abs() < 1e-14);
         assert!(saye
             .volume(&one, &[0.0; 2], &[2.0; 2], Phase::Outside)
             .unwrap()
-            .0
             .is_empty());
-        assert!(saye.surface(&one, &[0.0; 2], &[2.0; 2]).unwrap().0.is_empty());
+        assert!(saye.surface(&one, &[0.0; 2], &[2.0; 2]).unwrap().is_empty());
         // ψ = (x − 0.5)² ≥ 0 touches zero along a line: the whole box is {ψ > 0} up to measure zero.
         let sq = Bernstein::interpolate(2, &[2, 0], |x| (x[0] - 0.5).powi(2)).unwrap();
-        let (v, stats) = saye.volume(&sq, &[0.0; 2], &[1.0; 2], Phase::Inside).unwrap();
+        let (v, stats) = saye
+            .volume_with_stats(&sq, &[0.0; 2], &[1.0; 2], Phase::Inside)
+            .unwrap();
         assert!((v.measure() - 1.0).abs() < 1e-12, "{} {stats:?}", v.measure());
         let zero = Bernstein::constant(3, 0.0);
         assert!(saye
             .volume(&zero, &[0.0; 3], &[1.0; 3], Phase::Inside)
             .unwrap()
-            .0
             .is_empty());
     }
 

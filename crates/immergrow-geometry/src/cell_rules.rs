@@ -1,0 +1,393 @@
+//! Quadrature rules of every cell of a grid for a body {f > 0}, built once (in parallel)
+//! and reused for every Newton iteration.
+//!
+//! Inside cells share one reference tensor Gauss rule (nothing is stored per cell);
+//! outside cells have no rule; only cut cells pay for cut quadrature, and only their rules
+//! are stored, as structures of arrays indexed by the cut cell's rank. Points are stored in
+//! the cell's *local* coordinates ξ ∈ [0,1]^D (what a finite element needs); weights are
+//! physical (length^D for volumes, length^(D−1) for surfaces); normals are physical unit
+//! vectors pointing out of the body.
+
+use crate::{classify_polynomial, CellKind, GeometryError, LevelSet};
+use immergrow_mesh::Grid;
+use immergrow_quadrature::cut::tensor_gauss_into;
+use immergrow_quadrature::gauss::gauss_legendre;
+use immergrow_quadrature::{CutQuadrature, Phase, SurfaceRule, VolumeRule};
+use rayon::prelude::*;
+
+/// What to build.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct RuleOptions {
+    /// Degree per axis of the cell polynomial of an analytic level set (discrete level sets
+    /// use their own, exact, cell polynomial).
+    pub geometry_degree: usize,
+    /// Gauss points per axis on inside cells.
+    pub interior_order: usize,
+    /// Whether to build surface rules on the cut cells.
+    pub surface: bool,
+}
+
+impl Default for RuleOptions {
+    fn default() -> Self {
+        Self {
+            geometry_degree: 2,
+            interior_order: 3,
+            surface: true,
+        }
+    }
+}
+
+/// A structure of arrays holding one rule per cut cell.
+#[derive(Debug, Clone, Default)]
+struct Packed {
+    offsets: Vec<usize>,
+    points: Vec<f64>,
+    weights: Vec<f64>,
+    normals: Vec<f64>,
+}
+
+impl Packed {
+    fn new() -> Self {
+        Self {
+            offsets: vec![0],
+            ..Default::default()
+        }
+    }
+    fn range(&self, rank: usize) -> std::ops::Range<usize> {
+        self.offsets[rank]..self.offsets[rank + 1]
+    }
+}
+
+/// The volume rule of one cell: ∫_{cell ∩ body} g dV ≈ scale · Σⱼ wⱼ g(ξⱼ).
+#[derive(Debug, Clone, Copy)]
+pub struct CellVolumeRule<'a> {
+    /// Local coordinates, D per point.
+    pub points: &'a [f64],
+    /// Weights (multiply by `scale`).
+    pub weights: &'a [f64],
+    /// The cell measure for inside cells (whose weights are the reference rule's), 1 for
+    /// cut cells (whose weights are already physical).
+    pub scale: f64,
+}
+
+impl CellVolumeRule<'_> {
+    /// Number of points.
+    pub fn len(&self) -> usize {
+        self.weights.len()
+    }
+    /// True for outside cells and cuts too small to hold a point.
+    pub fn is_empty(&self) -> bool {
+        self.weights.is_empty()
+    }
+    /// The measure of cell ∩ body by this rule.
+    pub fn measure(&self) -> f64 {
+        self.scale * self.weights.iter().sum::<f64>()
+    }
+}
+
+/// The surface rule of one cut cell on Γ = {f = 0}.
+#[derive(Debug, Clone, Copy)]
+pub struct CellSurfaceRule<'a> {
+    /// Local coordinates, D per point.
+    pub points: &'a [f64],
+    /// Physical surface weights.
+    pub weights: &'a [f64],
+    /// Physical unit outward normals, D per point.
+    pub normals: &'a [f64],
+}
+
+impl CellSurfaceRule<'_> {
+    /// Number of points.
+    pub fn len(&self) -> usize {
+        self.weights.len()
+    }
+    /// True when the cell has no surface point.
+    pub fn is_empty(&self) -> bool {
+        self.weights.is_empty()
+    }
+    /// The area of Γ in the cell by this rule.
+    pub fn measure(&self) -> f64 {
+        self.weights.iter().sum()
+    }
+}
+
+/// Classification and quadrature rules of all cells of a grid.
+#[derive(Debug, Clone)]
+pub struct CellRules<const D: usize> {
+    grid: Grid<D>,
+    kinds: Vec<CellKind>,
+    /// Rank of each cut cell among the cut cells, `usize::MAX` for the others.
+    cut_rank: Vec<usize>,
+    cut_cells: Vec<usize>,
+    interior: VolumeRule,
+    volume: Packed,
+    surface: Option<Packed>,
+    method: String,
+}
+
+/// The rules of one cut cell in local coordinates.
+type CutCellRules = (VolumeRule, Option<SurfaceRule>);
+
+impl<const D: usize> CellRules<D> {
+    /// Classifies every cell of `grid` for the body `{level_set > 0}` and builds the rules
+    /// with `method` on the cut cells, in parallel; deterministic whatever the thread count.
+    pub fn build(
+        grid: &Grid<D>,
+        level_set: &impl LevelSet<D>,
+        method: &dyn CutQuadrature,
+        options: RuleOptions,
+    ) -> Result<Self, GeometryError> {
+        if options.interior_order == 0 {
+            return Err(GeometryError::InvalidParameter {
+                name: "interior_order",
+                reason: "at least one Gauss point per axis is needed".into(),
+            });
+        }
+        let kinds: Vec<CellKind> = (0..grid.n_cells())
+            .into_par_iter()
+            .map(|cell| {
+                let (lo, hi) = grid.cell_box(cell);
+                Ok(classify_polynomial(&level_set.restrict(
+                    lo,
+                    hi,
+                    options.geometry_degree,
+                )?))
+            })
+            .collect::<Result<_, GeometryError>>()?;
+        let cut_cells: Vec<usize> = (0..grid.n_cells()).filter(|&c| kinds[c] == CellKind::Cut).collect();
+        let per_cut: Vec<CutCellRules> = cut_cells
+            .par_iter()
+            .map(|&cell| cut_cell_rules(grid, cell, level_set, method, options))
+            .collect::<Result<_, GeometryError>>()?;
+
+        let mut cut_rank = vec![usize::MAX; grid.n_cells()];
+        for (rank, &cell) in cut_cells.iter().enumerate() {
+            cut_rank[cell] = rank;
+        }
+        let mut volume = Packed::new();
+        let mut surface = options.surface.then(Packed::new);
+        for (v, s) in per_cut {
+            volume.points.extend_from_slice(&v.points);
+            volume.weights.extend_from_slice(&v.weights);
+            volume.offsets.push(volume.weights.len());
+            if let (Some(packed), Some(s)) = (surface.as_mut(), s) {
+                packed.points.extend_from_slice(&s.points);
+                packed.weights.extend_from_slice(&s.weights);
+                packed.normals.extend_from_slice(&s.normals);
+                packed.offsets.push(packed.weights.len());
+            }
+        }
+        let g = gauss_legendre(options.interior_order);
+        let mut interior = VolumeRule::new(D);
+        tensor_gauss_into(&g.nodes, &g.weights, &[0.0; D], &[1.0; D], &mut interior, |_| true);
+        Ok(Self {
+            grid: grid.clone(),
+            kinds,
+            cut_rank,
+            cut_cells,
+            interior,
+            volume,
+            surface,
+            method: method.name(),
+        })
+    }
+
+    /// The grid the rules belong to.
+    pub fn grid(&self) -> &Grid<D> {
+        &self.grid
+    }
+
+    /// The name of the cut-cell method used.
+    pub fn method(&self) -> &str {
+        &self.method
+    }
+
+    /// The classification of every cell.
+    pub fn kinds(&self) -> &[CellKind] {
+        &self.kinds
+    }
+
+    /// The cut cells, ascending.
+    pub fn cut_cells(&self) -> &[usize] {
+        &self.cut_cells
+    }
+
+    /// Cells that meet the body (inside or cut), ascending: the active cells.
+    pub fn active_cells(&self) -> impl Iterator<Item = usize> + '_ {
+        (0..self.kinds.len()).filter(|&c| self.kinds[c] != CellKind::Outside)
+    }
+
+    /// The volume rule of `cell` (empty for outside cells).
+    pub fn volume(&self, cell: usize) -> CellVolumeRule<'_> {
+        match self.kinds[cell] {
+            CellKind::Inside => CellVolumeRule {
+                points: &self.interior.points,
+                weights: &self.interior.weights,
+                scale: self.grid.cell_measure(),
+            },
+            CellKind::Outside => CellVolumeRule {
+                points: &[],
+                weights: &[],
+                scale: 1.0,
+            },
+            CellKind::Cut => {
+                let r = self.volume.range(self.cut_rank[cell]);
+                CellVolumeRule {
+                    points: &self.volume.points[r.start * D..r.end * D],
+                    weights: &self.volume.weights[r],
+                    scale: 1.0,
+                }
+            }
+        }
+    }
+
+    /// The surface rule of `cell`: empty unless the cell is cut and surfaces were built.
+    pub fn surface(&self, cell: usize) -> CellSurfaceRule<'_> {
+        match (&self.surface, self.kinds[cell]) {
+            (Some(packed), CellKind::Cut) => {
+                let r = packed.range(self.cut_rank[cell]);
+                CellSurfaceRule {
+                    points: &packed.points[r.start * D..r.end * D],
+                    weights: &packed.weights[r.clone()],
+                    normals: &packed.normals[r.start * D..r.end * D],
+                }
+            }
+            _ => CellSurfaceRule {
+                points: &[],
+                weights: &[],
+                normals: &[],
+            },
+        }
+    }
+
+    /// Whether surface rules were built.
+    pub fn has_surface(&self) -> bool {
+        self.surface.is_some()
+    }
+
+    /// The measure of the body: Σ over all cells of their volume rules.
+    pub fn total_volume(&self) -> f64 {
+        let inside = self.kinds.iter().filter(|k| **k == CellKind::Inside).count() as f64;
+        inside * self.grid.cell_measure() + self.volume.weights.iter().sum::<f64>()
+    }
+
+    /// The area of Γ: Σ of all surface weights (0 without surface rules).
+    pub fn total_area(&self) -> f64 {
+        self.surface.as_ref().map_or(0.0, |s| s.weights.iter().sum())
+    }
+
+    /// Stored points of the cut cells: (volume, surface).
+    pub fn cut_points(&self) -> (usize, usize) {
+        (
+            self.volume.weights.len(),
+            self.surface.as_ref().map_or(0, |s| s.weights.len()),
+        )
+    }
+}
+
+/// Builds the volume (and surface) rule of one cut cell and maps its points to local
+/// coordinates.
+fn cut_cell_rules<const D: usize>(
+    grid: &Grid<D>,
+    cell: usize,
+    level_set: &impl LevelSet<D>,
+    method: &dyn CutQuadrature,
+    options: RuleOptions,
+) -> Result<CutCellRules, GeometryError> {
+    let (lo, hi) = grid.cell_box(cell);
+    let poly = level_set.restrict(lo, hi, options.geometry_degree)?;
+    let mut volume = method.volume(&poly, &lo, &hi, Phase::Inside)?;
+    to_local(&mut volume.points, lo, hi);
+    let surface = if options.surface {
+        let mut s = method.surface(&poly, &lo, &hi)?;
+        to_local(&mut s.points, lo, hi);
+        Some(s)
+    } else {
+        None
+    };
+    Ok((volume, surface))
+}
+
+fn to_local<const D: usize>(points: &mut [f64], lo: [f64; D], hi: [f64; D]) {
+    for p in points.chunks_exact_mut(D) {
+        for a in 0..D {
+            p[a] = (p[a] - lo[a]) / (hi[a] - lo[a]);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{DiscreteLevelSet, Ellipsoid, HalfSpace};
+    use immergrow_mesh::LagrangeSpace;
+    use immergrow_quadrature::{Indicator, Saye};
+    use std::f64::consts::PI;
+
+    #[test]
+    fn eighth_ball_volume_and_area_from_the_quadratic_level_set() {
+        // (1 − |x|²)/2 is exactly quadratic: geometry degree 2 represents the sphere exactly.
+        let grid = Grid::new([0.0; 3], [1.25; 3], [8; 3]).unwrap();
+        let ball = Ellipsoid::new([0.0; 3], [1.0; 3]).unwrap();
+        let rules = CellRules::build(&grid, &ball, &Saye::new(10).unwrap(), RuleOptions::default()).unwrap();
+        assert!((rules.total_volume() - PI / 6.0).abs() < 1e-12 * PI);
+        assert!((rules.total_area() - PI / 2.0).abs() < 1e-12 * PI);
+        // Local coordinates lie in the reference cell; normals are unit and radial.
+        for &cell in rules.cut_cells() {
+            let s = rules.surface(cell);
+            for j in 0..s.len() {
+                let xi = &s.points[3 * j..3 * j + 3];
+                assert!(xi.iter().all(|t| (-1e-14..=1.0 + 1e-14).contains(t)));
+                let x = grid.to_physical(cell, [xi[0], xi[1], xi[2]]);
+                for a in 0..3 {
+                    assert!((s.normals[3 * j + a] - x[a]).abs() < 1e-10);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn plane_on_a_grid_plane_is_counted_once() {
+        // x = 0.5 is a node plane of the 8³ grid of the unit cube: area exactly 1, volume 1/2.
+        let grid = Grid::new([0.0; 3], [1.0; 3], [8; 3]).unwrap();
+        let plane = HalfSpace::new([0.5, 0.0, 0.0], [1.0, 0.0, 0.0]).unwrap();
+        for degree in [1, 2] {
+            let f_h = DiscreteLevelSet::interpolate(LagrangeSpace::new(grid.clone(), degree).unwrap(), &plane);
+            let rules = CellRules::build(&grid, &f_h, &Saye::new(3).unwrap(), RuleOptions::default()).unwrap();
+            assert!(
+                (rules.total_area() - 1.0).abs() < 1e-13,
+                "Q{degree}: {}",
+                rules.total_area()
+            );
+            assert!((rules.total_volume() - 0.5).abs() < 1e-13);
+        }
+    }
+
+    #[test]
+    fn only_cut_cells_store_rules() {
+        let grid = Grid::new([0.0; 3], [1.25; 3], [8; 3]).unwrap();
+        let ball = Ellipsoid::new([0.0; 3], [1.0; 3]).unwrap();
+        let rules = CellRules::build(
+            &grid,
+            &ball,
+            &Indicator::new(2).unwrap(),
+            RuleOptions {
+                surface: false,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let (v, s) = rules.cut_points();
+        assert!(v <= 8 * rules.cut_cells().len() && s == 0);
+        let outside = (0..grid.n_cells())
+            .find(|&c| rules.kinds()[c] == CellKind::Outside)
+            .unwrap();
+        assert!(rules.volume(outside).is_empty() && rules.surface(outside).is_empty());
+        let inside = (0..grid.n_cells())
+            .find(|&c| rules.kinds()[c] == CellKind::Inside)
+            .unwrap();
+        assert!((rules.volume(inside).measure() - grid.cell_measure()).abs() < 1e-15);
+        // The indicator method has no surface rule: asking for one is an error.
+        assert!(CellRules::build(&grid, &ball, &Indicator::new(2).unwrap(), RuleOptions::default()).is_err());
+    }
+}
