@@ -22,7 +22,7 @@
 use immergrow::geometry::{classify_polynomial, CellKind, DiscreteLevelSet, LevelSet, Sphere};
 use immergrow::mesh::{Grid, LagrangeSpace};
 use immergrow::quadrature::bernstein::{roots_1d, Bernstein};
-use immergrow::quadrature::saye::{Phase, Saye};
+use immergrow::quadrature::{CutQuadrature, Phase, Saye};
 use rayon::prelude::*;
 use serde::Serialize;
 use std::f64::consts::PI;
@@ -119,7 +119,7 @@ fn measure(
                 CellKind::Inside => (cell_volume, 0.0, false),
                 CellKind::Outside => (0.0, 0.0, false),
                 CellKind::Cut => {
-                    let (rule, _) = saye.volume(&poly, &lo, &hi, Phase::Inside).map_err(|e| e.to_string())?;
+                    let rule = saye.volume(&poly, &lo, &hi, Phase::Inside).map_err(|e| e.to_string())?;
                     (rule.measure(), cell_interface_error(&poly, lo, hi, radius), true)
                 }
             })

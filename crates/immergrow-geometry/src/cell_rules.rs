@@ -339,8 +339,8 @@ mod tests {
                 let xi = &s.points[3 * j..3 * j + 3];
                 assert!(xi.iter().all(|t| (-1e-14..=1.0 + 1e-14).contains(t)));
                 let x = grid.to_physical(cell, [xi[0], xi[1], xi[2]]);
-                for a in 0..3 {
-                    assert!((s.normals[3 * j + a] - x[a]).abs() < 1e-10);
+                for (n, c) in s.normals[3 * j..3 * j + 3].iter().zip(x) {
+                    assert!((n - c).abs() < 1e-10);
                 }
             }
         }

@@ -33,11 +33,13 @@ pub mod cut;
 pub mod error;
 pub mod gauss;
 pub mod indicator;
+pub mod octree;
 pub mod rule;
 pub mod saye;
 
 pub use cut::{CutQuadrature, Phase};
 pub use error::QuadratureError;
 pub use indicator::Indicator;
+pub use octree::Octree;
 pub use rule::{SurfaceRule, VolumeRule};
 pub use saye::{Saye, SayeStats};

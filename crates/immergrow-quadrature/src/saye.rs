@@ -13,7 +13,7 @@
 //! face is its *upper* face in that direction, so that of two boxes sharing the face
 //! exactly one returns it. Volume rules are unaffected (the face has no volume).
 
-use crate::bernstein::{eval_1d, roots_1d, Bernstein};
+use crate::bernstein::{eval_1d, Bernstein, MAX_DEGREE};
 use crate::cut::{check_box, tensor_gauss_into, CutQuadrature, Phase};
 use crate::gauss::gauss_legendre;
 use crate::rule::{SurfaceRule, VolumeRule};
@@ -94,6 +94,9 @@ impl Saye {
         let gauss = gauss_legendre(self.order);
         let mut ctx = self.context(psi, &gauss.nodes, &gauss.weights);
         let mut out = VolumeRule::new(lo.len());
+        let expected = 2 * self.order.pow(lo.len() as u32);
+        out.points.reserve(expected * lo.len());
+        out.weights.reserve(expected);
         let list = vec![Constraint {
             poly: psi.clone(),
             sign: phase.sign(),
@@ -194,7 +197,7 @@ fn height_direction(list: &[Constraint], dim: usize) -> Option<(usize, Vec<i8>)>
     'axes: for k in axes {
         let mut sigmas = Vec::with_capacity(list.len());
         for c in list {
-            let (min, max) = c.poly.derivative(k).bounds();
+            let (min, max) = derivative_bounds(&c.poly, k);
             if min > 0.0 {
                 sigmas.push(1);
             } else if max < 0.0 {
@@ -206,6 +209,134 @@ fn height_direction(list: &[Constraint], dim: usize) -> Option<(usize, Vec<i8>)>
         return Some((k, sigmas));
     }
     None
+}
+
+/// Bounds of the Bernstein coefficients of ∂ψ/∂x_axis, without forming the derivative:
+/// the coefficients are p (c_{i+1} − c_i) along the axis.
+fn derivative_bounds(poly: &Bernstein, axis: usize) -> (f64, f64) {
+    let deg = poly.degree();
+    let p = deg[axis];
+    if p == 0 {
+        return (0.0, 0.0);
+    }
+    let stride = match axis {
+        0 => 1,
+        1 => deg[0] + 1,
+        _ => (deg[0] + 1) * (deg[1] + 1),
+    };
+    let c = poly.coeffs();
+    let (mut min, mut max) = (f64::INFINITY, f64::NEG_INFINITY);
+    for (i, &ci) in c.iter().enumerate() {
+        if (i / stride) % (p + 1) == p {
+            continue; // last coefficient along the axis
+        }
+        let d = c[i + stride] - ci;
+        min = min.min(d);
+        max = max.max(d);
+    }
+    (p as f64 * min, p as f64 * max)
+}
+
+/// The root in [0, 1] of a univariate Bernstein polynomial that is strictly monotone on
+/// [0, 1] (guaranteed along a height direction), or `None` when the end values c₀ and c_p
+/// have the same strict sign. Closed form for degree 1; otherwise Newton safeguarded by
+/// bisection on the bracket, to full precision.
+fn monotone_root(c: &[f64]) -> Option<f64> {
+    let (a, b) = (c[0], c[c.len() - 1]);
+    if a == 0.0 {
+        return Some(0.0);
+    }
+    if b == 0.0 {
+        return Some(1.0);
+    }
+    if (a > 0.0) == (b > 0.0) {
+        return None;
+    }
+    if c.len() == 2 {
+        return Some((a / (a - b)).clamp(0.0, 1.0));
+    }
+    let mut t = a / (a - b);
+    if c.len() == 3 {
+        t = quadratic_root_guess(c).unwrap_or(t);
+    }
+    let (mut lo, mut hi) = (0.0f64, 1.0f64);
+    for _ in 0..100 {
+        let (f, df) = eval_with_derivative(c, t);
+        if f == 0.0 {
+            return Some(t);
+        }
+        if (f > 0.0) == (a > 0.0) {
+            lo = t;
+        } else {
+            hi = t;
+        }
+        let newton = t - f / df;
+        let next = if newton > lo && newton < hi {
+            newton
+        } else {
+            0.5 * (lo + hi)
+        };
+        if (next - t).abs() <= 2.0 * f64::EPSILON || hi - lo <= 2.0 * f64::EPSILON {
+            return Some(next);
+        }
+        t = next;
+    }
+    Some(t)
+}
+
+/// The root in [0, 1] of the quadratic with Bernstein coefficients `c` (monotone on
+/// [0, 1], end values of opposite signs) by the cancellation-free quadratic formula; the
+/// caller polishes it with Newton.
+fn quadratic_root_guess(c: &[f64]) -> Option<f64> {
+    // f(t) = A t² + B t + C in the power basis.
+    let (cc, bb, aa) = (c[0], 2.0 * (c[1] - c[0]), c[0] - 2.0 * c[1] + c[2]);
+    let disc = (bb * bb - 4.0 * aa * cc).max(0.0);
+    let q = -0.5 * (bb + bb.signum() * disc.sqrt());
+    let candidates = [
+        if aa != 0.0 { q / aa } else { f64::NAN },
+        if q != 0.0 { cc / q } else { f64::NAN },
+    ];
+    candidates
+        .into_iter()
+        .find(|t| (-1e-12..=1.0 + 1e-12).contains(t))
+        .map(|t| t.clamp(0.0, 1.0))
+}
+
+/// Value and derivative of a univariate Bernstein polynomial at t (de Casteljau; the last
+/// two intermediate values give both).
+fn eval_with_derivative(c: &[f64], t: f64) -> (f64, f64) {
+    if c.len() <= 8 {
+        let mut b = [0.0; 8];
+        de_casteljau_pair(c, t, &mut b)
+    } else {
+        let mut b = [0.0; MAX_DEGREE + 1];
+        de_casteljau_pair(c, t, &mut b)
+    }
+}
+
+/// Value of a univariate Bernstein polynomial at t.
+fn eval_line(c: &[f64], t: f64) -> f64 {
+    match c.len() {
+        1 => c[0],
+        2 => (1.0 - t) * c[0] + t * c[1],
+        3 => {
+            let s = 1.0 - t;
+            s * s * c[0] + 2.0 * s * t * c[1] + t * t * c[2]
+        }
+        _ => eval_1d(c, t),
+    }
+}
+
+fn de_casteljau_pair(c: &[f64], t: f64, b: &mut [f64]) -> (f64, f64) {
+    let p = c.len() - 1;
+    b[..=p].copy_from_slice(c);
+    let s = 1.0 - t;
+    for r in 1..p {
+        for i in 0..=p - r {
+            b[i] = s * b[i] + t * b[i + 1];
+        }
+    }
+    (s * b[0] + t * b[1], p as f64 * (b[1] - b[0]))
 }
 
 fn without_axis(v: &[f64], k: usize) -> Vec<f64> {
@@ -352,7 +483,7 @@ fn lift_volume(
         breaks.push(0.0);
         for (c, line) in list.iter().zip(lines.iter_mut()) {
             c.poly.line(k, &xi[..d], line);
-            roots_1d(line, &mut breaks);
+            breaks.extend(monotone_root(line));
         }
         breaks.push(1.0);
         breaks.iter_mut().for_each(|t| *t = t.clamp(0.0, 1.0));
@@ -367,7 +498,7 @@ fn lift_volume(
             }
             let tm = 0.5 * (t0 + t1);
             let ok = list.iter().zip(&lines).all(|(c, line)| {
-                let v = eval_1d(line, tm);
+                let v = eval_line(line, tm);
                 c.sign == 0 || (c.sign > 0 && v > 0.0) || (c.sign < 0 && v < 0.0)
             });
             if !ok {
@@ -483,14 +614,11 @@ fn lift_surface(psi: &Bernstein, k: usize, lo: &[f64], hi: &[f64], reduced: &Vol
     let d = lo.len();
     let mut xi = [0.0; 3];
     let mut line = Vec::new();
-    let mut roots = Vec::new();
     for j in 0..reduced.len() {
         line_base(reduced.point(j), k, lo, hi, &mut xi[..d]);
         psi.line(k, &xi[..d], &mut line);
-        roots.clear();
-        roots_1d(&line, &mut roots);
-        // Monotone along k: at most one root (several only as round-off duplicates).
-        let Some(&t) = roots.first() else {
+        // Monotone along k: at most one root.
+        let Some(t) = monotone_root(&line) else {
             continue;
         };
         xi[k] = t.clamp(0.0, 1.0);
@@ -531,6 +659,26 @@ fn surface_fallback(psi: &Bernstein, lo: &[f64], hi: &[f64], out: &mut SurfaceRu
 mod tests {
     use super::*;
     use crate::CutQuadrature;
+
+    proptest! {
+        #[test]
+        fn monotone_root_is_accurate_to_round_off(r in 0.0..1.0f64, s in 1.0..10.0f64, p in 2usize..6) {
+            // (t − r)(s + t)^(p−1) is increasing on [0, 1] with its single root at r.
+            let c = Bernstein::interpolate(1, &[p], |t| (t[0] - r) * (s + t[0]).powi(p as i32 - 1)).unwrap();
+            let t = monotone_root(c.coeffs()).unwrap();
+            prop_assert!((t - r).abs() < 1e-13, "{} vs {}", t, r);
+            let flipped: Vec<f64> = c.coeffs().iter().map(|v| -v).collect();
+            prop_assert!((monotone_root(&flipped).unwrap() - t).abs() < 1e-15);
+        }
+    }
+
+    #[test]
+    fn monotone_root_reports_no_root_for_one_signed_ends() {
+        assert_eq!(monotone_root(&[0.5, 1.0, 2.0]), None);
+        assert_eq!(monotone_root(&[-2.0, -1.0]), None);
+        assert_eq!(monotone_root(&[0.0, 1.0, 2.0]), Some(0.0));
+        assert_eq!(monotone_root(&[-1.0, 0.0]), Some(1.0));
+    }
     use proptest::prelude::*;
     use std::f64::consts::PI;
 
