@@ -260,7 +260,7 @@ fn monotone_root(c: &[f64]) -> Option<f64> {
         t = quadratic_root_guess(c).unwrap_or(t);
     }
     let (mut lo, mut hi) = (0.0f64, 1.0f64);
-    for _ in 0..100 {
+    for _ in 0..64 {
         let (f, df) = eval_with_derivative(c, t);
         if f == 0.0 {
             return Some(t);
@@ -270,16 +270,22 @@ fn monotone_root(c: &[f64]) -> Option<f64> {
         } else {
             hi = t;
         }
-        let newton = t - f / df;
-        let next = if newton > lo && newton < hi {
+        // Converged when the Newton step is below round-off. (Testing the step before the
+        // bracket matters: a sub-ulp step lands on the bracket's end, and bisecting there
+        // would throw the converged iterate away.)
+        let step = f / df;
+        if step.abs() <= 4.0 * f64::EPSILON {
+            return Some((t - step).clamp(lo, hi));
+        }
+        let newton = t - step;
+        t = if newton > lo && newton < hi {
             newton
         } else {
             0.5 * (lo + hi)
         };
-        if (next - t).abs() <= 2.0 * f64::EPSILON || hi - lo <= 2.0 * f64::EPSILON {
-            return Some(next);
+        if hi - lo <= 4.0 * f64::EPSILON {
+            return Some(t);
         }
-        t = next;
     }
     Some(t)
 }
@@ -824,5 +830,24 @@ mod tests {
         assert!(saye.volume(&psi, &[0.0; 2], &[0.0, 1.0], Phase::Inside).is_err());
         assert!(saye.volume(&psi, &[0.0; 3], &[1.0; 3], Phase::Inside).is_err());
         assert!(saye.surface(&psi, &[f64::NAN, 0.0], &[1.0; 2]).is_err());
+    }
+}
+#[cfg(test)]
+mod debug_q {
+    #[test]
+    fn guess() {
+        let mut bad = 0;
+        for k in 0..1000 {
+            let r = 0.001 + 0.998 * (k as f64 / 1000.0);
+            let c = [-r, -r + (1.0 - r) / 2.0, 2.0 - 2.0 * r];
+            let g = super::quadratic_root_guess(&c);
+            if g.map_or(true, |t| (t - r).abs() > 1e-12) {
+                bad += 1;
+                if bad < 4 {
+                    println!("r {r} guess {g:?}");
+                }
+            }
+        }
+        println!("bad {bad}");
     }
 }
