@@ -20,6 +20,10 @@ pub const MAX_DEGREE: usize = 31;
 /// Length of the stack buffers used for one line of coefficients.
 const INLINE: usize = MAX_DEGREE + 1;
 
+/// Length of the small stack buffers used when every degree is below it (the common
+/// low-order case), so that evaluations do not clear [`INLINE`]-sized buffers.
+const SMALL: usize = 8;
+
 /// A tensor-product polynomial in Bernstein form on the unit box `[0,1]^dim`,
 /// `dim ∈ 1..=3`, with degree `p_a ≤` [`MAX_DEGREE`] on axis `a` (unused axes: degree 0).
 ///
@@ -143,8 +147,18 @@ impl Bernstein {
     /// Does not allocate.
     pub fn eval_and_gradient(&self, x: &[f64]) -> (f64, [f64; 3]) {
         debug_assert!(x.len() >= self.dim);
-        let mut basis = [[0.0; INLINE]; 3];
-        let mut dbasis = [[0.0; INLINE]; 3];
+        if self.degree.iter().all(|&p| p < SMALL) {
+            self.eval_and_gradient_with::<SMALL>(x)
+        } else {
+            self.eval_and_gradient_with::<INLINE>(x)
+        }
+    }
+
+    /// [`Bernstein::eval_and_gradient`] with basis buffers of length `N` (> every degree);
+    /// the arithmetic does not depend on `N`.
+    fn eval_and_gradient_with<const N: usize>(&self, x: &[f64]) -> (f64, [f64; 3]) {
+        let mut basis = [[0.0; N]; 3];
+        let mut dbasis = [[0.0; N]; 3];
         for a in 0..3 {
             let t = self.coordinate(x, a);
             bernstein_basis_and_derivative(self.degree[a], t, &mut basis[a], &mut dbasis[a]);
@@ -225,23 +239,36 @@ impl Bernstein {
     /// Requires `dim ≥ 2` (debug assertion; release builds return the 1-D constant value
     /// at that end).
     pub fn face(&self, axis: usize, side: usize) -> Bernstein {
+        let mut out = Self {
+            dim: 1,
+            degree: [0; 3],
+            coeffs: Vec::new(),
+        };
+        self.face_into(axis, side, &mut out);
+        out
+    }
+
+    /// [`Bernstein::face`] written into `out`, reusing its coefficient storage: no
+    /// allocation once `out` has held a polynomial at least as large.
+    pub fn face_into(&self, axis: usize, side: usize, out: &mut Bernstein) {
         debug_assert!(axis < self.dim, "axis {axis} out of range");
         debug_assert!(side <= 1, "side {side} is neither 0 nor 1");
         let fixed = if side == 0 { 0 } else { self.degree[axis] };
+        out.coeffs.clear();
         if self.dim == 1 {
             debug_assert!(false, "face of a 1-D polynomial: use eval");
-            return Self::constant(1, self.coeffs[fixed]);
+            out.dim = 1;
+            out.degree = [0; 3];
+            out.coeffs.push(self.coeffs[fixed]);
+            return;
         }
         let degree = drop_axis(self.degree, axis);
         let old = strides(self.degree);
-        let coeffs = multi_indices(degree)
-            .map(|j| self.coeffs[flat_index(old, insert_axis(j, axis, fixed))])
-            .collect();
-        Self {
-            dim: self.dim - 1,
-            degree,
-            coeffs,
-        }
+        out.dim = self.dim - 1;
+        out.degree = degree;
+        out.coeffs.reserve(coeff_count(degree));
+        out.coeffs
+            .extend(multi_indices(degree).map(|j| self.coeffs[flat_index(old, insert_axis(j, axis, fixed))]));
     }
 
     /// de Casteljau subdivision at `t` along `axis`: the polynomial reparametrised on
@@ -312,6 +339,49 @@ impl Bernstein {
                 *o += weight * self.coeffs[start + k * st[axis]];
             }
         }
+    }
+
+    /// [`Bernstein::line`] into a slice: writes the `p_axis + 1` coefficients to the start
+    /// of `out` (which must be long enough) and returns that count. The arithmetic is that
+    /// of `line` (bit-identical results); nothing is allocated and, for degrees below 8,
+    /// no large stack buffer is cleared.
+    pub fn line_into(&self, axis: usize, x: &[f64], out: &mut [f64]) -> usize {
+        if self.degree.iter().all(|&p| p < SMALL) {
+            self.line_with::<SMALL>(axis, x, out)
+        } else {
+            self.line_with::<INLINE>(axis, x, out)
+        }
+    }
+
+    /// [`Bernstein::line_into`] with basis buffers of length `N` (> every degree).
+    fn line_with<const N: usize>(&self, axis: usize, x: &[f64], out: &mut [f64]) -> usize {
+        debug_assert!(axis < self.dim, "axis {axis} out of range");
+        let p = self.degree[axis];
+        let out = &mut out[..=p];
+        // The two other axes, the faster-varying one first (storage order).
+        let (a1, a2) = match axis {
+            0 => (1, 2),
+            1 => (0, 2),
+            _ => (0, 1),
+        };
+        let mut b1 = [0.0; N];
+        let mut b2 = [0.0; N];
+        bernstein_basis(self.degree[a1], self.coordinate(x, a1), &mut b1);
+        bernstein_basis(self.degree[a2], self.coordinate(x, a2), &mut b2);
+        let st = strides(self.degree);
+        // One sum per output, in a register, adding the terms in storage order as `line`
+        // does (so the results are bit-identical).
+        for (k, o) in out.iter_mut().enumerate() {
+            let coeffs = &self.coeffs[k * st[axis]..];
+            let mut sum = 0.0;
+            for (i2, &w2) in b2.iter().enumerate().take(self.degree[a2] + 1) {
+                for (i1, &w1) in b1.iter().enumerate().take(self.degree[a1] + 1) {
+                    sum += (w1 * w2) * coeffs[i1 * st[a1] + i2 * st[a2]];
+                }
+            }
+            *o = sum;
+        }
+        p + 1
     }
 
     /// Coordinate `a` of `x`, or 0 for unused axes (their basis is the constant 1).
@@ -437,7 +507,7 @@ fn min_max(values: &[f64]) -> (f64, f64) {
 // Basis functions and tensor contraction
 
 /// `out[i] = B_{i,p}(t)` for `i ≤ p` (products of positive factors for `t ∈ [0,1]`).
-fn bernstein_basis(p: usize, t: f64, out: &mut [f64; INLINE]) {
+fn bernstein_basis(p: usize, t: f64, out: &mut [f64]) {
     let s = 1.0 - t;
     let mut power = 1.0;
     for o in out.iter_mut().take(p + 1) {
@@ -445,23 +515,42 @@ fn bernstein_basis(p: usize, t: f64, out: &mut [f64; INLINE]) {
         power *= t;
     }
     // Multiply by C(p,i) (1−t)^{p−i}, from i = p down; the binomials are exact in f64.
+    let binomials = &BINOMIALS[p];
     let mut s_power = 1.0;
-    let mut binomial = 1.0;
     for i in (0..=p).rev() {
-        out[i] *= binomial * s_power;
+        out[i] *= binomials[i] * s_power;
         s_power *= s;
-        binomial = binomial * i as f64 / (p - i + 1) as f64;
     }
 }
 
+/// `BINOMIALS[p][i]` = C(p, i) for `i ≤ p ≤ MAX_DEGREE` (exact in f64): a table, because a
+/// chain of divisions computing them on the fly dominated the cost of a basis evaluation.
+static BINOMIALS: [[f64; INLINE]; INLINE] = binomial_table();
+
+/// Pascal's triangle up to row [`MAX_DEGREE`].
+const fn binomial_table() -> [[f64; INLINE]; INLINE] {
+    let mut table = [[0.0; INLINE]; INLINE];
+    let mut p = 0;
+    while p < INLINE {
+        table[p][0] = 1.0;
+        let mut i = 1;
+        while i <= p {
+            table[p][i] = table[p - 1][i - 1] + table[p - 1][i];
+            i += 1;
+        }
+        p += 1;
+    }
+    table
+}
+
 /// Basis values and their derivatives, `B'_{i,p} = p (B_{i−1,p−1} − B_{i,p−1})`.
-fn bernstein_basis_and_derivative(p: usize, t: f64, value: &mut [f64; INLINE], deriv: &mut [f64; INLINE]) {
+fn bernstein_basis_and_derivative<const N: usize>(p: usize, t: f64, value: &mut [f64; N], deriv: &mut [f64; N]) {
     if p == 0 {
         value[0] = 1.0;
         deriv[0] = 0.0;
         return;
     }
-    let mut lower = [0.0; INLINE];
+    let mut lower = [0.0; N];
     bernstein_basis(p - 1, t, &mut lower);
     let s = 1.0 - t;
     let pf = p as f64;
@@ -489,19 +578,23 @@ fn contract_value(coeffs: &[f64], degree: [usize; 3], basis: &[[f64; INLINE]; 3]
 }
 
 /// Value and the three partial derivatives, contracting axis by axis.
-fn contract_value_and_gradient(
+fn contract_value_and_gradient<const N: usize>(
     coeffs: &[f64],
     degree: [usize; 3],
-    basis: &[[f64; INLINE]; 3],
-    dbasis: &[[f64; INLINE]; 3],
+    basis: &[[f64; N]; 3],
+    dbasis: &[[f64; N]; 3],
 ) -> (f64, [f64; 3]) {
     let n0 = degree[0] + 1;
     let n1 = degree[1] + 1;
     let mut value = 0.0;
     let mut grad = [0.0; 3];
-    for (i2, plane) in coeffs.chunks_exact(n0 * n1).enumerate() {
+    // Explicit index ranges rather than `chunks_exact`, whose length checks cost integer
+    // divisions that dominated the evaluation of low-degree polynomials.
+    for i2 in 0..=degree[2] {
+        let plane = &coeffs[i2 * n0 * n1..(i2 + 1) * n0 * n1];
         let (mut v, mut g0, mut g1) = (0.0, 0.0, 0.0);
-        for (i1, row) in plane.chunks_exact(n0).enumerate() {
+        for i1 in 0..n1 {
+            let row = &plane[i1 * n0..(i1 + 1) * n0];
             let rv = dot(row, &basis[0][..n0]);
             let rd = dot(row, &dbasis[0][..n0]);
             v += rv * basis[1][i1];

@@ -19,9 +19,10 @@ use crate::gauss::gauss_legendre;
 use crate::rule::{SurfaceRule, VolumeRule};
 use crate::QuadratureError;
 
-/// Counters of what the recursion had to do; `fallbacks > 0` means some tiny sub-box got
-/// the low-order rule because no height direction was found within `max_depth`
-/// subdivisions (e.g. at a singular point of ψ).
+/// Counters of what the recursion had to do; `fallbacks > 0` means some sub-box got the
+/// low-order rule because no height direction was found within `max_depth` bisections or
+/// the budget of [`Saye::MAX_SUBDIVISIONS`] bisections per rule was spent (e.g. at a
+/// singular point of ψ lying on the interface).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct SayeStats {
     /// Boxes bisected because no height direction existed.
@@ -38,11 +39,37 @@ pub struct Saye {
 }
 
 /// A polynomial with the sign it must have (+1, −1) or 0 ("either sign; its roots only
-/// split the integration intervals").
-#[derive(Debug, Clone)]
-struct Constraint {
-    poly: Bernstein,
+/// split the integration intervals"). The polynomial is borrowed: the input, or a face or
+/// half kept by a caller up the recursion.
+#[derive(Debug, Clone, Copy)]
+struct Constraint<'p> {
+    poly: &'p Bernstein,
     sign: i8,
+}
+
+/// Buffers of the lift into boxes of one dimension, reused from box to box and from cell
+/// to cell. Lifts into boxes of the same dimension are never nested (a box's reduced
+/// problem has one dimension less), so one set per dimension suffices; a lift takes its
+/// set out of the [`Context`] with `std::mem::take` and puts it back when done.
+#[derive(Debug, Default)]
+struct Level {
+    /// Face polynomials of the constraints: the reduced problem's list borrows them.
+    faces: Vec<Bernstein>,
+    /// The rule of the reduced problem, on the box without the height axis.
+    reduced: VolumeRule,
+    /// Coefficients of each constraint along the current line, `stride` apart.
+    lines: Vec<f64>,
+    /// Sorted break points of the current line in [0, 1].
+    breaks: Vec<f64>,
+}
+
+/// Scratch buffers per dimension of the lifted box (index `d − 1`).
+type Levels = [Level; 3];
+
+thread_local! {
+    /// Buffers kept between rule constructions on this thread, so that building the rules
+    /// of a cut cell allocates little more than the returned rule.
+    static SCRATCH: std::cell::Cell<Levels> = std::cell::Cell::new(Levels::default());
 }
 
 /// Shared state of one rule construction.
@@ -53,11 +80,31 @@ struct Context<'a> {
     /// Coefficients below this magnitude count as zero (1e-14 of the input's scale).
     zero_tol: f64,
     stats: SayeStats,
+    levels: Levels,
+}
+
+impl Context<'_> {
+    /// Hands the scratch buffers back to the thread and returns the counters.
+    fn finish(self) -> SayeStats {
+        SCRATCH.set(self.levels);
+        self.stats
+    }
 }
 
 impl Saye {
-    /// Default limit on bisections when no height direction exists.
-    pub const DEFAULT_MAX_DEPTH: usize = 16;
+    /// Default limit on nested bisections when no height direction exists. A critical
+    /// point of ψ at distance δ from the interface (a small cap poking through a face puts
+    /// the centre of its footprint at δ ≈ √(2ε)) needs about d·log₂(h/δ) nested bisections,
+    /// and each level costs only a few boxes near an isolated point, so the limit is
+    /// generous: 64 resolves δ down to ~1e-10 h in 2D face problems.
+    pub const DEFAULT_MAX_DEPTH: usize = 64;
+
+    /// Budget of bisections for one rule: bounds the cost where a whole curve of critical
+    /// points meets the interface (the depth limit alone would allow 2^depth boxes).
+    pub const MAX_SUBDIVISIONS: usize = 4096;
+
+    /// Nested bisections always allowed whatever the budget.
+    pub const GUARANTEED_DEPTH: usize = 16;
 
     /// Saye's method with `order` ≥ 1 points per segment.
     pub fn new(order: usize) -> Result<Self, QuadratureError> {
@@ -98,11 +145,11 @@ impl Saye {
         out.points.reserve(expected * lo.len());
         out.weights.reserve(expected);
         let list = vec![Constraint {
-            poly: psi.clone(),
+            poly: psi,
             sign: phase.sign(),
         }];
         volume_recursive(&mut ctx, list, lo, hi, 0, &mut out);
-        Ok((out, ctx.stats))
+        Ok((out, ctx.finish()))
     }
 
     /// The surface rule of `{ψ = 0}` within `[lo, hi]`, normals out of `{ψ > 0}`, with the
@@ -117,8 +164,12 @@ impl Saye {
         let gauss = gauss_legendre(self.order);
         let mut ctx = self.context(psi, &gauss.nodes, &gauss.weights);
         let mut out = SurfaceRule::new(lo.len());
-        surface_recursive(&mut ctx, psi.clone(), lo, hi, 0, &mut out);
-        Ok((out, ctx.stats))
+        let expected = 2 * self.order.pow(lo.len() as u32 - 1);
+        out.points.reserve(expected * lo.len());
+        out.normals.reserve(expected * lo.len());
+        out.weights.reserve(expected);
+        surface_recursive(&mut ctx, psi, lo, hi, 0, &mut out);
+        Ok((out, ctx.finish()))
     }
 
     fn context<'a>(&self, psi: &Bernstein, nodes: &'a [f64], weights: &'a [f64]) -> Context<'a> {
@@ -129,6 +180,7 @@ impl Saye {
             max_depth: self.max_depth,
             zero_tol: 1e-14 * scale,
             stats: SayeStats::default(),
+            levels: SCRATCH.take(),
         }
     }
 }
@@ -149,66 +201,139 @@ fn is_zero(poly: &Bernstein, tol: f64) -> bool {
     poly.coeffs().iter().all(|c| c.abs() <= tol)
 }
 
-/// Step 1 (prune): drops constraints that hold on the whole box; `None` when one of them
-/// fails on the whole box (the domain is empty).
-fn prune(list: Vec<Constraint>, zero_tol: f64) -> Option<Vec<Constraint>> {
-    let mut kept = Vec::with_capacity(list.len());
-    for c in list {
-        if is_zero(&c.poly, zero_tol) {
-            // {ψ > 0} and {ψ < 0} are empty where ψ ≡ 0.
-            if c.sign != 0 {
-                return None;
-            }
-            continue;
-        }
-        let (min, max) = c.poly.bounds();
-        if min > 0.0 {
-            if c.sign < 0 {
-                return None;
-            }
-        } else if max < 0.0 {
-            if c.sign > 0 {
-                return None;
-            }
-        } else {
-            kept.push(c);
-        }
+/// Whether a constraint holds on the whole box (`Some(true)`), fails on the whole box
+/// (`Some(false)`), or is undecided by the Bernstein bounds (`None`), up to sets of measure
+/// zero.
+///
+/// Coefficients ≥ 0, not all zero, prove ψ > 0 on the *open* box (every Bernstein basis
+/// function is positive there), so a zero only on the boundary, as at a tangency or a
+/// double root seen from one side, decides the box. With strict bounds such a box would
+/// be bisected forever.
+fn decided(c: &Constraint, zero_tol: f64) -> Option<bool> {
+    if is_zero(c.poly, zero_tol) {
+        // {ψ > 0} and {ψ < 0} are empty where ψ ≡ 0.
+        return Some(c.sign == 0);
     }
-    Some(kept)
+    let (min, max) = c.poly.bounds();
+    if min >= 0.0 {
+        Some(c.sign >= 0)
+    } else if max <= 0.0 {
+        Some(c.sign <= 0)
+    } else {
+        None
+    }
+}
+
+/// Whether a box without a height direction gets the low-order rule instead of being
+/// bisected: past the depth limit, or past [`Saye::GUARANTEED_DEPTH`] once the budget of
+/// bisections is spent (the recursion is depth-first, so the budget must not starve the
+/// large boxes explored last).
+fn out_of_budget(ctx: &Context, depth: usize) -> bool {
+    depth >= ctx.max_depth || (depth >= Saye::GUARANTEED_DEPTH && ctx.stats.subdivisions >= Saye::MAX_SUBDIVISIONS)
+}
+
+/// Side lengths of the box `[lo, hi]`.
+fn box_lengths(lo: &[f64], hi: &[f64]) -> [f64; 3] {
+    let mut l = [1.0; 3];
+    for a in 0..lo.len() {
+        l[a] = hi[a] - lo[a];
+    }
+    l
+}
+
+/// Step 1 (prune), in place and in order: drops constraints that hold on the whole box;
+/// `false` when one of them fails on the whole box (the domain is empty).
+fn prune(list: &mut Vec<Constraint>, zero_tol: f64) -> bool {
+    let mut feasible = true;
+    list.retain(|c| match decided(c, zero_tol) {
+        Some(holds) => {
+            feasible &= holds;
+            false
+        }
+        None => true,
+    });
+    feasible
 }
 
 /// Step 2: an axis along which every polynomial of the list is strictly monotone on the
-/// box (Bernstein bounds of the derivative exclude 0), with the sign σ of each derivative.
-/// Axes are tried in order of decreasing |∂ₖψ|/|∇ψ| at the centre, summed over the list.
-fn height_direction(list: &[Constraint], dim: usize) -> Option<(usize, Vec<i8>)> {
-    let centre = [0.5; 3];
-    let mut score = [0.0f64; 3];
-    for c in list {
-        let g = c.poly.gradient(&centre[..dim]);
-        let n = g[..dim].iter().map(|v| v * v).sum::<f64>().sqrt();
-        if n > 0.0 {
-            for k in 0..dim {
-                score[k] += g[k].abs() / n;
-            }
-        }
-    }
-    let mut axes: Vec<usize> = (0..dim).collect();
-    axes.sort_by(|&a, &b| score[b].total_cmp(&score[a]));
-    'axes: for k in axes {
-        let mut sigmas = Vec::with_capacity(list.len());
+/// box (Bernstein bounds of the derivative exclude 0; see [`slope_sign`]). Axes are tried
+/// in order of decreasing |∂ₖψ|/|∇ψ| at the centre, summed over the list.
+fn height_direction(list: &[Constraint], dim: usize, lengths: &[f64]) -> Option<usize> {
+    let mut axes = [0, 1, 2];
+    if dim > 1 {
+        let centre = [0.5; 3];
+        let mut score = [0.0f64; 3];
         for c in list {
-            let (min, max) = derivative_bounds(&c.poly, k);
-            if min > 0.0 {
-                sigmas.push(1);
-            } else if max < 0.0 {
-                sigmas.push(-1);
-            } else {
-                continue 'axes;
+            let g = c.poly.gradient(&centre[..dim]);
+            let n = g[..dim].iter().map(|v| v * v).sum::<f64>().sqrt();
+            if n > 0.0 {
+                for k in 0..dim {
+                    score[k] += g[k].abs() / n;
+                }
             }
         }
-        return Some((k, sigmas));
+        // Stable: ties keep the lower axis first.
+        axes[..dim].sort_by(|&a, &b| score[b].total_cmp(&score[a]));
     }
-    None
+    axes[..dim].iter().copied().find(|&k| {
+        list.iter()
+            .all(|c| slope_sign(c.poly, k) != 0 && well_conditioned(c.poly, k, lengths))
+    })
+}
+
+/// Smallest admissible ratio min|∂ₖψ| / max|∇ψ| (physical units, Bernstein bounds) for a
+/// height direction. A direction that is monotone but nearly tangent to the interface
+/// somewhere in the box puts a singularity of the height function just outside the box and
+/// degrades the exponential convergence to an algebraic one; bisecting instead keeps the
+/// graph slopes below 1/θ.
+const MIN_SLOPE_RATIO: f64 = 0.1;
+
+/// Whether |∂ₖψ| ≥ θ |∂ⱼψ| for every axis j on the whole box, by the Bernstein bounds of
+/// the derivatives scaled to physical units with the box lengths.
+fn well_conditioned(poly: &Bernstein, k: usize, lengths: &[f64]) -> bool {
+    let magnitude = |axis: usize| {
+        let (min, max) = derivative_bounds(poly, axis);
+        (
+            min.abs().max(max.abs()),
+            if min > 0.0 {
+                min
+            } else if max < 0.0 {
+                -max
+            } else {
+                0.0
+            },
+        )
+    };
+    let along_k = magnitude(k).1 / lengths[k];
+    (0..lengths.len()).all(|j| j == k || along_k >= MIN_SLOPE_RATIO * magnitude(j).0 / lengths[j])
+}
+
+/// The sign σ of ∂ψ/∂x_axis when the Bernstein bounds of the derivative prove it strict on
+/// the closed box, else 0.
+///
+/// Strictness on the *closed* box matters for accuracy, not only for correctness: with
+/// ∂ₖψ ≥ 0 vanishing on the boundary the lift would still find one root per line, but
+/// where that zero meets the interface the height function has a square-root singularity
+/// and Gauss quadrature converges only algebraically (a quarter disc with the height
+/// direction tangent at its end loses 12 digits at q = 10).
+fn slope_sign(poly: &Bernstein, axis: usize) -> i8 {
+    let (min, max) = derivative_bounds(poly, axis);
+    if min > 0.0 {
+        1
+    } else if max < 0.0 {
+        -1
+    } else {
+        0
+    }
+}
+
+/// The two axes other than `axis`, the faster-varying one (in storage order) first.
+fn other_axes(axis: usize) -> (usize, usize) {
+    match axis {
+        0 => (1, 2),
+        1 => (0, 2),
+        _ => (0, 1),
+    }
 }
 
 /// Bounds of the Bernstein coefficients of ∂ψ/∂x_axis, without forming the derivative:
@@ -219,20 +344,20 @@ fn derivative_bounds(poly: &Bernstein, axis: usize) -> (f64, f64) {
     if p == 0 {
         return (0.0, 0.0);
     }
-    let stride = match axis {
-        0 => 1,
-        1 => deg[0] + 1,
-        _ => (deg[0] + 1) * (deg[1] + 1),
-    };
+    let strides = [1, deg[0] + 1, (deg[0] + 1) * (deg[1] + 1)];
+    let step = strides[axis];
+    let (a1, a2) = other_axes(axis);
     let c = poly.coeffs();
     let (mut min, mut max) = (f64::INFINITY, f64::NEG_INFINITY);
-    for (i, &ci) in c.iter().enumerate() {
-        if (i / stride) % (p + 1) == p {
-            continue; // last coefficient along the axis
+    for i2 in 0..=deg[a2] {
+        for i1 in 0..=deg[a1] {
+            let start = i1 * strides[a1] + i2 * strides[a2];
+            for i in 0..p {
+                let d = c[start + (i + 1) * step] - c[start + i * step];
+                min = min.min(d);
+                max = max.max(d);
+            }
         }
-        let d = c[i + stride] - ci;
-        min = min.min(d);
-        max = max.max(d);
     }
     (p as f64 * min, p as f64 * max)
 }
@@ -240,7 +365,9 @@ fn derivative_bounds(poly: &Bernstein, axis: usize) -> (f64, f64) {
 /// The root in [0, 1] of a univariate Bernstein polynomial that is strictly monotone on
 /// [0, 1] (guaranteed along a height direction), or `None` when the end values c₀ and c_p
 /// have the same strict sign. Closed form for degree 1; otherwise Newton safeguarded by
-/// bisection on the bracket, to full precision.
+/// bisection on the bracket, to full precision. (Inline: for the common degree 1 the call
+/// cost more than the root.)
+#[inline]
 fn monotone_root(c: &[f64]) -> Option<f64> {
     let (a, b) = (c[0], c[c.len() - 1]);
     if a == 0.0 {
@@ -255,6 +382,13 @@ fn monotone_root(c: &[f64]) -> Option<f64> {
     if c.len() == 2 {
         return Some((a / (a - b)).clamp(0.0, 1.0));
     }
+    Some(polished_root(c))
+}
+
+/// The root of [`monotone_root`] for degree ≥ 2, whose end values `c₀`, `c_p` are nonzero
+/// and of opposite signs.
+fn polished_root(c: &[f64]) -> f64 {
+    let (a, b) = (c[0], c[c.len() - 1]);
     let mut t = a / (a - b);
     if c.len() == 3 {
         t = quadratic_root_guess(c).unwrap_or(t);
@@ -263,7 +397,7 @@ fn monotone_root(c: &[f64]) -> Option<f64> {
     for _ in 0..64 {
         let (f, df) = eval_with_derivative(c, t);
         if f == 0.0 {
-            return Some(t);
+            return t;
         }
         if (f > 0.0) == (a > 0.0) {
             lo = t;
@@ -275,7 +409,7 @@ fn monotone_root(c: &[f64]) -> Option<f64> {
         // would throw the converged iterate away.)
         let step = f / df;
         if step.abs() <= 4.0 * f64::EPSILON {
-            return Some((t - step).clamp(lo, hi));
+            return (t - step).clamp(lo, hi);
         }
         let newton = t - step;
         t = if newton > lo && newton < hi {
@@ -284,10 +418,10 @@ fn monotone_root(c: &[f64]) -> Option<f64> {
             0.5 * (lo + hi)
         };
         if hi - lo <= 4.0 * f64::EPSILON {
-            return Some(t);
+            return t;
         }
     }
-    Some(t)
+    t
 }
 
 /// The root in [0, 1] of the quadratic with Bernstein coefficients `c` (monotone on
@@ -345,8 +479,15 @@ fn de_casteljau_pair(c: &[f64], t: f64, b: &mut [f64]) -> (f64, f64) {
     (s * b[0] + t * b[1], p as f64 * (b[1] - b[0]))
 }
 
-fn without_axis(v: &[f64], k: usize) -> Vec<f64> {
-    v.iter().enumerate().filter(|(a, _)| *a != k).map(|(_, x)| *x).collect()
+/// `v` without entry `k`, in the first `v.len() − 1` entries.
+fn without_axis(v: &[f64], k: usize) -> [f64; 3] {
+    let mut out = [0.0; 3];
+    for (a, &x) in v.iter().enumerate() {
+        if a != k {
+            out[a - usize::from(a > k)] = x;
+        }
+    }
+    out
 }
 
 fn longest_axis(lo: &[f64], hi: &[f64]) -> usize {
@@ -360,16 +501,17 @@ fn tensor_gauss(ctx: &Context, lo: &[f64], hi: &[f64], out: &mut VolumeRule, kee
     tensor_gauss_into(ctx.nodes, ctx.weights, lo, hi, out, keep);
 }
 
-fn split_list(list: &[Constraint], axis: usize) -> (Vec<Constraint>, Vec<Constraint>) {
+/// The halves along `axis` of every polynomial of the list.
+fn split_list(list: &[Constraint], axis: usize) -> (Vec<Bernstein>, Vec<Bernstein>) {
+    list.iter().map(|c| c.poly.split(axis, 0.5)).unzip()
+}
+
+/// The constraints of `list` with their polynomials replaced by `polys`.
+fn with_polys<'p>(list: &[Constraint], polys: &'p [Bernstein]) -> Vec<Constraint<'p>> {
     list.iter()
-        .map(|c| {
-            let (l, r) = c.poly.split(axis, 0.5);
-            (
-                Constraint { poly: l, sign: c.sign },
-                Constraint { poly: r, sign: c.sign },
-            )
-        })
-        .unzip()
+        .zip(polys)
+        .map(|(c, poly)| Constraint { poly, sign: c.sign })
+        .collect()
 }
 
 fn halves(lo: &[f64], hi: &[f64], axis: usize) -> [(Vec<f64>, Vec<f64>); 2] {
@@ -388,57 +530,80 @@ fn satisfies(list: &[Constraint], xi: &[f64]) -> bool {
     })
 }
 
+/// Makes `faces` hold at least `n` polynomials (their storage is then reused).
+fn ensure_len(faces: &mut Vec<Bernstein>, n: usize) {
+    while faces.len() < n {
+        faces.push(Bernstein::constant(1, 0.0));
+    }
+}
+
+/// Empties `rule` and sets its dimension, keeping its storage.
+fn reset(rule: &mut VolumeRule, dim: usize) {
+    rule.dim = dim;
+    rule.points.clear();
+    rule.weights.clear();
+}
+
 /// Steps 1–5 for a volume: appends to `out` (physical points of the box `[lo, hi]`) the
 /// rule of the set where every constraint of `list` has its sign.
 fn volume_recursive(
     ctx: &mut Context,
-    list: Vec<Constraint>,
+    mut list: Vec<Constraint>,
     lo: &[f64],
     hi: &[f64],
     depth: usize,
     out: &mut VolumeRule,
 ) {
-    let Some(list) = prune(list, ctx.zero_tol) else {
+    if !prune(&mut list, ctx.zero_tol) {
         return;
-    };
+    }
     if list.is_empty() {
         tensor_gauss(ctx, lo, hi, out, |_| true);
         return;
     }
     let d = lo.len();
-    match height_direction(&list, d) {
-        Some((k, sigmas)) => {
-            let mut reduced = VolumeRule::new(d - 1);
+    match height_direction(&list, d, &box_lengths(lo, hi)[..d]) {
+        Some(k) => {
+            let mut level = std::mem::take(&mut ctx.levels[d - 1]);
+            reset(&mut level.reduced, d - 1);
             if d == 1 {
-                reduced.push(&[], 1.0);
+                level.reduced.push(&[], 1.0);
             } else {
+                // Step 3, volume: a sign is required on the face where the set must
+                // reach, nothing on the other (its roots still split intervals).
+                ensure_len(&mut level.faces, 2 * list.len());
+                for (c, faces) in list.iter().zip(level.faces.chunks_exact_mut(2)) {
+                    c.poly.face_into(k, 0, &mut faces[0]);
+                    c.poly.face_into(k, 1, &mut faces[1]);
+                }
                 let mut reduced_list = Vec::with_capacity(2 * list.len());
-                for (c, &sigma) in list.iter().zip(&sigmas) {
-                    // Step 3, volume: a sign is required on the face where the set must
-                    // reach, nothing on the other (its roots still split intervals).
+                for (c, faces) in list.iter().zip(level.faces.chunks_exact(2)) {
+                    let sigma = slope_sign(c.poly, k);
                     let lower = if c.sign == -sigma { c.sign } else { 0 };
                     let upper = if c.sign == sigma { c.sign } else { 0 };
                     reduced_list.push(Constraint {
-                        poly: c.poly.face(k, 0),
+                        poly: &faces[0],
                         sign: lower,
                     });
                     reduced_list.push(Constraint {
-                        poly: c.poly.face(k, 1),
+                        poly: &faces[1],
                         sign: upper,
                     });
                 }
+                let (rlo, rhi) = (without_axis(lo, k), without_axis(hi, k));
                 volume_recursive(
                     ctx,
                     reduced_list,
-                    &without_axis(lo, k),
-                    &without_axis(hi, k),
+                    &rlo[..d - 1],
+                    &rhi[..d - 1],
                     depth,
-                    &mut reduced,
+                    &mut level.reduced,
                 );
             }
-            lift_volume(ctx, &list, k, lo, hi, &reduced, out);
+            lift_volume(ctx, &list, k, lo, hi, &mut level, out);
+            ctx.levels[d - 1] = level;
         }
-        None if depth >= ctx.max_depth => {
+        None if out_of_budget(ctx, depth) => {
             ctx.stats.fallbacks += 1;
             tensor_gauss(ctx, lo, hi, out, |xi| satisfies(&list, xi));
         }
@@ -447,8 +612,8 @@ fn volume_recursive(
             let axis = longest_axis(lo, hi);
             let (left, right) = split_list(&list, axis);
             let [(llo, lhi), (rlo, rhi)] = halves(lo, hi, axis);
-            volume_recursive(ctx, left, &llo, &lhi, depth + 1, out);
-            volume_recursive(ctx, right, &rlo, &rhi, depth + 1, out);
+            volume_recursive(ctx, with_polys(&list, &left), &llo, &lhi, depth + 1, out);
+            volume_recursive(ctx, with_polys(&list, &right), &rlo, &rhi, depth + 1, out);
         }
     }
 }
@@ -466,34 +631,52 @@ fn line_base(xt: &[f64], k: usize, lo: &[f64], hi: &[f64], xi: &mut [f64]) {
     }
 }
 
-/// Step 5 for a volume: on each line above a reduced point, splits [0, 1] at the roots of
-/// every constraint and puts the Gauss rule on the sub-intervals where all signs hold.
+/// Sorts a handful of numbers in ascending order (no NaN occurs), inline: a call to the
+/// library sort costs more than sorting the two to six break points of a line.
+fn insertion_sort(v: &mut [f64]) {
+    for i in 1..v.len() {
+        let mut j = i;
+        while j > 0 && v[j - 1] > v[j] {
+            v.swap(j - 1, j);
+            j -= 1;
+        }
+    }
+}
+
+/// Step 5 for a volume: on each line above a point of `level.reduced`, splits [0, 1] at
+/// the roots of every constraint and puts the Gauss rule on the sub-intervals where all
+/// signs hold.
 fn lift_volume(
     ctx: &Context,
     list: &[Constraint],
     k: usize,
     lo: &[f64],
     hi: &[f64],
-    reduced: &VolumeRule,
+    level: &mut Level,
     out: &mut VolumeRule,
 ) {
+    let Level {
+        reduced, lines, breaks, ..
+    } = level;
     let d = lo.len();
     let hk = hi[k] - lo[k];
+    let stride = list.iter().map(|c| c.poly.degree()[k] + 1).max().unwrap_or(1);
+    lines.resize(list.len() * stride, 0.0);
     let mut xi = [0.0; 3];
     let mut x = [0.0; 3];
-    let mut lines: Vec<Vec<f64>> = vec![Vec::new(); list.len()];
-    let mut breaks: Vec<f64> = Vec::new();
     for j in 0..reduced.len() {
         line_base(reduced.point(j), k, lo, hi, &mut xi[..d]);
         breaks.clear();
         breaks.push(0.0);
-        for (c, line) in list.iter().zip(lines.iter_mut()) {
-            c.poly.line(k, &xi[..d], line);
-            breaks.extend(monotone_root(line));
+        // (Explicit offsets: `chunks_exact` would divide by `stride` on every line.)
+        for (i, c) in list.iter().enumerate() {
+            let line = &mut lines[i * stride..(i + 1) * stride];
+            let n = c.poly.line_into(k, &xi[..d], line);
+            breaks.extend(monotone_root(&line[..n]));
         }
         breaks.push(1.0);
         breaks.iter_mut().for_each(|t| *t = t.clamp(0.0, 1.0));
-        breaks.sort_by(f64::total_cmp);
+        insertion_sort(breaks);
         for a in 0..d {
             x[a] = lo[a] + xi[a] * (hi[a] - lo[a]);
         }
@@ -503,24 +686,24 @@ fn lift_volume(
                 continue;
             }
             let tm = 0.5 * (t0 + t1);
-            let ok = list.iter().zip(&lines).all(|(c, line)| {
-                let v = eval_line(line, tm);
+            let ok = list.iter().enumerate().all(|(i, c)| {
+                let v = eval_line(&lines[i * stride..=i * stride + c.poly.degree()[k]], tm);
                 c.sign == 0 || (c.sign > 0 && v > 0.0) || (c.sign < 0 && v < 0.0)
             });
             if !ok {
                 continue;
             }
             for (t, w) in ctx.nodes.iter().zip(ctx.weights) {
-                x[k] = lo[k] + (t0 + t * (t1 - t0)) * hk;
-                out.push(&x[..d], reduced.weights[j] * w * (t1 - t0) * hk);
+                let xk = lo[k] + (t0 + t * (t1 - t0)) * hk;
+                push_line_point(out, &x, d, k, xk, reduced.weights[j] * w * (t1 - t0) * hk);
             }
         }
     }
 }
 
 /// The surface analogue of [`volume_recursive`] for a single polynomial.
-fn surface_recursive(ctx: &mut Context, psi: Bernstein, lo: &[f64], hi: &[f64], depth: usize, out: &mut SurfaceRule) {
-    if is_zero(&psi, ctx.zero_tol) {
+fn surface_recursive(ctx: &mut Context, psi: &Bernstein, lo: &[f64], hi: &[f64], depth: usize, out: &mut SurfaceRule) {
+    if is_zero(psi, ctx.zero_tol) {
         // ψ ≡ 0 on a d-dimensional box: no well-defined surface.
         return;
     }
@@ -530,56 +713,78 @@ fn surface_recursive(ctx: &mut Context, psi: Bernstein, lo: &[f64], hi: &[f64], 
     }
     let d = lo.len();
     let list = [Constraint { poly: psi, sign: 0 }];
-    match height_direction(&list, d) {
-        Some((k, sigmas)) => {
-            let [c] = list;
-            let sigma = sigmas[0];
-            let mut reduced = VolumeRule::new(d - 1);
+    match height_direction(&list, d, &box_lengths(lo, hi)[..d]) {
+        Some(k) => {
+            let mut level = std::mem::take(&mut ctx.levels[d - 1]);
+            reset(&mut level.reduced, d - 1);
             if d == 1 {
-                reduced.push(&[], 1.0);
-            } else {
-                // Step 3, surface: ψ must change sign between the faces.
-                let lower = c.poly.face(k, 0);
-                let upper = c.poly.face(k, 1);
-                if is_zero(&lower, ctx.zero_tol) {
-                    return; // the surface on this face belongs to the box below it
-                }
-                let mut reduced_list = vec![Constraint {
-                    poly: lower,
-                    sign: -sigma,
-                }];
-                if !is_zero(&upper, ctx.zero_tol) {
-                    reduced_list.push(Constraint {
-                        poly: upper,
-                        sign: sigma,
-                    });
-                }
-                volume_recursive(
-                    ctx,
-                    reduced_list,
-                    &without_axis(lo, k),
-                    &without_axis(hi, k),
-                    depth,
-                    &mut reduced,
-                );
+                level.reduced.push(&[], 1.0);
+            } else if !reduce_surface(ctx, psi, k, lo, hi, depth, &mut level) {
+                ctx.levels[d - 1] = level;
+                return; // the surface on the lower face belongs to the box below it
             }
-            lift_surface(&c.poly, k, lo, hi, &reduced, out);
+            lift_surface(psi, k, lo, hi, &level.reduced, &mut level.lines, out);
+            ctx.levels[d - 1] = level;
         }
-        None if depth >= ctx.max_depth => {
+        None if out_of_budget(ctx, depth) => {
             ctx.stats.fallbacks += 1;
-            let [c] = list;
-            surface_fallback(&c.poly, lo, hi, out);
+            surface_fallback(psi, lo, hi, out);
         }
         None => {
             ctx.stats.subdivisions += 1;
-            let [c] = list;
             let axis = longest_axis(lo, hi);
-            let (l, r) = c.poly.split(axis, 0.5);
+            let (l, r) = psi.split(axis, 0.5);
             let [(llo, lhi), (rlo, rhi)] = halves(lo, hi, axis);
-            surface_recursive(ctx, l, &llo, &lhi, depth + 1, out);
-            surface_recursive(ctx, r, &rlo, &rhi, depth + 1, out);
+            surface_recursive(ctx, &l, &llo, &lhi, depth + 1, out);
+            surface_recursive(ctx, &r, &rlo, &rhi, depth + 1, out);
         }
     }
+}
+
+/// Steps 3–4 for the surface: the reduced volume rule, in `level.reduced`, of the points
+/// above which ψ changes sign between the faces along `k`; `false` when ψ ≡ 0 on the
+/// lower face (that surface belongs to the box below).
+fn reduce_surface(
+    ctx: &mut Context,
+    psi: &Bernstein,
+    k: usize,
+    lo: &[f64],
+    hi: &[f64],
+    depth: usize,
+    level: &mut Level,
+) -> bool {
+    let d = lo.len();
+    let sigma = slope_sign(psi, k);
+    ensure_len(&mut level.faces, 2);
+    let [lower, upper] = &mut level.faces[..2] else {
+        unreachable!("two faces were ensured")
+    };
+    psi.face_into(k, 0, lower);
+    psi.face_into(k, 1, upper);
+    if is_zero(lower, ctx.zero_tol) {
+        return false;
+    }
+    let mut reduced_list = Vec::with_capacity(2);
+    reduced_list.push(Constraint {
+        poly: lower,
+        sign: -sigma,
+    });
+    if !is_zero(upper, ctx.zero_tol) {
+        reduced_list.push(Constraint {
+            poly: upper,
+            sign: sigma,
+        });
+    }
+    let (rlo, rhi) = (without_axis(lo, k), without_axis(hi, k));
+    volume_recursive(
+        ctx,
+        reduced_list,
+        &rlo[..d - 1],
+        &rhi[..d - 1],
+        depth,
+        &mut level.reduced,
+    );
+    true
 }
 
 /// Physical gradient of ψ at local point `xi` of the box.
@@ -612,19 +817,53 @@ fn push_surface_point(
         x[a] = lo[a] + xi[a] * (hi[a] - lo[a]);
         n[a] = -g[a] / norm;
     }
-    out.push(&x[..d], weight_factor(&g, norm), &n[..d]);
+    push_coordinates(&mut out.points, &x, d);
+    push_coordinates(&mut out.normals, &n, d);
+    out.weights.push(weight_factor(&g, norm));
+}
+
+/// Appends the first `d` entries of `x`; the copy of a whole `[f64; 3]` has a length known
+/// at compile time, so the common 3D case is a few moves rather than a `memcpy` call (which
+/// dominated the profile).
+fn push_coordinates(v: &mut Vec<f64>, x: &[f64; 3], d: usize) {
+    if d == 3 {
+        v.extend_from_slice(x);
+    } else {
+        v.extend_from_slice(&x[..d]);
+    }
+}
+
+/// [`VolumeRule::push`] of the point `x` of the line along `k` with `x_k = xk`. The line's
+/// `x` is copied unchanged and `xk` stored afterwards: writing `xk` into `x` first and then
+/// copying `x` made each point wait for a store to be forwarded (a stall that took an
+/// eighth of the whole time).
+fn push_line_point(out: &mut VolumeRule, x: &[f64; 3], d: usize, k: usize, xk: f64, w: f64) {
+    debug_assert_eq!(out.dim, d);
+    let start = out.points.len();
+    push_coordinates(&mut out.points, x, d);
+    out.points[start + k] = xk;
+    out.weights.push(w);
 }
 
 /// Step 5 for the surface: the root on each line, weight w̃ |∇ψ| / |∂ₖψ| (physical).
-fn lift_surface(psi: &Bernstein, k: usize, lo: &[f64], hi: &[f64], reduced: &VolumeRule, out: &mut SurfaceRule) {
+/// `line` is scratch space for the line's coefficients.
+fn lift_surface(
+    psi: &Bernstein,
+    k: usize,
+    lo: &[f64],
+    hi: &[f64],
+    reduced: &VolumeRule,
+    line: &mut Vec<f64>,
+    out: &mut SurfaceRule,
+) {
     let d = lo.len();
     let mut xi = [0.0; 3];
-    let mut line = Vec::new();
+    line.resize(psi.degree()[k] + 1, 0.0);
     for j in 0..reduced.len() {
         line_base(reduced.point(j), k, lo, hi, &mut xi[..d]);
-        psi.line(k, &xi[..d], &mut line);
+        let n = psi.line_into(k, &xi[..d], line);
         // Monotone along k: at most one root.
-        let Some(t) = monotone_root(&line) else {
+        let Some(t) = monotone_root(&line[..n]) else {
             continue;
         };
         xi[k] = t.clamp(0.0, 1.0);
@@ -830,24 +1069,5 @@ mod tests {
         assert!(saye.volume(&psi, &[0.0; 2], &[0.0, 1.0], Phase::Inside).is_err());
         assert!(saye.volume(&psi, &[0.0; 3], &[1.0; 3], Phase::Inside).is_err());
         assert!(saye.surface(&psi, &[f64::NAN, 0.0], &[1.0; 2]).is_err());
-    }
-}
-#[cfg(test)]
-mod debug_q {
-    #[test]
-    fn guess() {
-        let mut bad = 0;
-        for k in 0..1000 {
-            let r = 0.001 + 0.998 * (k as f64 / 1000.0);
-            let c = [-r, -r + (1.0 - r) / 2.0, 2.0 - 2.0 * r];
-            let g = super::quadratic_root_guess(&c);
-            if g.map_or(true, |t| (t - r).abs() > 1e-12) {
-                bad += 1;
-                if bad < 4 {
-                    println!("r {r} guess {g:?}");
-                }
-            }
-        }
-        println!("bad {bad}");
     }
 }
