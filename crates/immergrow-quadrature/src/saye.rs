@@ -286,7 +286,7 @@ fn height_direction(list: &[Constraint], dim: usize, lengths: &[f64]) -> Option<
 /// somewhere in the box puts a singularity of the height function just outside the box and
 /// degrades the exponential convergence to an algebraic one; bisecting instead keeps the
 /// graph slopes below 1/θ.
-const MIN_SLOPE_RATIO: f64 = 0.1;
+const MIN_SLOPE_RATIO: f64 = 0.5;
 
 /// Whether |∂ₖψ| ≥ θ |∂ⱼψ| for every axis j on the whole box, by the Bernstein bounds of
 /// the derivatives scaled to physical units with the box lengths.

@@ -190,16 +190,41 @@ fn divergence_theorem_on_a_curved_cut_converges_exponentially() {
 }
 
 #[test]
-fn a_ball_tangent_to_a_face_still_converges() {
-    // Tangency to z = 1 at one point: a known hard case. The residual decreases with the
-    // order, but algebraically (about q^-3.4 here), not exponentially: recorded so that a
-    // regression shows.
+fn a_ball_inside_a_box_converges_exponentially() {
+    // The centre inside the box forces bisection; the sub-boxes next to the silhouette need
+    // well-conditioned height directions (|∂ₖψ| ≥ θ|∇ψ|) for the exponential rate.
+    let (c, r) = ([0.31, 0.47, 0.55], 0.25);
+    let psi = Bernstein::interpolate(3, &[2; 3], |t| {
+        r * r - (0..3).map(|a| (t[a] - c[a]).powi(2)).sum::<f64>()
+    })
+    .unwrap();
+    let (v_exact, a_exact) = (4.0 / 3.0 * PI * r * r * r, 4.0 * PI * r * r);
+    let (ev, ea): (Vec<f64>, Vec<f64>) = [4, 8, 16]
+        .iter()
+        .map(|&q| {
+            let saye = Saye::new(q).unwrap();
+            let v = saye
+                .volume(&psi, &[0.0; 3], &[1.0; 3], Phase::Inside)
+                .unwrap()
+                .measure();
+            let a = saye.surface(&psi, &[0.0; 3], &[1.0; 3]).unwrap().measure();
+            ((v - v_exact).abs() / v_exact, (a - a_exact).abs() / a_exact)
+        })
+        .unzip();
+    assert!(converges_exponentially(&ev, 100.0, 1e-12), "volume {ev:?}");
+    assert!(converges_exponentially(&ea, 100.0, 1e-12), "area {ea:?}");
+}
+
+#[test]
+fn a_ball_tangent_to_a_face_converges_exponentially() {
+    // Tangency to z = 1 at one point, the ball cutting the other faces: with
+    // well-conditioned height directions the divergence residual still falls exponentially.
     let psi = ball_in_box([0.3, 0.1, 0.6], 0.4);
     let residuals: Vec<f64> = [2, 4, 8, 16]
         .iter()
         .map(|&q| divergence_residual(&Saye::new(q).unwrap(), &psi).abs())
         .collect();
-    assert!(residuals.windows(2).all(|w| w[1] < w[0]), "{residuals:?}");
+    assert!(converges_exponentially(&residuals, 30.0, 1e-12), "{residuals:?}");
 }
 
 #[test]
@@ -277,7 +302,7 @@ fn golden_unit_ball_on_twelve_cubed_cells() {
 }
 
 #[test]
-fn a_ball_touching_a_face_from_inside_converges_with_the_order() {
+fn a_ball_touching_a_face_from_inside_converges_exponentially() {
     let r = 0.25;
     let touching = Bernstein::interpolate(3, &[2; 3], |t| {
         r * r - (t[0] - 0.5).powi(2) - (t[1] - 0.5).powi(2) - (t[2] - 0.75).powi(2)
@@ -294,7 +319,7 @@ fn a_ball_touching_a_face_from_inside_converges_with_the_order() {
             (v.measure() - exact).abs() / exact
         })
         .collect();
-    assert!(errors.windows(2).all(|w| w[1] < w[0] || w[1] < 1e-14), "{errors:?}");
+    assert!(converges_exponentially(&errors, 30.0, 1e-12), "{errors:?}");
 }
 
 #[test]
