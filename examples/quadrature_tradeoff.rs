@@ -35,8 +35,11 @@ struct Row {
     seconds: f64,
 }
 
+/// A cut cell: its polynomial and its box.
+type CutCell = (Bernstein, [f64; 3], [f64; 3]);
+
 /// Cut cells of the n³ grid with their exact cell polynomials, and the inside volume.
-fn cells(n: usize) -> (Vec<(Bernstein, [f64; 3], [f64; 3])>, f64) {
+fn cells(n: usize) -> (Vec<CutCell>, f64) {
     let h = 1.25 / n as f64;
     let mut cut = Vec::new();
     let mut inside = 0.0;

@@ -28,8 +28,11 @@ fn monomial_integral(lo: &[f64], hi: &[f64], e: &[i32]) -> f64 {
         .product()
 }
 
+/// A cell: its polynomial and its box.
+type Cell = (Bernstein, [f64; 3], [f64; 3]);
+
 /// Cells of an n³ grid of [lo, hi]³ with the degree-`p` interpolant of `f` on each cell.
-fn tile(lo: f64, hi: f64, n: usize, p: usize, f: impl Fn([f64; 3]) -> f64) -> Vec<(Bernstein, [f64; 3], [f64; 3])> {
+fn tile(lo: f64, hi: f64, n: usize, p: usize, f: impl Fn([f64; 3]) -> f64) -> Vec<Cell> {
     let h = (hi - lo) / n as f64;
     let mut cells = Vec::new();
     for k in 0..n {
@@ -47,7 +50,7 @@ fn tile(lo: f64, hi: f64, n: usize, p: usize, f: impl Fn([f64; 3]) -> f64) -> Ve
 }
 
 /// Volume of {f > 0} and area of {f = 0} summed over the tiles.
-fn measure(method: &dyn CutQuadrature, cells: &[(Bernstein, [f64; 3], [f64; 3])]) -> (f64, f64) {
+fn measure(method: &dyn CutQuadrature, cells: &[Cell]) -> (f64, f64) {
     let mut volume = 0.0;
     let mut area = 0.0;
     for (poly, lo, hi) in cells {
@@ -167,7 +170,7 @@ fn converges_exponentially(errors: &[f64], factor: f64, floor: f64) -> bool {
 }
 
 /// Relative volume and area errors of Saye at q = 4, 8, 12, 16, 20.
-fn errors_by_order(cells: &[(Bernstein, [f64; 3], [f64; 3])], v_exact: f64, a_exact: f64) -> (Vec<f64>, Vec<f64>) {
+fn errors_by_order(cells: &[Cell], v_exact: f64, a_exact: f64) -> (Vec<f64>, Vec<f64>) {
     [4, 8, 12, 16, 20]
         .iter()
         .map(|&q| {
