@@ -4,7 +4,9 @@
 //! - [`mesh`]: structured background grids and Q1/Q2 Lagrange bases;
 //! - [`geometry`]: level sets (f > 0 inside), CSG, discrete level sets, voxel images;
 //! - [`quadrature`]: Bernstein polynomials, Gauss rules and Saye's quadrature for
-//!   implicitly defined domains.
+//!   implicitly defined domains;
+//! - [`material`]: hyperelastic laws on the elastic part of F = Fₑ F_g, growth tensors
+//!   and growth evolution laws with consistent tangents.
 //!
 //! ```
 //! use immergrow::geometry::{DiscreteLevelSet, LevelSet, Sphere};
@@ -17,6 +19,7 @@
 //! ```
 
 pub use immergrow_geometry as geometry;
+pub use immergrow_material as material;
 pub use immergrow_mesh as mesh;
 pub use immergrow_quadrature as quadrature;
 
