@@ -16,7 +16,9 @@
 //! - [`error`]: the error type [`MaterialError`].
 //!
 //! Conventions (one place, repeated on the items): indices of the reference configuration are
-//! upper case, of the current configuration lower case; stresses and energy densities in Pa;
+//! upper case, of the current configuration lower case; units are the user's: moduli,
+//! stresses and energy densities share one stress unit, that of λ and μ (the item docs say
+//! "Pa" for it, as if λ and μ were given in Pa);
 //! ψ is per unit intermediate volume and W per unit reference volume, W = ψ by default
 //! (the paper's) or W = J_g ψ; tension is positive; J = det F = Jₑ J_g with Jₑ = det Fₑ and
 //! J_g = det F_g. Jₑ ≤ 0, non-finite input and local Newton failures are returned as errors
