@@ -18,6 +18,8 @@
 //! assert!(f_h.value([0.0; 3]) > 0.0);
 //! ```
 
+pub mod benchmarks;
+
 pub use immergrow_geometry as geometry;
 pub use immergrow_material as material;
 pub use immergrow_mesh as mesh;
