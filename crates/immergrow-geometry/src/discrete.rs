@@ -179,9 +179,10 @@ impl DiscreteLevelSet<3> {
 }
 
 impl<const D: usize> LevelSet<D> for DiscreteLevelSet<D> {
-    /// f_h(x); points outside the grid are extended by the nearest cell's polynomial
-    /// within the grid's locate tolerance, and are −∞-free: far outside gives the minimum
-    /// coefficient (taken as outside the body).
+    /// f_h(x). Points within the grid's locate tolerance (1e-12 of the extent) outside the
+    /// box are clamped onto it; points farther out lie outside the body by definition and
+    /// get a negative value: the smallest coefficient, or −f64::MIN_POSITIVE if all are
+    /// positive. Finite whatever x is (NaN input gives that negative value too).
     fn value(&self, x: [f64; D]) -> f64 {
         let Some((cell, xi)) = self.space.grid().locate(x) else {
             return self
@@ -395,6 +396,16 @@ mod tests {
             assert!(at(0.3 - 2.0 * h) > 0.0 && at(0.3 + 2.0 * h) < 0.0, "direction {dir:?}");
         }
         assert!(DiscreteLevelSet::image_average(f_h.space().clone(), &image, f64::NAN, 3).is_err());
+    }
+
+    #[test]
+    fn points_far_outside_the_grid_are_outside_the_body() {
+        let s = space(1, 2);
+        let f_h = DiscreteLevelSet::from_coefficients(s.clone(), vec![1.0; s.n_nodes()]).unwrap();
+        for x in [[5.0, 0.5, 0.5], [f64::NAN, 0.5, 0.5], [-1.0, -1.0, -1.0]] {
+            let v = f_h.value(x);
+            assert!(v < 0.0 && v.is_finite(), "{x:?}: {v}");
+        }
     }
 
     #[test]
