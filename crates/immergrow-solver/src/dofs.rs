@@ -1,0 +1,141 @@
+//! Active degrees of freedom of an immersed Q1/Q2 displacement field (MATH.md §6).
+//!
+//! A node is *active* when it belongs to an active cell, i.e. a cell (inside or cut) whose
+//! volume rule holds at least one quadrature point; cut cells whose cut is too small to hold
+//! a point are treated like outside cells (their nodes would otherwise carry no stiffness).
+//! Active nodes are ranked in ascending global node order and carry the three displacement
+//! unknowns `dof = 3·rank + component`. Nodes of outside-only cells have no unknowns.
+//!
+//! Symmetry constraints (zero normal displacement on box faces, MATH.md §9) are **kept** in
+//! the numbering: the constrained dof keeps its index, the assembler writes 1 on its diagonal,
+//! zero in its row and column and 0 in its residual, so its Newton update is always 0.
+
+use crate::SolverError;
+use immergrow_geometry::CellRules;
+use immergrow_mesh::{BoxFace, LagrangeSpace};
+
+/// Marker for "no rank" in [`DofMap::node_rank`].
+pub const INACTIVE: usize = usize::MAX;
+
+/// Numbering of the active degrees of freedom and the constrained ones.
+#[derive(Debug, Clone)]
+pub struct DofMap {
+    node_rank: Vec<usize>,
+    active_nodes: Vec<usize>,
+    active_cells: Vec<usize>,
+    constrained: Vec<bool>,
+}
+
+impl DofMap {
+    /// Numbers the nodes of the active cells of `rules` in `space`, and fixes the normal
+    /// component on every active node of the box faces named in `symmetry_faces`
+    /// (`"x_min"`, `"y_max"`, ...).
+    pub fn new(space: &LagrangeSpace<3>, rules: &CellRules<3>, symmetry_faces: &[&str]) -> Result<Self, SolverError> {
+        let grid = space.grid();
+        if rules.kinds().len() != grid.n_cells() || rules.grid().cells_per_axis() != grid.cells_per_axis() {
+            return Err(SolverError::Inconsistent(
+                "the cell rules were built on a different grid than the space".into(),
+            ));
+        }
+        let active_cells: Vec<usize> = rules.active_cells().filter(|&c| !rules.volume(c).is_empty()).collect();
+        let mut is_active = vec![false; space.n_nodes()];
+        let mut nodes = vec![0; space.basis().n_local()];
+        for &cell in &active_cells {
+            space.cell_nodes(cell, &mut nodes);
+            for &n in &nodes {
+                is_active[n] = true;
+            }
+        }
+        let mut node_rank = vec![INACTIVE; space.n_nodes()];
+        let mut active_nodes = Vec::new();
+        for (node, _) in is_active.iter().enumerate().filter(|(_, a)| **a) {
+            node_rank[node] = active_nodes.len();
+            active_nodes.push(node);
+        }
+        let mut constrained = vec![false; 3 * active_nodes.len()];
+        for name in symmetry_faces {
+            let face = BoxFace::from_name(name)?.check_dimension(3)?;
+            for node in space.face_nodes(face) {
+                let rank = node_rank[node];
+                if rank != INACTIVE {
+                    constrained[3 * rank + face.axis()] = true;
+                }
+            }
+        }
+        Ok(Self {
+            node_rank,
+            active_nodes,
+            active_cells,
+            constrained,
+        })
+    }
+
+    /// Number of unknowns, 3 per active node (constrained ones included).
+    pub fn n_dofs(&self) -> usize {
+        3 * self.active_nodes.len()
+    }
+
+    /// The active cells (non-empty volume rule), ascending.
+    pub fn active_cells(&self) -> &[usize] {
+        &self.active_cells
+    }
+
+    /// Active global nodes, ascending; position = rank.
+    pub fn active_nodes(&self) -> &[usize] {
+        &self.active_nodes
+    }
+
+    /// Rank of a global node, [`INACTIVE`] for nodes without unknowns.
+    pub fn node_rank(&self, node: usize) -> usize {
+        self.node_rank[node]
+    }
+
+    /// The dof of `component` (0..3) of a global node, `None` for inactive nodes.
+    pub fn dof(&self, node: usize, component: usize) -> Option<usize> {
+        let rank = *self.node_rank.get(node)?;
+        (rank != INACTIVE && component < 3).then_some(3 * rank + component)
+    }
+
+    /// Whether a dof is fixed to zero by a symmetry constraint.
+    pub fn is_constrained(&self, dof: usize) -> bool {
+        self.constrained[dof]
+    }
+
+    /// Number of constrained dofs.
+    pub fn n_constrained(&self) -> usize {
+        self.constrained.iter().filter(|c| **c).count()
+    }
+
+    /// The displacement of every global node from the dof vector `u` (zero on inactive nodes).
+    pub fn nodal_displacements(&self, u: &[f64]) -> Vec<[f64; 3]> {
+        self.node_rank
+            .iter()
+            .map(|&r| {
+                if r == INACTIVE {
+                    [0.0; 3]
+                } else {
+                    [u[3 * r], u[3 * r + 1], u[3 * r + 2]]
+                }
+            })
+            .collect()
+    }
+
+    /// The finite element displacement at the physical point `x` from the dof vector `u`;
+    /// `None` when `x` is outside the grid or in a cell with an inactive node.
+    pub fn displacement_at(&self, space: &LagrangeSpace<3>, u: &[f64], x: [f64; 3]) -> Option<[f64; 3]> {
+        let (cell, xi) = space.grid().locate(x)?;
+        let mut values = vec![0.0; space.basis().n_local()];
+        space.basis().values(xi, &mut values);
+        let mut out = [0.0; 3];
+        for (&node, &n) in space.cell_nodes_vec(cell).iter().zip(&values) {
+            let rank = *self.node_rank.get(node)?;
+            if rank == INACTIVE || u.len() < 3 * rank + 3 {
+                return None;
+            }
+            for (c, o) in out.iter_mut().enumerate() {
+                *o += n * u[3 * rank + c];
+            }
+        }
+        Some(out)
+    }
+}

@@ -1,0 +1,47 @@
+//! Shared set-up of the eighth ball on [0, 1.25]³.
+#![allow(dead_code)]
+
+use immergrow_geometry::{CellRules, DiscreteLevelSet, RuleOptions, Sphere};
+use immergrow_material::{EnergyConvention, GrowthMaterial, NeoHookean, PrescribedGrowth};
+use immergrow_mesh::{Grid, LagrangeSpace};
+use immergrow_quadrature::Saye;
+use immergrow_solver::DofMap;
+
+pub type Material = GrowthMaterial<NeoHookean, PrescribedGrowth>;
+
+pub struct Setup {
+    pub space: LagrangeSpace<3>,
+    pub rules: CellRules<3>,
+    pub dofs: DofMap,
+}
+
+/// The eighth ball R = 1 on [0, l]³ with n³ cells, Q`degree`, level set by nodal
+/// interpolation of the sphere on the same space, Saye q = degree + 2.
+pub fn eighth_ball(n: usize, degree: usize, l: f64, symmetry: &[&str]) -> Setup {
+    let grid = Grid::new([0.0; 3], [l; 3], [n; 3]).unwrap();
+    let space = LagrangeSpace::new(grid.clone(), degree).unwrap();
+    let sphere = Sphere::new([0.0; 3], 1.0).unwrap();
+    let level_set = DiscreteLevelSet::interpolate(space.clone(), &sphere);
+    let saye = Saye::new(degree + 2).unwrap();
+    let options = RuleOptions {
+        geometry_degree: degree,
+        interior_order: degree + 1,
+        surface: false,
+    };
+    let rules = CellRules::build(&grid, &level_set, &saye, options).unwrap();
+    let dofs = DofMap::new(&space, &rules, symmetry).unwrap();
+    Setup { space, rules, dofs }
+}
+
+/// Neo-Hookean (λ, μ) with ϑ(X, t) = 1 + t (ϑ(X) − 1).
+pub fn material(lambda: f64, mu: f64, theta: impl Fn([f64; 3]) -> f64 + Send + Sync + 'static) -> Material {
+    GrowthMaterial::new(
+        NeoHookean::new(lambda, mu).unwrap(),
+        PrescribedGrowth::new(move |x, t| 1.0 + t * (theta(x) - 1.0)),
+        EnergyConvention::PerReferenceVolume,
+    )
+}
+
+pub fn radial(x: [f64; 3]) -> f64 {
+    (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).sqrt()
+}

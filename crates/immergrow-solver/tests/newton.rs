@@ -1,0 +1,115 @@
+//! Newton on the growing eighth ball: constant-growth patch test, quadratic convergence,
+//! and convergence towards the radial reference solution.
+
+mod common;
+
+use common::{eighth_ball, material, radial};
+use immergrow::benchmarks::growing_sphere::GrowingSphere;
+use immergrow_material::EnergyConvention;
+use immergrow_solver::{solve, NewtonOptions, Problem};
+
+const SYMMETRY: [&str; 3] = ["x_min", "y_min", "z_min"];
+
+fn patch(degree: usize) {
+    let setup = eighth_ball(4, degree, 1.25, &SYMMETRY);
+    let mat = material(10.0, 1.0, |_| 1.5);
+    let problem = Problem {
+        space: &setup.space,
+        rules: &setup.rules,
+        dofs: &setup.dofs,
+        material: &mat,
+    };
+    let options = NewtonOptions {
+        load_steps: 2,
+        ..Default::default()
+    };
+    let result = solve(&problem, &options).unwrap();
+    let u = setup.dofs.nodal_displacements(&result.displacement);
+    let mut max_err = 0.0_f64;
+    for &node in setup.dofs.active_nodes() {
+        let x = setup.space.node_coords(node);
+        for c in 0..3 {
+            max_err = max_err.max((u[node][c] - 0.5 * x[c]).abs());
+        }
+    }
+    assert!(
+        max_err < 1e-8,
+        "Q{degree}: max nodal error {max_err:e}, steps {:?}",
+        result.steps
+    );
+}
+
+#[test]
+fn constant_growth_reproduces_scaling_q1() {
+    patch(1);
+}
+
+#[test]
+fn constant_growth_reproduces_scaling_q2() {
+    patch(2);
+}
+
+fn benchmark(n: usize) -> (immergrow_solver::NewtonResult, common::Setup) {
+    let setup = eighth_ball(n, 1, 1.25, &SYMMETRY);
+    let mat = material(10.0, 1.0, |x| 1.0 + 0.3 * radial(x));
+    let problem = Problem {
+        space: &setup.space,
+        rules: &setup.rules,
+        dofs: &setup.dofs,
+        material: &mat,
+    };
+    let options = NewtonOptions {
+        load_steps: 2,
+        relative_tolerance: 1e-12,
+        absolute_tolerance: 1e-14,
+        ..Default::default()
+    };
+    (solve(&problem, &options).unwrap(), setup)
+}
+
+#[test]
+fn newton_converges_quadratically_on_benchmark() {
+    let (result, _) = benchmark(4);
+    assert_eq!(result.cutbacks, 0);
+    assert_eq!(result.steps.len(), 2);
+    for step in &result.steps {
+        let r = &step.residuals;
+        eprintln!("t = {}: residuals {:?}", step.t, r);
+        assert!(r.len() >= 4, "too few iterations to see the rate: {r:?}");
+        // The last iterations above the round-off floor: r_{k+1} ≤ C r_k² (C = 100 in the
+        // residual's unit⁻¹, r₀ ≈ 1 here) and an observed order log s_{k+1} / log s_k ≥ 1.5,
+        // s = r / r₀. (The constant grows as Newton resolves the badly conditioned modes of
+        // small cut cells; the tangent itself matches finite differences to 1e-10.)
+        let s: Vec<f64> = r.iter().map(|x| x / r[0]).collect();
+        let above: Vec<usize> = (1..s.len()).filter(|&k| s[k] > 1e-13).collect();
+        assert!(above.len() >= 3, "too few iterations above round-off: {r:?}");
+        for &k in &above[above.len() - 2..] {
+            assert!(r[k] <= 100.0 * r[k - 1] * r[k - 1], "not quadratic at {k}: {r:?}");
+            assert!(s[k].ln() / s[k - 1].ln() >= 1.5, "order below 1.5 at {k}: {s:?}");
+        }
+        assert!(*s.last().unwrap() <= 1e-12);
+    }
+}
+
+/// Radial displacement at the probe X = (1, 0, 0), evaluated in the finite element field.
+fn probe(result: &immergrow_solver::NewtonResult, setup: &common::Setup) -> f64 {
+    setup
+        .dofs
+        .displacement_at(&setup.space, &result.displacement, [1.0, 0.0, 0.0])
+        .expect("(1, 0, 0) lies in an active cell")[0]
+}
+
+#[test]
+fn probe_displacement_converges_to_radial_reference_q1() {
+    let reference = GrowingSphere::paper(10.0, 1.0, EnergyConvention::PerReferenceVolume)
+        .unwrap()
+        .solve(1e-12)
+        .unwrap()
+        .displacement(1.0);
+    let (r4, s4) = benchmark(4);
+    let (r8, s8) = benchmark(8);
+    let e4 = (probe(&r4, &s4) - reference).abs();
+    let e8 = (probe(&r8, &s8) - reference).abs();
+    eprintln!("u_r(1): reference {reference}, error n=4 {e4:e}, n=8 {e8:e}");
+    assert!(e8 < e4, "error did not decrease: {e4:e} -> {e8:e}");
+}
