@@ -232,6 +232,22 @@ fn out_of_budget(ctx: &Context, depth: usize) -> bool {
     depth >= ctx.max_depth || (depth >= Saye::GUARANTEED_DEPTH && ctx.stats.subdivisions >= Saye::MAX_SUBDIVISIONS)
 }
 
+/// Step 4: the volume rule of the reduced problem `list` on the box `[lo, hi]` with axis
+/// `k` removed, written into `out` (dimension d − 1).
+fn reduced_volume(
+    ctx: &mut Context,
+    list: Vec<Constraint>,
+    lo: &[f64],
+    hi: &[f64],
+    k: usize,
+    depth: usize,
+    out: &mut VolumeRule,
+) {
+    let d = lo.len();
+    let (rlo, rhi) = (without_axis(lo, k), without_axis(hi, k));
+    volume_recursive(ctx, list, &rlo[..d - 1], &rhi[..d - 1], depth, out);
+}
+
 /// Side lengths of the box `[lo, hi]`.
 fn box_lengths(lo: &[f64], hi: &[f64]) -> [f64; 3] {
     let mut l = [1.0; 3];
@@ -590,15 +606,7 @@ fn volume_recursive(
                         sign: upper,
                     });
                 }
-                let (rlo, rhi) = (without_axis(lo, k), without_axis(hi, k));
-                volume_recursive(
-                    ctx,
-                    reduced_list,
-                    &rlo[..d - 1],
-                    &rhi[..d - 1],
-                    depth,
-                    &mut level.reduced,
-                );
+                reduced_volume(ctx, reduced_list, lo, hi, k, depth, &mut level.reduced);
             }
             lift_volume(ctx, &list, k, lo, hi, &mut level, out);
             ctx.levels[d - 1] = level;
@@ -753,7 +761,6 @@ fn reduce_surface(
     depth: usize,
     level: &mut Level,
 ) -> bool {
-    let d = lo.len();
     let sigma = slope_sign(psi, k);
     ensure_len(&mut level.faces, 2);
     let [lower, upper] = &mut level.faces[..2] else {
@@ -775,15 +782,7 @@ fn reduce_surface(
             sign: sigma,
         });
     }
-    let (rlo, rhi) = (without_axis(lo, k), without_axis(hi, k));
-    volume_recursive(
-        ctx,
-        reduced_list,
-        &rlo[..d - 1],
-        &rhi[..d - 1],
-        depth,
-        &mut level.reduced,
-    );
+    reduced_volume(ctx, reduced_list, lo, hi, k, depth, &mut level.reduced);
     true
 }
 
