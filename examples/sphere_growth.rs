@@ -1,112 +1,170 @@
-//! The paper's first benchmark: a ball of radius 1 grows with ϑ(X) = 1 + 0.3|X|
-//! (compressible Neo-Hookean of eq 19, energy per reference volume), an eighth of it on
-//! [0, 1.25]³ with symmetry on x = 0, y = 0, z = 0, solved on the fixed background grid.
-//! Prints the set-up, the Newton residuals of every load step, and the radial displacement
-//! at probes on the x axis against the radially symmetric reference solution.
+//! The paper's first benchmark, the README's main job: a ball of radius 1 grows with
+//! ϑ(X) = 1 + 0.3|X| (compressible Neo-Hookean of eq 19), an eighth of it on [0, 1.25]³
+//! with symmetry on x = 0, y = 0, z = 0, solved on the fixed background grid with the
+//! ghost penalty. The built-in scene is `examples/scenes/sphere_benchmark.toml`; this
+//! program runs it through `immergrow::runner` (as `immergrow run` does) and prints the
+//! summary: Newton residuals of every load step, probes against the radial reference
+//! solution, the L² error, volumes and timings. Output goes to `out/sphere_growth/`.
 //!
-//! Run (defaults: the paper's 8³ linear cells, λ = 10, μ = 1, 2 load steps):
+//! Run (defaults: 8³ linear cells, λ = 10, μ = 1, energy per reference volume, γ = 0.1):
 //!   cargo run --release --example sphere_growth
-//!   cargo run --release --example sphere_growth -- --n 16 --degree 2 --lambda 100 --steps 4
+//!   cargo run --release --example sphere_growth -- --n 16 --degree 2 --energy intermediate --gamma 0.1 --steps 2
 
-use immergrow::benchmarks::growing_sphere::GrowingSphere;
-use immergrow::geometry::{CellKind, CellRules, DiscreteLevelSet, RuleOptions, Sphere};
-use immergrow::material::{EnergyConvention, GrowthMaterial, NeoHookean, PrescribedGrowth};
-use immergrow::mesh::{Grid, LagrangeSpace};
-use immergrow::quadrature::Saye;
-use immergrow_solver::{solve, DofMap, NewtonOptions, Problem};
-use std::time::Instant;
+use immergrow::runner::{run, RunEvent};
+use immergrow::scene::Scene;
+use std::path::PathBuf;
 
-fn value_after<T: std::str::FromStr>(args: &[String], flag: &str, default: T) -> Result<T, String> {
+const SCENE: &str = include_str!("scenes/sphere_benchmark.toml");
+
+/// Log lines on stderr when `RUST_LOG` is set (`debug` shows every Newton iteration).
+struct StderrLogger;
+
+impl log::Log for StderrLogger {
+    fn enabled(&self, _: &log::Metadata) -> bool {
+        true
+    }
+    fn log(&self, record: &log::Record) {
+        eprintln!("[{}] {}", record.level(), record.args());
+    }
+    fn flush(&self) {}
+}
+
+fn value_after(args: &[String], flag: &str) -> Result<Option<String>, String> {
     match args.iter().position(|a| a == flag) {
-        None => Ok(default),
+        None => Ok(None),
         Some(i) => args
             .get(i + 1)
-            .ok_or(format!("{flag} needs a value"))?
-            .parse()
-            .map_err(|_| format!("{flag}: '{}' is not a valid value", args[i + 1])),
+            .cloned()
+            .map(Some)
+            .ok_or(format!("{flag} needs a value")),
     }
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let n: usize = value_after(&args, "--n", 8)?;
-    let degree: usize = value_after(&args, "--degree", 1)?;
-    let lambda: f64 = value_after(&args, "--lambda", 10.0)?;
-    let steps: usize = value_after(&args, "--steps", 2)?;
-    let mu = 1.0;
-
-    let start = Instant::now();
-    let grid = Grid::new([0.0; 3], [1.25; 3], [n; 3])?;
-    let space = LagrangeSpace::new(grid.clone(), degree)?;
-    // Level set by nodal interpolation of R − |x| (eq 22) on the displacement space.
-    let level_set = DiscreteLevelSet::interpolate(space.clone(), &Sphere::new([0.0; 3], 1.0)?);
-    let options = RuleOptions {
-        geometry_degree: degree,
-        interior_order: degree + 1,
-        surface: false,
+    if let Ok(level) = std::env::var("RUST_LOG") {
+        if log::set_logger(&StderrLogger).is_ok() {
+            log::set_max_level(level.parse().unwrap_or(log::LevelFilter::Info));
+        }
+    }
+    let mut scene = Scene::from_toml_str(SCENE, "examples/scenes/sphere_benchmark.toml")?;
+    // Overrides, applied to the TOML text so that they are validated like a scene file.
+    let mut text = scene.to_toml_string()?;
+    let mut table: toml::Table = text.parse()?;
+    let set = |table: &mut toml::Table, section: &str, key: &str, value: toml::Value| {
+        if let Some(toml::Value::Table(t)) = table.get_mut(section) {
+            t.insert(key.to_string(), value);
+        }
     };
-    let rules = CellRules::build(&grid, &level_set, &Saye::new(degree + 2)?, options)?;
-    let dofs = DofMap::new(&space, &rules, &["x_min", "y_min", "z_min"])?;
-    let setup_seconds = start.elapsed().as_secs_f64();
+    if let Some(n) = value_after(&args, "--n")? {
+        let n: i64 = n.parse().map_err(|_| format!("--n: '{n}' is not a cell count"))?;
+        set(
+            &mut table,
+            "mesh",
+            "cells",
+            toml::Value::Array(vec![toml::Value::Integer(n); 3]),
+        );
+    }
+    if let Some(d) = value_after(&args, "--degree")? {
+        let d: i64 = d.parse().map_err(|_| format!("--degree: '{d}' is not a degree"))?;
+        set(&mut table, "mesh", "degree", toml::Value::Integer(d));
+        set(&mut table, "quadrature", "order", toml::Value::Integer(d + 2));
+    }
+    if let Some(l) = value_after(&args, "--lambda")? {
+        let l: f64 = l.parse().map_err(|_| format!("--lambda: '{l}' is not a number"))?;
+        set(&mut table, "material", "lambda", toml::Value::Float(l));
+    }
+    if let Some(e) = value_after(&args, "--energy")? {
+        set(&mut table, "material", "energy", toml::Value::String(e));
+    }
+    if let Some(s) = value_after(&args, "--steps")? {
+        let s: i64 = s.parse().map_err(|_| format!("--steps: '{s}' is not a count"))?;
+        set(&mut table, "solver", "load_steps", toml::Value::Integer(s));
+    }
+    if let Some(g) = value_after(&args, "--gamma")? {
+        let g: f64 = g.parse().map_err(|_| format!("--gamma: '{g}' is not a number"))?;
+        let mut t = toml::Table::new();
+        if g > 0.0 {
+            t.insert("method".into(), toml::Value::String("ghost_penalty".into()));
+            t.insert("gamma".into(), toml::Value::Float(g));
+        } else {
+            t.insert("method".into(), toml::Value::String("none".into()));
+        }
+        table.insert("stabilization".into(), toml::Value::Table(t));
+    }
+    let vtk = !args.iter().any(|a| a == "--no-vtk");
+    set(&mut table, "output", "vtk", toml::Value::Boolean(vtk));
+    text = toml::to_string(&table)?;
+    scene = Scene::from_toml_str(&text, "sphere_growth (built-in scene with overrides)")?;
+    let out = value_after(&args, "--out")?.map_or_else(|| PathBuf::from("out/sphere_growth"), PathBuf::from);
 
-    let material = GrowthMaterial::new(
-        NeoHookean::new(lambda, mu)?,
-        // Load steps scale the growth: ϑ(X, t) = 1 + t (ϑ(X) − 1).
-        PrescribedGrowth::new(|x, t| 1.0 + t * 0.3 * (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).sqrt()),
-        EnergyConvention::PerReferenceVolume,
-    );
-    let problem = Problem {
-        space: &space,
-        rules: &rules,
-        dofs: &dofs,
-        material: &material,
-    };
-    let newton = NewtonOptions {
-        load_steps: steps,
-        relative_tolerance: 1e-10,
-        ..Default::default()
-    };
-    let solve_start = Instant::now();
-    let result = solve(&problem, &newton)?;
-    let solve_seconds = solve_start.elapsed().as_secs_f64();
-
-    let count = |kind| rules.kinds().iter().filter(|k| **k == kind).count();
+    let m = &scene.mesh;
     println!(
-        "Growing eighth ball, theta = 1 + 0.3 r, Neo-Hookean lambda = {lambda}, mu = {mu}, energy per reference volume"
+        "Growing eighth ball, theta = {}, {:?}, energy {:?}; grid {}x{}x{} cells of [0,1.25]^3, Q{}, {}",
+        scene.growth.theta.source(),
+        scene.material.model,
+        scene.material.energy,
+        m.cells[0],
+        m.cells[1],
+        m.cells[2],
+        m.degree,
+        scene.quadrature.name(),
     );
+    let summary = run(&scene, &out, &mut |event| {
+        if let RunEvent::Step { t, iterations, .. } = event {
+            eprintln!("  load t = {t:.3} converged in {iterations} Newton iterations");
+        }
+    })?;
     println!(
-        "grid {n}^3 cells of [0,1.25]^3, Q{degree}, Saye q = {}: {} active cells ({} cut), {} dofs ({} constrained)",
-        degree + 2,
-        count(CellKind::Inside) + count(CellKind::Cut),
-        count(CellKind::Cut),
-        dofs.n_dofs(),
-        dofs.n_constrained()
+        "{} active cells ({} cut), {} dofs ({} constrained), stabilisation {}, linear solver {}",
+        summary.cells.active,
+        summary.cells.cut,
+        summary.dofs,
+        summary.constrained_dofs,
+        summary.stabilization,
+        summary.linear_solver
     );
-    for step in &result.steps {
-        let residuals: Vec<String> = step.residuals.iter().map(|r| format!("{r:.2e}")).collect();
+    for step in &summary.steps {
+        let r: Vec<String> = step.residuals.iter().map(|r| format!("{r:.2e}")).collect();
         println!(
             "load t = {:.3}: {} Newton iterations, |R| = {}",
             step.t,
-            step.iterations(),
-            residuals.join(", ")
+            step.residuals.len() - 1,
+            r.join(", ")
         );
     }
-    let reference = GrowingSphere::paper(lambda, mu, EnergyConvention::PerReferenceVolume)?.solve(1e-12)?;
     println!(
-        "{:>6} {:>14} {:>14} {:>10}",
-        "r", "u_r computed", "u_r reference", "error"
+        "{:>24} {:>14} {:>14} {:>10}",
+        "probe X", "|u| computed", "|u| reference", "error"
     );
-    for r in [0.25, 0.5, 0.75, 1.0] {
-        let u = dofs
-            .displacement_at(&space, &result.displacement, [r, 0.0, 0.0])
-            .ok_or("probe outside the body")?;
-        let exact = reference.displacement(r);
+    for p in &summary.probes {
+        let x = format!("({}, {}, {})", p.point[0], p.point[1], p.point[2]);
+        match (p.displacement, p.reference_displacement) {
+            (Some(u), Some(r)) => {
+                let norm = |v: [f64; 3]| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+                let e = [u[0] - r[0], u[1] - r[1], u[2] - r[2]];
+                println!("{x:>24} {:>14.6e} {:>14.6e} {:>10.2e}", norm(u), norm(r), norm(e));
+            }
+            (Some(u), None) => println!("{x:>24} {u:?}"),
+            _ => println!("{x:>24} outside the body"),
+        }
+    }
+    if let Some(e) = summary.errors {
         println!(
-            "{r:>6.2} {:>14.6e} {exact:>14.6e} {:>10.2e}",
-            u[0],
-            (u[0] - exact).abs()
+            "L2 error of u: {:.3e} (relative {:.3e})",
+            e.l2_displacement, e.l2_relative
         );
     }
-    println!("seconds: set-up {setup_seconds:.3}, Newton (assembly + solves) {solve_seconds:.3}");
+    println!(
+        "volume: reference {:.6}, deformed {:.6}; seconds: set-up {:.3}, Newton {:.3} (assembly {:.3}, linear solves {:.3}), output {:.3}",
+        summary.volume.reference,
+        summary.volume.deformed,
+        summary.timings.setup,
+        summary.timings.newton,
+        summary.timings.assembly,
+        summary.timings.solve,
+        summary.timings.output
+    );
+    println!("written to {}: {}", out.display(), summary.files.len());
     Ok(())
 }

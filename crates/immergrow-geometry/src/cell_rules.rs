@@ -122,6 +122,9 @@ pub struct CellRules<const D: usize> {
     interior: VolumeRule,
     volume: Packed,
     surface: Option<Packed>,
+    /// Rules of the fictitious part (cell ∖ body) of the cut cells, for the finite cell
+    /// α-method; built on request by [`CellRules::build_fictitious`].
+    fictitious: Option<Packed>,
     method: String,
 }
 
@@ -188,8 +191,65 @@ impl<const D: usize> CellRules<D> {
             interior,
             volume,
             surface,
+            fictitious: None,
             method: method.name(),
         })
+    }
+
+    /// Builds the rules of the fictitious part {level_set < 0} of every cut cell with
+    /// `method` (same level set and geometry degree as [`CellRules::build`]), for the finite
+    /// cell α-method. Points in local coordinates, physical weights.
+    pub fn build_fictitious(
+        &mut self,
+        level_set: &impl LevelSet<D>,
+        method: &dyn CutQuadrature,
+        geometry_degree: usize,
+    ) -> Result<(), GeometryError> {
+        let grid = &self.grid;
+        let rules: Vec<VolumeRule> = self
+            .cut_cells
+            .par_iter()
+            .map(|&cell| {
+                let (lo, hi) = grid.cell_box(cell);
+                let poly = level_set.restrict(lo, hi, geometry_degree)?;
+                let mut rule = method.volume(&poly, &lo, &hi, Phase::Outside)?;
+                to_local(&mut rule.points, lo, hi);
+                Ok(rule)
+            })
+            .collect::<Result<_, GeometryError>>()?;
+        let mut packed = Packed::new();
+        for rule in rules {
+            packed.points.extend_from_slice(&rule.points);
+            packed.weights.extend_from_slice(&rule.weights);
+            packed.offsets.push(packed.weights.len());
+        }
+        self.fictitious = Some(packed);
+        Ok(())
+    }
+
+    /// Whether fictitious-part rules were built.
+    pub fn has_fictitious(&self) -> bool {
+        self.fictitious.is_some()
+    }
+
+    /// The rule of the fictitious part cell ∖ body: empty unless the cell is cut and
+    /// [`CellRules::build_fictitious`] was called.
+    pub fn fictitious_volume(&self, cell: usize) -> CellVolumeRule<'_> {
+        match (&self.fictitious, self.kinds[cell]) {
+            (Some(packed), CellKind::Cut) => {
+                let r = packed.range(self.cut_rank[cell]);
+                CellVolumeRule {
+                    points: &packed.points[r.start * D..r.end * D],
+                    weights: &packed.weights[r],
+                    scale: 1.0,
+                }
+            }
+            _ => CellVolumeRule {
+                points: &[],
+                weights: &[],
+                scale: 1.0,
+            },
+        }
     }
 
     /// The grid the rules belong to.
@@ -344,6 +404,39 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn fictitious_and_physical_parts_tile_every_cut_cell() {
+        // Saye integrates constants exactly on both phases (exact quadratic level set), so the
+        // two parts add up to the cell measure to round-off.
+        let grid = Grid::new([0.0; 3], [1.25; 3], [6; 3]).unwrap();
+        let ball = Ellipsoid::new([0.0; 3], [1.0; 3]).unwrap();
+        let saye = Saye::new(6).unwrap();
+        let mut rules = CellRules::build(&grid, &ball, &saye, RuleOptions::default()).unwrap();
+        assert!(!rules.has_fictitious());
+        rules.build_fictitious(&ball, &saye, 2).unwrap();
+        assert!(rules.has_fictitious());
+        for &cell in rules.cut_cells() {
+            let sum = rules.volume(cell).measure() + rules.fictitious_volume(cell).measure();
+            assert!(
+                (sum - grid.cell_measure()).abs() < 1e-13 * grid.cell_measure(),
+                "cell {cell}: {sum}"
+            );
+        }
+        let outside: f64 = rules
+            .cut_cells()
+            .iter()
+            .map(|&c| rules.fictitious_volume(c).measure())
+            .sum();
+        let cut_measure = rules.cut_cells().len() as f64 * grid.cell_measure();
+        let inside_cut: f64 = rules.cut_cells().iter().map(|&c| rules.volume(c).measure()).sum();
+        assert!((outside + inside_cut - cut_measure).abs() < 1e-12);
+        // Inside cells have no fictitious part.
+        let inside = (0..grid.n_cells())
+            .find(|&c| rules.kinds()[c] == CellKind::Inside)
+            .unwrap();
+        assert!(rules.fictitious_volume(inside).is_empty());
     }
 
     #[test]

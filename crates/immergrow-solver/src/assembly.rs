@@ -7,26 +7,82 @@
 //! - residual R_{a i} = Σ_qp w P_iJ(F) ∂N_a/∂X_J (unit stress·length²);
 //! - tangent K_{(a i)(b k)} = Σ_qp w ∂N_a/∂X_J A_iJkL ∂N_b/∂X_L, A = ∂P/∂F (stress·length).
 //!
-//! Growth enters only through the material: `t` (the load parameter) is passed as the
-//! material's time, so `PrescribedGrowth::new(|x, t| 1 + t (ϑ(x) − 1))` realises the load
-//! steps of MATH.md §4. The growth state at every point is `GrowthState::default()` (no
-//! history; enough for prescribed growth).
+//! Optional terms, each only where it applies (a problem without them assembles none):
+//! - **finite cell α-method** ([`Problem::with_fictitious_material`]): the fictitious part
+//!   of every cut cell (its Outside-phase rule) is integrated with the same material and
+//!   weight α·w (Parvizian, Düster & Rank 2007);
+//! - **a constant form** ([`Problem::with_constant_form`]), for the ghost penalty: a linear
+//!   form with constant matrix G adds G u to R and G to K, and its couplings to the pattern;
+//! - **embedded Dirichlet condition** u = g on Γ = {ψ = 0} ([`Problem::with_embedded_dirichlet`]),
+//!   with the surface rules of the cut cells (reference normal N out of the body, weight w_Γ):
+//!   penalty: R_{ai} += w_Γ β_h (u − g)_i N_a with β_h = β μ₀ / h_min;
+//!   Nitsche: additionally R_{ai} −= w_Γ (P N)_i N_a + w_Γ (A₀ : (e_i ⊗ ∇N_a)) N · (u − g),
+//!   where A₀ is the material's elasticity at F = I and t = 0 and μ₀ = A₀_{0101} its shear
+//!   modulus. The symmetric term uses A₀ rather than A(F): it multiplies u − g, which vanishes
+//!   for the exact solution, so consistency is kept and no second derivative of P is needed;
+//!   the tangent is then not symmetric (LU is used).
 //!
-//! Parallelism: rayon over the active cells; the per-cell element vectors and matrices are
-//! collected in cell order and summed sequentially, so results are bitwise independent of the
-//! thread count. The sparse tangent is rebuilt from triplets on every call (faer sums
-//! duplicates); the pattern is not cached yet.
+//! Parallelism: rayon over chunks of [`CHUNK_CELLS`] active cells; the element vectors and
+//! matrices of a chunk are scattered sequentially in cell order into the residual and into
+//! the value array of the cached [`SparsityPattern`], so results are bitwise independent of
+//! the thread count, and peak memory holds one chunk of element matrices.
 
+use crate::pattern::SparsityPattern;
 use crate::{DofMap, SolverError};
-use faer::sparse::{SparseColMat, Triplet};
+use faer::sparse::SparseColMatRef;
 use immergrow_geometry::CellRules;
-use immergrow_material::{GrowthLaw, GrowthMaterial, GrowthState, Hyperelastic};
+use immergrow_material::{GrowthLaw, GrowthMaterial, GrowthState, Hyperelastic, MaterialPointResponse, Tensor4};
 use immergrow_mesh::LagrangeSpace;
 use nalgebra::Matrix3;
 use rayon::prelude::*;
 
-/// Everything assembly needs, borrowed.
-#[derive(Debug)]
+/// Cells per parallel chunk of element computations.
+pub const CHUNK_CELLS: usize = 2048;
+
+/// A form linear in u with a constant, symmetric matrix G (the ghost penalty).
+pub trait ConstantForm: Sync {
+    /// residual += G u on the rows that are not constrained.
+    fn add_residual(&self, u: &[f64], residual: &mut [f64]);
+    /// Calls `f(row, col, value)` for every entry of G outside constrained rows and columns
+    /// (entries may repeat; they are summed).
+    fn for_each_entry(&self, f: &mut dyn FnMut(usize, usize, f64));
+}
+
+/// How an embedded Dirichlet condition is imposed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DirichletMethod {
+    /// Symmetric-in-the-limit Nitsche method (consistent).
+    Nitsche,
+    /// Pure penalty (error O(1/β)).
+    Penalty,
+}
+
+/// The prescribed displacement g(X, t) on an embedded surface (length).
+pub type SurfaceDisplacement<'a> = &'a (dyn Fn([f64; 3], f64) -> [f64; 3] + Sync);
+
+/// An embedded Dirichlet condition u = g on the zero level set.
+#[derive(Clone, Copy)]
+pub struct EmbeddedDirichlet<'a> {
+    /// Nitsche or penalty.
+    pub method: DirichletMethod,
+    /// Dimensionless penalty β (the term is β μ₀ / h_min).
+    pub penalty: f64,
+    /// g(X, t), at load parameter t.
+    pub displacement: SurfaceDisplacement<'a>,
+}
+
+impl std::fmt::Debug for EmbeddedDirichlet<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("EmbeddedDirichlet")
+            .field("method", &self.method)
+            .field("penalty", &self.penalty)
+            .finish_non_exhaustive()
+    }
+}
+
+/// Everything assembly needs: the borrowed discretisation and material, the optional terms
+/// and the sparsity pattern (computed once, in [`Problem::new`] and when a term adds
+/// couplings).
 pub struct Problem<'a, H, L> {
     /// The displacement space (Q1 or Q2) on the background grid.
     pub space: &'a LagrangeSpace<3>,
@@ -36,22 +92,36 @@ pub struct Problem<'a, H, L> {
     pub dofs: &'a DofMap,
     /// The growth material.
     pub material: &'a GrowthMaterial<H, L>,
+    alpha: Option<f64>,
+    constant: Option<&'a dyn ConstantForm>,
+    /// Positions in the pattern's value array and values of the constant form's entries.
+    constant_entries: Vec<(usize, f64)>,
+    /// Node-rank couplings of the constant form (for the ordering).
+    couplings: Vec<(usize, usize)>,
+    dirichlet: Option<EmbeddedDirichlet<'a>>,
+    pattern: SparsityPattern,
 }
 
-impl<H, L> Clone for Problem<'_, H, L> {
-    fn clone(&self) -> Self {
-        *self
+impl<H, L> std::fmt::Debug for Problem<'_, H, L> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Problem")
+            .field("dofs", &self.dofs.n_dofs())
+            .field("alpha", &self.alpha)
+            .field("constant_form", &self.constant.is_some())
+            .field("dirichlet", &self.dirichlet)
+            .field("nnz", &self.pattern.nnz())
+            .finish_non_exhaustive()
     }
 }
-impl<H, L> Copy for Problem<'_, H, L> {}
 
-/// Output of [`assemble`].
+/// Output of [`Problem::assemble`].
 #[derive(Debug, Clone)]
 pub struct Assembled {
     /// The residual, one entry per dof (zero at constrained dofs).
     pub residual: Vec<f64>,
-    /// The tangent dR/du (1 on the diagonal of constrained dofs), if requested.
-    pub tangent: Option<SparseColMat<usize, f64>>,
+    /// The tangent dR/du as values on [`Problem::pattern`] (1 on the diagonal of
+    /// constrained dofs, 0 elsewhere in their rows and columns), if requested.
+    pub tangent: Option<Vec<f64>>,
 }
 
 /// The element contribution of one cell.
@@ -62,7 +132,156 @@ struct Element {
     matrix: Vec<f64>,
 }
 
-impl<H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'_, H, L> {
+/// Shape function values and physical gradients at one point of a cell.
+struct Shape {
+    values: Vec<f64>,
+    grads: Vec<[f64; 3]>,
+}
+
+/// The solution at one point (see [`Problem::probe`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ProbeValues {
+    /// Background cell holding the point.
+    pub cell: usize,
+    /// Displacement u (length).
+    pub displacement: [f64; 3],
+    /// Growth variable ϑ.
+    pub theta: f64,
+    /// Cauchy stress σ (stress).
+    pub cauchy_stress: [[f64; 3]; 3],
+    /// J = det F.
+    pub jacobian: f64,
+}
+
+/// Cell averages of the output fields (see docs/output.md), over the body's quadrature points.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CellFields {
+    /// Background cell index.
+    pub cell: usize,
+    /// Volume of cell ∩ body (length³).
+    pub volume: f64,
+    /// Deformed volume ∫ J dV (length³).
+    pub deformed_volume: f64,
+    /// Growth variable ϑ (first growth variable).
+    pub theta: f64,
+    /// Cauchy stress σ = P Fᵀ / J (stress), row-major.
+    pub cauchy_stress: [f64; 9],
+    /// von Mises stress √(3/2 s:s), s = dev σ (stress).
+    pub von_mises: f64,
+    /// J = det F.
+    pub jacobian: f64,
+    /// J_g = det F_g.
+    pub growth_jacobian: f64,
+    /// Jₑ = J / J_g.
+    pub elastic_jacobian: f64,
+}
+
+impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
+    /// The plain problem (no stabilisation, no embedded condition) and its pattern.
+    pub fn new(
+        space: &'a LagrangeSpace<3>,
+        rules: &'a CellRules<3>,
+        dofs: &'a DofMap,
+        material: &'a GrowthMaterial<H, L>,
+    ) -> Result<Self, SolverError> {
+        let pattern = SparsityPattern::new(space, dofs, std::iter::empty())?;
+        Ok(Self {
+            space,
+            rules,
+            dofs,
+            material,
+            alpha: None,
+            constant: None,
+            constant_entries: Vec::new(),
+            couplings: Vec::new(),
+            dirichlet: None,
+            pattern,
+        })
+    }
+
+    /// Adds the finite cell α-method: the fictitious part of the cut cells with weight α
+    /// (0 < α ≤ 1; typically 1e-4 … 1e-8). The rules need
+    /// [`CellRules::build_fictitious`](immergrow_geometry::CellRules::build_fictitious).
+    pub fn with_fictitious_material(mut self, alpha: f64) -> Result<Self, SolverError> {
+        if !(alpha > 0.0 && alpha <= 1.0) {
+            return Err(SolverError::InvalidParameter {
+                name: "alpha",
+                reason: format!("must lie in (0, 1], got {alpha}"),
+            });
+        }
+        if !self.rules.has_fictitious() {
+            return Err(SolverError::Inconsistent(
+                "the α-method needs the fictitious-part rules (CellRules::build_fictitious)".into(),
+            ));
+        }
+        self.alpha = Some(alpha);
+        Ok(self)
+    }
+
+    /// Adds a constant linear form (the ghost penalty) and extends the pattern by its
+    /// couplings.
+    pub fn with_constant_form(mut self, form: &'a dyn ConstantForm) -> Result<Self, SolverError> {
+        let mut couplings = Vec::new();
+        let mut entries = Vec::new();
+        form.for_each_entry(&mut |r, c, v| {
+            couplings.push((r / 3, c / 3));
+            entries.push((r, c, v));
+        });
+        couplings.sort_unstable();
+        couplings.dedup();
+        self.pattern = SparsityPattern::new(self.space, self.dofs, couplings.iter().copied())?;
+        let mut positioned = Vec::with_capacity(entries.len());
+        for (r, c, v) in entries {
+            let pos = self.pattern.position(r, c).ok_or_else(|| {
+                SolverError::Inconsistent(format!("constant-form entry ({r}, {c}) outside the pattern"))
+            })?;
+            positioned.push((pos, v));
+        }
+        self.constant = Some(form);
+        self.constant_entries = positioned;
+        couplings.retain(|(a, b)| a != b);
+        self.couplings = couplings;
+        Ok(self)
+    }
+
+    /// Adds u = g on the zero level set by Nitsche's method or by penalty (β > 0). The rules
+    /// need surface rules.
+    pub fn with_embedded_dirichlet(mut self, condition: EmbeddedDirichlet<'a>) -> Result<Self, SolverError> {
+        if !(condition.penalty > 0.0 && condition.penalty.is_finite()) {
+            return Err(SolverError::InvalidParameter {
+                name: "penalty",
+                reason: format!("must be a positive number, got {}", condition.penalty),
+            });
+        }
+        if !self.rules.has_surface() {
+            return Err(SolverError::Inconsistent(
+                "an embedded Dirichlet condition needs surface rules (RuleOptions::surface)".into(),
+            ));
+        }
+        self.dirichlet = Some(condition);
+        Ok(self)
+    }
+
+    /// Node-rank pairs coupled by the constant form beyond the cells (ghost penalty).
+    pub fn extra_couplings(&self) -> &[(usize, usize)] {
+        &self.couplings
+    }
+
+    /// The sparsity pattern of the tangent.
+    pub fn pattern(&self) -> &SparsityPattern {
+        &self.pattern
+    }
+
+    /// The tangent as a matrix borrowing `values` (from [`Assembled::tangent`]).
+    pub fn matrix<'m>(&'m self, values: &'m [f64]) -> Result<SparseColMatRef<'m, usize, f64>, SolverError> {
+        self.pattern.matrix(values)
+    }
+
+    /// Whether the tangent is symmetric (false with Nitsche's method).
+    pub fn is_symmetric(&self) -> bool {
+        !matches!(self.dirichlet, Some(d) if d.method == DirichletMethod::Nitsche)
+    }
+
     /// Assembles residual (and tangent when `with_tangent`) at the dof vector `u` and load
     /// parameter `t` ∈ [0, 1]; `dt` is the load increment handed to the growth law.
     pub fn assemble(&self, u: &[f64], t: f64, dt: f64, with_tangent: bool) -> Result<Assembled, SolverError> {
@@ -74,45 +293,39 @@ impl<H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'_, H, L> {
                 n
             )));
         }
-        let elements: Vec<Element> = self
-            .dofs
-            .active_cells()
-            .par_iter()
-            .map(|&cell| self.element(cell, u, t, dt, with_tangent))
-            .collect::<Result<_, _>>()?;
-
         let mut residual = vec![0.0; n];
-        let mut triplets = Vec::new();
-        for e in &elements {
-            let m = e.dofs.len();
-            for (r, &dr) in e.dofs.iter().enumerate() {
-                if self.dofs.is_constrained(dr) {
-                    continue;
-                }
-                residual[dr] += e.residual[r];
-                if with_tangent {
-                    for (c, &dc) in e.dofs.iter().enumerate() {
-                        if !self.dofs.is_constrained(dc) {
-                            triplets.push(Triplet::new(dr, dc, e.matrix[r * m + c]));
-                        }
-                    }
+        let mut values = if with_tangent {
+            vec![0.0; self.pattern.nnz()]
+        } else {
+            Vec::new()
+        };
+        for chunk in self.dofs.active_cells().chunks(CHUNK_CELLS) {
+            let elements: Vec<Element> = chunk
+                .par_iter()
+                .map(|&cell| self.element(cell, u, t, dt, with_tangent))
+                .collect::<Result<_, _>>()?;
+            for e in &elements {
+                self.scatter(e, &mut residual, &mut values, with_tangent)?;
+            }
+        }
+        if let Some(form) = self.constant {
+            form.add_residual(u, &mut residual);
+            if with_tangent {
+                for &(pos, v) in &self.constant_entries {
+                    values[pos] += v;
                 }
             }
         }
-        let tangent = if with_tangent {
-            triplets.extend(
-                (0..n)
-                    .filter(|&d| self.dofs.is_constrained(d))
-                    .map(|d| Triplet::new(d, d, 1.0)),
-            );
-            Some(
-                SparseColMat::try_new_from_triplets(n, n, &triplets)
-                    .map_err(|e| SolverError::Sparse(format!("{e:?}")))?,
-            )
-        } else {
-            None
-        };
-        Ok(Assembled { residual, tangent })
+        if with_tangent {
+            for d in (0..n).filter(|&d| self.dofs.is_constrained(d)) {
+                let pos = self.pattern.position(d, d).expect("diagonal is in the pattern");
+                values[pos] = 1.0;
+            }
+        }
+        Ok(Assembled {
+            residual,
+            tangent: with_tangent.then_some(values),
+        })
     }
 
     /// Residual only (see [`Problem::assemble`]).
@@ -120,15 +333,45 @@ impl<H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'_, H, L> {
         Ok(self.assemble(u, t, dt, false)?.residual)
     }
 
-    fn element(&self, cell: usize, u: &[f64], t: f64, dt: f64, with_tangent: bool) -> Result<Element, SolverError> {
-        let space = self.space;
-        let basis = space.basis();
-        let grid = space.grid();
-        let nl = basis.n_local();
-        let h = grid.cell_size();
-        let nodes = space.cell_nodes_vec(cell);
-        let mut dofs = Vec::with_capacity(3 * nl);
-        let mut ue = Vec::with_capacity(nl);
+    fn scatter(
+        &self,
+        e: &Element,
+        residual: &mut [f64],
+        values: &mut [f64],
+        with_tangent: bool,
+    ) -> Result<(), SolverError> {
+        let m = e.dofs.len();
+        for (r, &dr) in e.dofs.iter().enumerate() {
+            if !self.dofs.is_constrained(dr) {
+                residual[dr] += e.residual[r];
+            }
+        }
+        if !with_tangent {
+            return Ok(());
+        }
+        for (c, &dc) in e.dofs.iter().enumerate() {
+            if self.dofs.is_constrained(dc) {
+                continue;
+            }
+            for (r, &dr) in e.dofs.iter().enumerate() {
+                if self.dofs.is_constrained(dr) {
+                    continue;
+                }
+                let pos = self
+                    .pattern
+                    .position(dr, dc)
+                    .ok_or_else(|| SolverError::Inconsistent(format!("entry ({dr}, {dc}) outside the pattern")))?;
+                values[pos] += e.matrix[r * m + c];
+            }
+        }
+        Ok(())
+    }
+
+    /// Dofs and nodal displacements of a cell.
+    fn cell_dofs(&self, cell: usize, u: &[f64]) -> Result<(Vec<usize>, Vec<[f64; 3]>), SolverError> {
+        let nodes = self.space.cell_nodes_vec(cell);
+        let mut dofs = Vec::with_capacity(3 * nodes.len());
+        let mut ue = Vec::with_capacity(nodes.len());
         for &node in &nodes {
             let rank = self.dofs.node_rank(node);
             if rank == crate::dofs::INACTIVE {
@@ -139,61 +382,378 @@ impl<H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'_, H, L> {
             dofs.extend([3 * rank, 3 * rank + 1, 3 * rank + 2]);
             ue.push([u[3 * rank], u[3 * rank + 1], u[3 * rank + 2]]);
         }
-        let m = 3 * nl;
-        let mut residual = vec![0.0; m];
-        let mut matrix = if with_tangent { vec![0.0; m * m] } else { Vec::new() };
-        let mut values = vec![0.0; nl];
-        let mut grads = vec![[0.0; 3]; nl];
-        let rule = self.rules.volume(cell);
-        for (q, &w_ref) in rule.weights.iter().enumerate() {
-            let xi = [rule.points[3 * q], rule.points[3 * q + 1], rule.points[3 * q + 2]];
-            let w = rule.scale * w_ref;
-            basis.values_and_gradients(xi, &mut values, &mut grads);
-            for g in grads.iter_mut() {
-                for (gj, hj) in g.iter_mut().zip(h) {
-                    *gj /= hj;
-                }
+        Ok((dofs, ue))
+    }
+
+    fn shape(&self, xi: [f64; 3], out: &mut Shape) {
+        let h = self.space.grid().cell_size();
+        self.space
+            .basis()
+            .values_and_gradients(xi, &mut out.values, &mut out.grads);
+        for g in out.grads.iter_mut() {
+            for (gj, hj) in g.iter_mut().zip(h) {
+                *gj /= hj;
             }
-            let mut f = Matrix3::identity();
-            for (ua, ga) in ue.iter().zip(&grads) {
-                for i in 0..3 {
-                    for j in 0..3 {
-                        f[(i, j)] += ua[i] * ga[j];
-                    }
-                }
-            }
-            let x = grid.to_physical(cell, xi);
-            let resp = self
-                .material
-                .material_point(&f, &GrowthState::default(), x, t, dt)
-                .map_err(|source| SolverError::Material { cell, source })?;
-            let p = resp.first_piola_kirchhoff;
-            for (a, ga) in grads.iter().enumerate() {
-                for i in 0..3 {
-                    residual[3 * a + i] += w * (p[(i, 0)] * ga[0] + p[(i, 1)] * ga[1] + p[(i, 2)] * ga[2]);
-                }
-            }
-            if with_tangent {
-                let aa = &resp.first_elasticity;
-                for (a, ga) in grads.iter().enumerate() {
-                    for i in 0..3 {
-                        // c_kL = Σ_J ∇N_a,J A_iJkL
-                        let mut c = [[0.0; 3]; 3];
-                        for (k, ck) in c.iter_mut().enumerate() {
-                            for (l, ckl) in ck.iter_mut().enumerate() {
-                                *ckl = (0..3).map(|j| ga[j] * aa[(3 * i + j, 3 * k + l)]).sum::<f64>();
-                            }
-                        }
-                        let row = (3 * a + i) * m;
-                        for (b, gb) in grads.iter().enumerate() {
-                            for (k, ck) in c.iter().enumerate() {
-                                matrix[row + 3 * b + k] += w * (ck[0] * gb[0] + ck[1] * gb[1] + ck[2] * gb[2]);
-                            }
-                        }
-                    }
+        }
+    }
+
+    fn deformation_gradient(ue: &[[f64; 3]], grads: &[[f64; 3]]) -> Matrix3<f64> {
+        let mut f = Matrix3::identity();
+        for (ua, ga) in ue.iter().zip(grads) {
+            for i in 0..3 {
+                for j in 0..3 {
+                    f[(i, j)] += ua[i] * ga[j];
                 }
             }
         }
+        f
+    }
+
+    fn point(
+        &self,
+        cell: usize,
+        f: &Matrix3<f64>,
+        x: [f64; 3],
+        t: f64,
+        dt: f64,
+    ) -> Result<MaterialPointResponse, SolverError> {
+        self.material
+            .material_point(f, &GrowthState::default(), x, t, dt)
+            .map_err(|source| SolverError::Material { cell, source })
+    }
+
+    fn element(&self, cell: usize, u: &[f64], t: f64, dt: f64, with_tangent: bool) -> Result<Element, SolverError> {
+        let nl = self.space.basis().n_local();
+        let (dofs, ue) = self.cell_dofs(cell, u)?;
+        let m = 3 * nl;
+        let mut residual = vec![0.0; m];
+        let mut matrix = if with_tangent { vec![0.0; m * m] } else { Vec::new() };
+        let mut shape = Shape {
+            values: vec![0.0; nl],
+            grads: vec![[0.0; 3]; nl],
+        };
+        let grid = self.space.grid();
+        let mut volume_part = |points: &[f64], weights: &[f64], scale: f64| -> Result<(), SolverError> {
+            for (q, &w_ref) in weights.iter().enumerate() {
+                let xi = [points[3 * q], points[3 * q + 1], points[3 * q + 2]];
+                let w = scale * w_ref;
+                self.shape(xi, &mut shape);
+                let f = Self::deformation_gradient(&ue, &shape.grads);
+                let resp = self.point(cell, &f, grid.to_physical(cell, xi), t, dt)?;
+                add_volume_point(
+                    w,
+                    &shape.grads,
+                    &resp.first_piola_kirchhoff,
+                    with_tangent.then_some(&resp.first_elasticity),
+                    &mut residual,
+                    &mut matrix,
+                );
+            }
+            Ok(())
+        };
+        let rule = self.rules.volume(cell);
+        volume_part(rule.points, rule.weights, rule.scale)?;
+        if let Some(alpha) = self.alpha {
+            let fict = self.rules.fictitious_volume(cell);
+            volume_part(fict.points, fict.weights, alpha * fict.scale)?;
+        }
+        if let Some(condition) = self.dirichlet {
+            let surface = self.rules.surface(cell);
+            let h_min = grid.cell_size().iter().cloned().fold(f64::INFINITY, f64::min);
+            for (q, &w) in surface.weights.iter().enumerate() {
+                let xi = [
+                    surface.points[3 * q],
+                    surface.points[3 * q + 1],
+                    surface.points[3 * q + 2],
+                ];
+                let normal = [
+                    surface.normals[3 * q],
+                    surface.normals[3 * q + 1],
+                    surface.normals[3 * q + 2],
+                ];
+                self.shape(xi, &mut shape);
+                let x = grid.to_physical(cell, xi);
+                let f = Self::deformation_gradient(&ue, &shape.grads);
+                let a0 = self.point(cell, &Matrix3::identity(), x, 0.0, 0.0)?.first_elasticity;
+                let beta = condition.penalty * a0[(1, 1)] / h_min;
+                let g = (condition.displacement)(x, t);
+                let mut gap = [0.0; 3];
+                for (ua, na) in ue.iter().zip(&shape.values) {
+                    for k in 0..3 {
+                        gap[k] += na * ua[k];
+                    }
+                }
+                for k in 0..3 {
+                    gap[k] -= g[k];
+                }
+                let nitsche = if condition.method == DirichletMethod::Nitsche {
+                    Some((self.point(cell, &f, x, t, dt)?, &a0))
+                } else {
+                    None
+                };
+                add_surface_point(
+                    w,
+                    beta,
+                    normal,
+                    gap,
+                    &shape,
+                    nitsche,
+                    with_tangent,
+                    &mut residual,
+                    &mut matrix,
+                );
+            }
+        }
         Ok(Element { dofs, residual, matrix })
+    }
+
+    /// The finite element displacement gradient-based fields averaged over each active cell
+    /// (see [`CellFields`]), at the dof vector `u` and load parameter `t`.
+    pub fn cell_fields(&self, u: &[f64], t: f64) -> Result<Vec<CellFields>, SolverError> {
+        let nl = self.space.basis().n_local();
+        let grid = self.space.grid();
+        self.dofs
+            .active_cells()
+            .par_iter()
+            .map(|&cell| {
+                let (_, ue) = self.cell_dofs(cell, u)?;
+                let mut shape = Shape {
+                    values: vec![0.0; nl],
+                    grads: vec![[0.0; 3]; nl],
+                };
+                let rule = self.rules.volume(cell);
+                let mut out = CellFields {
+                    cell,
+                    volume: 0.0,
+                    deformed_volume: 0.0,
+                    theta: 0.0,
+                    cauchy_stress: [0.0; 9],
+                    von_mises: 0.0,
+                    jacobian: 0.0,
+                    growth_jacobian: 0.0,
+                    elastic_jacobian: 0.0,
+                };
+                for (q, &w_ref) in rule.weights.iter().enumerate() {
+                    let xi = [rule.points[3 * q], rule.points[3 * q + 1], rule.points[3 * q + 2]];
+                    let w = rule.scale * w_ref;
+                    self.shape(xi, &mut shape);
+                    let f = Self::deformation_gradient(&ue, &shape.grads);
+                    let resp = self.point(cell, &f, grid.to_physical(cell, xi), t, 0.0)?;
+                    let j = f.determinant();
+                    let sigma = resp.first_piola_kirchhoff * f.transpose() / j;
+                    let s = sigma - Matrix3::identity() * (sigma.trace() / 3.0);
+                    out.volume += w;
+                    out.deformed_volume += w * j;
+                    out.theta += w * resp.state.growth_tensor.variables().first().copied().unwrap_or(1.0);
+                    for r in 0..3 {
+                        for c in 0..3 {
+                            out.cauchy_stress[3 * r + c] += w * sigma[(r, c)];
+                        }
+                    }
+                    out.von_mises += w * (1.5 * s.component_mul(&s).sum()).sqrt();
+                    out.jacobian += w * j;
+                    out.growth_jacobian += w * resp.state.growth_tensor.jacobian();
+                    out.elastic_jacobian += w * resp.elastic_jacobian;
+                }
+                if out.volume > 0.0 {
+                    let v = out.volume;
+                    out.theta /= v;
+                    out.cauchy_stress.iter_mut().for_each(|s| *s /= v);
+                    out.von_mises /= v;
+                    out.jacobian /= v;
+                    out.growth_jacobian /= v;
+                    out.elastic_jacobian /= v;
+                }
+                Ok(out)
+            })
+            .collect()
+    }
+
+    /// Displacement, ϑ and Cauchy stress of the finite element solution at the reference
+    /// point `x` (load parameter `t`); `None` when `x` is outside the grid or its cell is
+    /// not active. Whether `x` lies in the body is the caller's question (level set).
+    pub fn probe(&self, u: &[f64], t: f64, x: [f64; 3]) -> Result<Option<ProbeValues>, SolverError> {
+        let Some((cell, xi)) = self.space.grid().locate(x) else {
+            return Ok(None);
+        };
+        if self.dofs.active_cells().binary_search(&cell).is_err() {
+            return Ok(None);
+        }
+        let nl = self.space.basis().n_local();
+        let (_, ue) = self.cell_dofs(cell, u)?;
+        let mut shape = Shape {
+            values: vec![0.0; nl],
+            grads: vec![[0.0; 3]; nl],
+        };
+        self.shape(xi, &mut shape);
+        let mut displacement = [0.0; 3];
+        for (ua, na) in ue.iter().zip(&shape.values) {
+            for k in 0..3 {
+                displacement[k] += na * ua[k];
+            }
+        }
+        let f = Self::deformation_gradient(&ue, &shape.grads);
+        let resp = self.point(cell, &f, x, t, 0.0)?;
+        let sigma = resp.first_piola_kirchhoff * f.transpose() / f.determinant();
+        let mut cauchy_stress = [[0.0; 3]; 3];
+        for (r, row) in cauchy_stress.iter_mut().enumerate() {
+            for (c, v) in row.iter_mut().enumerate() {
+                *v = sigma[(r, c)];
+            }
+        }
+        Ok(Some(ProbeValues {
+            cell,
+            displacement,
+            theta: resp.state.growth_tensor.variables().first().copied().unwrap_or(1.0),
+            cauchy_stress,
+            jacobian: f.determinant(),
+        }))
+    }
+
+    /// ∫_body |u_h − u_ref|² dV and ∫_body |u_ref|² dV with the problem's volume rules
+    /// (length⁵): the squared L² error against a reference displacement.
+    pub fn l2_error_squared(
+        &self,
+        u: &[f64],
+        reference: &(dyn Fn([f64; 3]) -> [f64; 3] + Sync),
+    ) -> Result<(f64, f64), SolverError> {
+        let nl = self.space.basis().n_local();
+        let grid = self.space.grid();
+        let parts: Vec<(f64, f64)> = self
+            .dofs
+            .active_cells()
+            .par_iter()
+            .map(|&cell| {
+                let (_, ue) = self.cell_dofs(cell, u)?;
+                let mut values = vec![0.0; nl];
+                let rule = self.rules.volume(cell);
+                let (mut err, mut norm) = (0.0, 0.0);
+                for (q, &w_ref) in rule.weights.iter().enumerate() {
+                    let xi = [rule.points[3 * q], rule.points[3 * q + 1], rule.points[3 * q + 2]];
+                    self.space.basis().values(xi, &mut values);
+                    let r = reference(grid.to_physical(cell, xi));
+                    for k in 0..3 {
+                        let uh: f64 = ue.iter().zip(&values).map(|(ua, na)| ua[k] * na).sum();
+                        err += rule.scale * w_ref * (uh - r[k]).powi(2);
+                        norm += rule.scale * w_ref * r[k].powi(2);
+                    }
+                }
+                Ok((err, norm))
+            })
+            .collect::<Result<_, SolverError>>()?;
+        Ok(parts.iter().fold((0.0, 0.0), |(a, b), (c, d)| (a + c, b + d)))
+    }
+}
+
+/// Adds one volume point: R_{ai} += w P_iJ ∂_J N_a, K += w ∂_J N_a A_iJkL ∂_L N_b.
+fn add_volume_point(
+    w: f64,
+    grads: &[[f64; 3]],
+    p: &Matrix3<f64>,
+    aa: Option<&Tensor4>,
+    residual: &mut [f64],
+    matrix: &mut [f64],
+) {
+    let m = 3 * grads.len();
+    for (a, ga) in grads.iter().enumerate() {
+        for i in 0..3 {
+            residual[3 * a + i] += w * (p[(i, 0)] * ga[0] + p[(i, 1)] * ga[1] + p[(i, 2)] * ga[2]);
+        }
+    }
+    let Some(aa) = aa else { return };
+    for (a, ga) in grads.iter().enumerate() {
+        for i in 0..3 {
+            // c_kL = Σ_J ∇N_a,J A_iJkL
+            let mut c = [[0.0; 3]; 3];
+            for (k, ck) in c.iter_mut().enumerate() {
+                for (l, ckl) in ck.iter_mut().enumerate() {
+                    *ckl = (0..3).map(|j| ga[j] * aa[(3 * i + j, 3 * k + l)]).sum::<f64>();
+                }
+            }
+            let row = (3 * a + i) * m;
+            for (b, gb) in grads.iter().enumerate() {
+                for (k, ck) in c.iter().enumerate() {
+                    matrix[row + 3 * b + k] += w * (ck[0] * gb[0] + ck[1] * gb[1] + ck[2] * gb[2]);
+                }
+            }
+        }
+    }
+}
+
+/// Adds one surface point of the embedded Dirichlet condition (see the module docs).
+/// `nitsche` carries the response at the current F and A₀.
+#[allow(clippy::too_many_arguments)]
+fn add_surface_point(
+    w: f64,
+    beta: f64,
+    normal: [f64; 3],
+    gap: [f64; 3],
+    shape: &Shape,
+    nitsche: Option<(MaterialPointResponse, &Tensor4)>,
+    with_tangent: bool,
+    residual: &mut [f64],
+    matrix: &mut [f64],
+) {
+    let nl = shape.values.len();
+    let m = 3 * nl;
+    // Penalty.
+    for (a, &na) in shape.values.iter().enumerate() {
+        for i in 0..3 {
+            residual[3 * a + i] += w * beta * gap[i] * na;
+        }
+    }
+    if with_tangent {
+        for (a, &na) in shape.values.iter().enumerate() {
+            for (b, &nb) in shape.values.iter().enumerate() {
+                for i in 0..3 {
+                    matrix[(3 * a + i) * m + 3 * b + i] += w * beta * na * nb;
+                }
+            }
+        }
+    }
+    let Some((resp, a0)) = nitsche else { return };
+    let p = resp.first_piola_kirchhoff;
+    let aa = &resp.first_elasticity;
+    // t0[a][i][k] = Σ_{J,L} A0_{kL iJ} ∂_J N_a N_L: traction of the test field e_i N_a, component k.
+    let mut t0 = vec![[[0.0; 3]; 3]; nl];
+    for (a, ga) in shape.grads.iter().enumerate() {
+        for i in 0..3 {
+            for k in 0..3 {
+                let mut s = 0.0;
+                for l in 0..3 {
+                    for j in 0..3 {
+                        s += a0[(3 * k + l, 3 * i + j)] * ga[j] * normal[l];
+                    }
+                }
+                t0[a][i][k] = s;
+            }
+        }
+    }
+    for (a, &na) in shape.values.iter().enumerate() {
+        for i in 0..3 {
+            let pn = p[(i, 0)] * normal[0] + p[(i, 1)] * normal[1] + p[(i, 2)] * normal[2];
+            let sym: f64 = (0..3).map(|k| t0[a][i][k] * gap[k]).sum();
+            residual[3 * a + i] -= w * (pn * na + sym);
+        }
+    }
+    if !with_tangent {
+        return;
+    }
+    for (a, &na) in shape.values.iter().enumerate() {
+        for i in 0..3 {
+            let row = (3 * a + i) * m;
+            for (b, (&nb, gb)) in shape.values.iter().zip(&shape.grads).enumerate() {
+                for k in 0..3 {
+                    // consistency: N_a Σ_{J,L} A_iJkL N_J ∂_L N_b
+                    let mut c = 0.0;
+                    for j in 0..3 {
+                        for l in 0..3 {
+                            c += aa[(3 * i + j, 3 * k + l)] * normal[j] * gb[l];
+                        }
+                    }
+                    matrix[row + 3 * b + k] -= w * (na * c + nb * t0[a][i][k]);
+                }
+            }
+        }
     }
 }

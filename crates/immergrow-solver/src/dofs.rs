@@ -70,6 +70,21 @@ impl DofMap {
         })
     }
 
+    /// Fixes every displacement component (zero displacement, clamped) on the active nodes
+    /// of the box faces named in `faces`.
+    pub fn fix_faces(&mut self, space: &LagrangeSpace<3>, faces: &[&str]) -> Result<(), SolverError> {
+        for name in faces {
+            let face = BoxFace::from_name(name)?.check_dimension(3)?;
+            for node in space.face_nodes(face) {
+                let rank = self.node_rank[node];
+                if rank != INACTIVE {
+                    self.constrained[3 * rank..3 * rank + 3].fill(true);
+                }
+            }
+        }
+        Ok(())
+    }
+
     /// Number of unknowns, 3 per active node (constrained ones included).
     pub fn n_dofs(&self) -> usize {
         3 * self.active_nodes.len()

@@ -1,15 +1,18 @@
 //! Assembly, linear solvers, Newton and load stepping for immersed finite elements of
 //! finite growth (MATH.md §4, §6).
 //!
-//! - [`dofs`]: active degrees of freedom on active (inside or cut) cells and symmetry
-//!   constraints on box faces ([`DofMap`]);
+//! - [`dofs`]: active degrees of freedom on active (inside or cut) cells, symmetry and fixed
+//!   faces ([`DofMap`]);
+//! - [`pattern`]: the sparsity pattern, computed once ([`SparsityPattern`]);
 //! - [`assembly`]: total-Lagrangian residual and consistent tangent ([`Problem::assemble`]),
-//!   parallel and deterministic;
-//! - [`linear`]: faer sparse Cholesky with LU fallback ([`solve_direct`]);
-//! - [`newton`]: load stepping with cut-back and Newton–Raphson ([`solve`]);
+//!   parallel and deterministic, with the finite cell α-method and embedded Dirichlet
+//!   conditions (Nitsche, penalty) as options;
+//! - [`stabilization`]: the ghost penalty ([`stabilization::GhostPenalty`]);
+//! - [`ordering`]: geometric nested dissection of the node lattice;
+//! - [`linear`]: the [`LinearSolver`] trait: Cholesky (cached symbolic factor), LU, CG, auto;
+//! - [`condition`]: Lanczos estimates of the condition number of the tangent;
+//! - [`newton`]: load stepping with cut-back, Newton–Raphson with line search ([`solve`]);
 //! - [`error`]: the error type [`SolverError`].
-//!
-//! No stabilisation (ghost penalty, finite cell α) and no regularisation is applied yet.
 //!
 //! ```
 //! use immergrow_geometry::{CellRules, DiscreteLevelSet, RuleOptions, Sphere};
@@ -30,7 +33,7 @@
 //!     PrescribedGrowth::new(|_, t| 1.0 + 0.5 * t),
 //!     EnergyConvention::PerReferenceVolume,
 //! );
-//! let problem = Problem { space: &space, rules: &rules, dofs: &dofs, material: &material };
+//! let problem = Problem::new(&space, &rules, &dofs, &material)?;
 //! let result = solve(&problem, &NewtonOptions::default())?;
 //! // Stress-free growth: u = 0.5 X.
 //! let u = dofs.displacement_at(&space, &result.displacement, [0.5, 0.25, 0.0]).unwrap();
@@ -41,13 +44,20 @@
 #![deny(missing_docs)]
 
 pub mod assembly;
+pub mod condition;
 pub mod dofs;
 pub mod error;
 pub mod linear;
 pub mod newton;
+pub mod ordering;
+pub mod pattern;
+pub mod stabilization;
 
-pub use assembly::{Assembled, Problem};
+pub use assembly::{Assembled, CellFields, ConstantForm, DirichletMethod, EmbeddedDirichlet, ProbeValues, Problem};
 pub use dofs::DofMap;
 pub use error::SolverError;
-pub use linear::{solve_direct, Factorisation};
-pub use newton::{solve, solve_from, NewtonOptions, NewtonResult, StepRecord};
+pub use linear::{
+    solve_direct, AutoSolver, CgSolver, CholeskySolver, Factorisation, LinearSolution, LinearSolver, LuSolver, Ordering,
+};
+pub use newton::{default_linear_solver, solve, solve_from, solve_observed, NewtonOptions, NewtonResult, StepRecord};
+pub use pattern::SparsityPattern;

@@ -1,30 +1,88 @@
-//! Sparse direct solution of K x = b: faer's sparse Cholesky (LLᵀ, lower triangle read),
-//! with sparse LU (partial pivoting) as the fallback when K is not numerically SPD.
-//! Unstabilised cut cells make K badly conditioned, so the solution is improved by up to
-//! [`REFINEMENT_STEPS`] steps of iterative refinement with the same factors
-//! (x ← x + K⁻¹(b − K x)), stopped when the correction no longer shrinks.
+//! Linear solvers for the Newton systems K Δu = −R, behind the [`LinearSolver`] trait.
+//!
+//! - [`CholeskySolver`]: faer's sparse LLᵀ (lower triangle read). The symbolic factor (fill
+//!   reducing ordering, elimination tree, supernodes) is computed at the first call and
+//!   reused while the pattern stays the same; the ordering is AMD or a custom permutation
+//!   (the geometric nested dissection of [`crate::ordering`]).
+//! - [`LuSolver`]: faer's sparse LU with partial pivoting, for indefinite or nonsymmetric K
+//!   (Nitsche), symbolic part reused.
+//! - [`CgSolver`]: conjugate gradients with a 3 × 3 node-block Jacobi preconditioner, for
+//!   problems whose factor does not fit in memory; K must be SPD.
+//! - [`AutoSolver`]: Cholesky with nested dissection; symmetric indefinite LBLᵀ on the same
+//!   symbolic factor when Cholesky finds K not SPD, LU if that fails;
+//!   CG when the Cholesky factor would exceed a memory budget.
+//!
+//! Direct solutions are improved by up to [`REFINEMENT_STEPS`] steps of iterative
+//! refinement with the same factors (x ← x + K⁻¹(b − K x)), stopped when the correction no
+//! longer shrinks: unstabilised small cut cells make K badly conditioned.
 
 use crate::SolverError;
+use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::solvers::Solve;
-use faer::sparse::SparseColMat;
-use faer::{Mat, Side};
+use faer::perm::Perm;
+use faer::sparse::linalg::cholesky::{
+    factorize_symbolic_cholesky, CholeskySymbolicParams, IntranodeLbltRef, LltRef, SymbolicCholesky, SymmetricOrdering,
+};
+use faer::sparse::linalg::solvers::{Lu, SymbolicLu};
+use faer::sparse::SparseColMatRef;
+use faer::{Conj, Mat, Side};
 
 /// Maximum number of iterative-refinement steps after the first solve.
 pub const REFINEMENT_STEPS: usize = 3;
 
-/// Which factorisation solved the system.
+/// Which method solved a system.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Factorisation {
     /// Sparse Cholesky LLᵀ.
     Cholesky,
+    /// Sparse symmetric indefinite LBLᵀ (Bunch–Kaufman pivoting inside supernodes) on the
+    /// Cholesky symbolic factor.
+    Lblt,
     /// Sparse LU with partial pivoting.
     Lu,
+    /// Preconditioned conjugate gradients.
+    Cg,
+}
+
+impl Factorisation {
+    /// Lower-case name (`cholesky`, `lu`, `cg`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Factorisation::Cholesky => "cholesky",
+            Factorisation::Lblt => "lblt",
+            Factorisation::Lu => "lu",
+            Factorisation::Cg => "cg",
+        }
+    }
+}
+
+/// The outcome of one linear solve.
+#[derive(Debug, Clone)]
+pub struct LinearSolution {
+    /// The solution x.
+    pub x: Vec<f64>,
+    /// The method used.
+    pub method: Factorisation,
+    /// Refinement steps (direct) or CG iterations.
+    pub iterations: usize,
+}
+
+/// A solver of K x = b for a sequence of matrices with one sparsity pattern (the Newton
+/// iterations of a problem). Implementations may keep symbolic work between calls; call
+/// [`LinearSolver::reset`] when the pattern changes.
+pub trait LinearSolver: Send {
+    /// Short name (`cholesky`, `lu`, `cg`, `auto`).
+    fn name(&self) -> &'static str;
+    /// Solves `k x = b`.
+    fn solve(&mut self, k: SparseColMatRef<'_, usize, f64>, b: &[f64]) -> Result<LinearSolution, SolverError>;
+    /// Forgets cached symbolic work.
+    fn reset(&mut self) {}
 }
 
 /// y = K x for a column-major sparse K.
-pub fn matvec(k: &SparseColMat<usize, f64>, x: &[f64]) -> Vec<f64> {
+pub fn matvec(k: SparseColMatRef<'_, usize, f64>, x: &[f64]) -> Vec<f64> {
     let mut y = vec![0.0; k.nrows()];
-    let (col_ptr, row_idx, val) = (k.col_ptr(), k.row_idx(), k.val());
+    let (col_ptr, row_idx, val) = (k.symbolic().col_ptr(), k.symbolic().row_idx(), k.val());
     for (j, xj) in x.iter().enumerate().take(k.ncols()) {
         for p in col_ptr[j]..col_ptr[j + 1] {
             y[row_idx[p]] += val[p] * xj;
@@ -33,38 +91,49 @@ pub fn matvec(k: &SparseColMat<usize, f64>, x: &[f64]) -> Vec<f64> {
     y
 }
 
-fn to_mat(b: &[f64]) -> Mat<f64> {
-    Mat::<f64>::from_fn(b.len(), 1, |i, _| b[i])
-}
-
-fn to_vec(x: &Mat<f64>) -> Vec<f64> {
-    (0..x.nrows()).map(|i| x[(i, 0)]).collect()
+fn check_sizes(k: SparseColMatRef<'_, usize, f64>, b: &[f64]) -> Result<(), SolverError> {
+    if k.nrows() != b.len() || k.ncols() != b.len() {
+        return Err(SolverError::Inconsistent(format!(
+            "matrix is {}×{} but the right-hand side has {} entries",
+            k.nrows(),
+            k.ncols(),
+            b.len()
+        )));
+    }
+    Ok(())
 }
 
 fn norm(v: &[f64]) -> f64 {
     v.iter().map(|x| x * x).sum::<f64>().sqrt()
 }
 
-/// Solve with `apply` (one application of the factors) plus iterative refinement.
-fn refined(k: &SparseColMat<usize, f64>, b: &[f64], apply: impl Fn(&mut Mat<f64>)) -> Option<Vec<f64>> {
-    let mut x = to_mat(b);
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// Solve with `apply` (one application of the factors, in place) plus iterative refinement.
+fn refined(
+    k: SparseColMatRef<'_, usize, f64>,
+    b: &[f64],
+    mut apply: impl FnMut(&mut [f64]),
+) -> Option<(Vec<f64>, usize)> {
+    let mut x = b.to_vec();
     apply(&mut x);
-    let mut x = to_vec(&x);
     if !x.iter().all(|v| v.is_finite()) {
         return None;
     }
     let mut last = f64::INFINITY;
+    let mut steps = 0;
     for _ in 0..REFINEMENT_STEPS {
         let kx = matvec(k, &x);
-        let r: Vec<f64> = b.iter().zip(&kx).map(|(bi, ki)| bi - ki).collect();
-        let mut d = to_mat(&r);
+        let mut d: Vec<f64> = b.iter().zip(&kx).map(|(bi, ki)| bi - ki).collect();
         apply(&mut d);
-        let d = to_vec(&d);
         let size = norm(&d);
         if !size.is_finite() || size >= last {
             break;
         }
         last = size;
+        steps += 1;
         for (xi, di) in x.iter_mut().zip(&d) {
             *xi += di;
         }
@@ -72,24 +141,450 @@ fn refined(k: &SparseColMat<usize, f64>, b: &[f64], apply: impl Fn(&mut Mat<f64>
             break;
         }
     }
-    Some(x)
+    Some((x, steps))
 }
 
-/// Solves `k x = b` and returns x and the factorisation used. Errors if both fail or the
-/// solution is not finite.
-pub fn solve_direct(k: &SparseColMat<usize, f64>, b: &[f64]) -> Result<(Vec<f64>, Factorisation), SolverError> {
-    if k.nrows() != b.len() || k.ncols() != b.len() {
-        return Err(SolverError::Inconsistent(
-            "matrix and right-hand side sizes differ".into(),
-        ));
-    }
-    if let Ok(llt) = k.sp_cholesky(Side::Lower) {
-        if let Some(x) = refined(k, b, |x| llt.solve_in_place(x.as_mut())) {
-            return Ok((x, Factorisation::Cholesky));
+/// The fill-reducing ordering of a [`CholeskySolver`].
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Ordering {
+    /// faer's approximate minimum degree.
+    Amd,
+    /// A permutation `perm[new] = old` (for instance [`crate::ordering::nested_dissection`]).
+    Custom(Vec<usize>),
+}
+
+/// Sparse Cholesky with a cached symbolic factor (see the module documentation).
+#[derive(Debug)]
+pub struct CholeskySolver {
+    ordering: Ordering,
+    symbolic: Option<SymbolicCholesky<usize>>,
+    values: Vec<f64>,
+}
+
+impl CholeskySolver {
+    /// A solver with the given ordering.
+    pub fn new(ordering: Ordering) -> Self {
+        Self {
+            ordering,
+            symbolic: None,
+            values: Vec::new(),
         }
     }
-    let lu = k.sp_lu().map_err(|e| SolverError::LinearSolver(format!("{e:?}")))?;
-    refined(k, b, |x| lu.solve_in_place(x.as_mut()))
-        .map(|x| (x, Factorisation::Lu))
-        .ok_or_else(|| SolverError::LinearSolver("LU solution is not finite (singular tangent)".into()))
+
+    /// Computes (or returns the cached) symbolic factor for the pattern of `k`.
+    pub fn symbolic(&mut self, k: SparseColMatRef<'_, usize, f64>) -> Result<&SymbolicCholesky<usize>, SolverError> {
+        let stale = self.symbolic.as_ref().is_some_and(|s| s.nrows() != k.nrows());
+        if self.symbolic.is_none() || stale {
+            let n = k.nrows();
+            let symbolic = match &self.ordering {
+                Ordering::Amd => factorize_symbolic_cholesky(
+                    k.symbolic(),
+                    Side::Lower,
+                    SymmetricOrdering::Amd,
+                    CholeskySymbolicParams::default(),
+                ),
+                Ordering::Custom(perm) => {
+                    if perm.len() != n {
+                        return Err(SolverError::Inconsistent(format!(
+                            "ordering has {} entries, the matrix {} rows",
+                            perm.len(),
+                            n
+                        )));
+                    }
+                    let mut inverse = vec![usize::MAX; n];
+                    for (new, &old) in perm.iter().enumerate() {
+                        if old >= n || inverse[old] != usize::MAX {
+                            return Err(SolverError::Inconsistent("ordering is not a permutation".into()));
+                        }
+                        inverse[old] = new;
+                    }
+                    let p = Perm::new_checked(perm.clone().into_boxed_slice(), inverse.into_boxed_slice(), n);
+                    factorize_symbolic_cholesky(
+                        k.symbolic(),
+                        Side::Lower,
+                        SymmetricOrdering::Custom(p.as_ref()),
+                        CholeskySymbolicParams::default(),
+                    )
+                }
+            }
+            .map_err(|e| SolverError::LinearSolver(format!("symbolic Cholesky: {e:?}")))?;
+            self.symbolic = Some(symbolic);
+        }
+        Ok(self.symbolic.as_ref().expect("just computed"))
+    }
+
+    /// Number of stored values of the factor L (computes the symbolic factor if needed).
+    pub fn factor_nnz(&mut self, k: SparseColMatRef<'_, usize, f64>) -> Result<usize, SolverError> {
+        Ok(self.symbolic(k)?.len_val())
+    }
+
+    /// Factors and solves; `Ok(None)` when K is not numerically SPD.
+    fn try_solve(
+        &mut self,
+        k: SparseColMatRef<'_, usize, f64>,
+        b: &[f64],
+    ) -> Result<Option<LinearSolution>, SolverError> {
+        check_sizes(k, b)?;
+        self.symbolic(k)?;
+        let symbolic = self.symbolic.as_ref().expect("computed above");
+        let par = faer::get_global_parallelism();
+        self.values.resize(symbolic.len_val(), 0.0);
+        let mut buffer = MemBuffer::try_new(symbolic.factorize_numeric_llt_scratch::<f64>(par, Default::default()))
+            .map_err(|_| SolverError::LinearSolver("out of memory for the Cholesky workspace".into()))?;
+        let factor = symbolic.factorize_numeric_llt::<f64>(
+            &mut self.values,
+            k,
+            Side::Lower,
+            Default::default(),
+            par,
+            MemStack::new(&mut buffer),
+            Default::default(),
+        );
+        let Ok(llt) = factor else {
+            return Ok(None);
+        };
+        let mut solve_buffer = MemBuffer::new(symbolic.solve_in_place_scratch::<f64>(1, par));
+        let apply = |x: &mut [f64]| {
+            let mut m = Mat::<f64>::from_fn(x.len(), 1, |i, _| x[i]);
+            LltRef::<'_, usize, f64>::solve_in_place_with_conj(
+                &llt,
+                Conj::No,
+                m.as_mut(),
+                par,
+                MemStack::new(&mut solve_buffer),
+            );
+            for (i, xi) in x.iter_mut().enumerate() {
+                *xi = m[(i, 0)];
+            }
+        };
+        Ok(refined(k, b, apply).map(|(x, iterations)| LinearSolution {
+            x,
+            method: Factorisation::Cholesky,
+            iterations,
+        }))
+    }
+}
+
+impl CholeskySolver {
+    /// Factors K = P L B Lᵀ Pᵀ (symmetric indefinite, the same symbolic factor) and solves;
+    /// `Ok(None)` when the solution is not finite (singular K).
+    pub fn solve_indefinite(
+        &mut self,
+        k: SparseColMatRef<'_, usize, f64>,
+        b: &[f64],
+    ) -> Result<Option<LinearSolution>, SolverError> {
+        check_sizes(k, b)?;
+        self.symbolic(k)?;
+        let symbolic = self.symbolic.as_ref().expect("computed above");
+        let n = k.nrows();
+        let par = faer::get_global_parallelism();
+        self.values.resize(symbolic.len_val(), 0.0);
+        let mut subdiag = vec![0.0; n];
+        let mut forward = vec![0usize; n];
+        let mut inverse = vec![0usize; n];
+        let mut buffer =
+            MemBuffer::try_new(symbolic.factorize_numeric_intranode_lblt_scratch::<f64>(par, Default::default()))
+                .map_err(|_| SolverError::LinearSolver("out of memory for the LBLᵀ workspace".into()))?;
+        let lblt = symbolic.factorize_numeric_intranode_lblt::<f64>(
+            &mut self.values,
+            &mut subdiag,
+            &mut forward,
+            &mut inverse,
+            k,
+            Side::Lower,
+            par,
+            MemStack::new(&mut buffer),
+            Default::default(),
+        );
+        let mut solve_buffer = MemBuffer::new(symbolic.solve_in_place_scratch::<f64>(1, par));
+        let apply = |x: &mut [f64]| {
+            let mut m = Mat::<f64>::from_fn(x.len(), 1, |i, _| x[i]);
+            IntranodeLbltRef::<'_, usize, f64>::solve_in_place_with_conj(
+                &lblt,
+                Conj::No,
+                m.as_mut(),
+                par,
+                MemStack::new(&mut solve_buffer),
+            );
+            for (i, xi) in x.iter_mut().enumerate() {
+                *xi = m[(i, 0)];
+            }
+        };
+        Ok(refined(k, b, apply).map(|(x, iterations)| LinearSolution {
+            x,
+            method: Factorisation::Lblt,
+            iterations,
+        }))
+    }
+}
+
+impl LinearSolver for CholeskySolver {
+    fn name(&self) -> &'static str {
+        "cholesky"
+    }
+    fn solve(&mut self, k: SparseColMatRef<'_, usize, f64>, b: &[f64]) -> Result<LinearSolution, SolverError> {
+        self.try_solve(k, b)?.ok_or_else(|| {
+            SolverError::LinearSolver("Cholesky failed: the tangent is not symmetric positive definite".into())
+        })
+    }
+    fn reset(&mut self) {
+        self.symbolic = None;
+    }
+}
+
+/// Sparse LU with partial pivoting, symbolic part reused.
+#[derive(Debug, Default)]
+pub struct LuSolver {
+    symbolic: Option<SymbolicLu<usize>>,
+}
+
+impl LinearSolver for LuSolver {
+    fn name(&self) -> &'static str {
+        "lu"
+    }
+    fn solve(&mut self, k: SparseColMatRef<'_, usize, f64>, b: &[f64]) -> Result<LinearSolution, SolverError> {
+        check_sizes(k, b)?;
+        if self.symbolic.is_none() {
+            self.symbolic = Some(
+                SymbolicLu::try_new(k.symbolic())
+                    .map_err(|e| SolverError::LinearSolver(format!("symbolic LU: {e:?}")))?,
+            );
+        }
+        let symbolic = self.symbolic.clone().expect("computed above");
+        let lu = Lu::try_new_with_symbolic(symbolic, k).map_err(|e| SolverError::LinearSolver(format!("LU: {e:?}")))?;
+        let apply = |x: &mut [f64]| {
+            let mut m = Mat::<f64>::from_fn(x.len(), 1, |i, _| x[i]);
+            lu.solve_in_place(m.as_mut());
+            for (i, xi) in x.iter_mut().enumerate() {
+                *xi = m[(i, 0)];
+            }
+        };
+        refined(k, b, apply)
+            .map(|(x, iterations)| LinearSolution {
+                x,
+                method: Factorisation::Lu,
+                iterations,
+            })
+            .ok_or_else(|| SolverError::LinearSolver("LU solution is not finite (singular tangent)".into()))
+    }
+    fn reset(&mut self) {
+        self.symbolic = None;
+    }
+}
+
+/// Conjugate gradients with a 3 × 3 node-block Jacobi preconditioner.
+///
+/// Stops when ‖b − K x‖₂ ≤ `relative_tolerance` ‖b‖₂; fails after `max_iterations`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CgSolver {
+    /// Relative residual tolerance.
+    pub relative_tolerance: f64,
+    /// Iteration limit.
+    pub max_iterations: usize,
+}
+
+impl Default for CgSolver {
+    fn default() -> Self {
+        Self {
+            relative_tolerance: 1e-12,
+            max_iterations: 20_000,
+        }
+    }
+}
+
+/// Inverses of the 3 × 3 diagonal blocks of K (node blocks), row-major.
+fn block_jacobi(k: SparseColMatRef<'_, usize, f64>) -> Result<Vec<[f64; 9]>, SolverError> {
+    let n = k.nrows();
+    if n % 3 != 0 {
+        return Err(SolverError::Inconsistent("block Jacobi needs 3 dofs per node".into()));
+    }
+    let mut blocks = vec![[0.0; 9]; n / 3];
+    let (col_ptr, row_idx, val) = (k.symbolic().col_ptr(), k.symbolic().row_idx(), k.val());
+    for j in 0..n {
+        for p in col_ptr[j]..col_ptr[j + 1] {
+            let i = row_idx[p];
+            if i / 3 == j / 3 {
+                blocks[j / 3][3 * (i % 3) + j % 3] = val[p];
+            }
+        }
+    }
+    for (node, b) in blocks.iter_mut().enumerate() {
+        let m = nalgebra::Matrix3::from_row_slice(b.as_slice());
+        let inv = m.try_inverse().ok_or_else(|| {
+            SolverError::LinearSolver(format!(
+                "block Jacobi: the diagonal block of node rank {node} is singular"
+            ))
+        })?;
+        for r in 0..3 {
+            for c in 0..3 {
+                b[3 * r + c] = inv[(r, c)];
+            }
+        }
+    }
+    Ok(blocks)
+}
+
+impl LinearSolver for CgSolver {
+    fn name(&self) -> &'static str {
+        "cg"
+    }
+    fn solve(&mut self, k: SparseColMatRef<'_, usize, f64>, b: &[f64]) -> Result<LinearSolution, SolverError> {
+        check_sizes(k, b)?;
+        let blocks = block_jacobi(k)?;
+        let precondition = |r: &[f64]| -> Vec<f64> {
+            let mut z = vec![0.0; r.len()];
+            for (node, m) in blocks.iter().enumerate() {
+                for i in 0..3 {
+                    z[3 * node + i] = (0..3).map(|j| m[3 * i + j] * r[3 * node + j]).sum();
+                }
+            }
+            z
+        };
+        let b_norm = norm(b);
+        let mut x = vec![0.0; b.len()];
+        if b_norm == 0.0 {
+            return Ok(LinearSolution {
+                x,
+                method: Factorisation::Cg,
+                iterations: 0,
+            });
+        }
+        let mut r = b.to_vec();
+        let mut z = precondition(&r);
+        let mut p = z.clone();
+        let mut rz = dot(&r, &z);
+        for iteration in 1..=self.max_iterations {
+            let kp = matvec(k, &p);
+            let pkp = dot(&p, &kp);
+            if pkp.is_nan() || pkp <= 0.0 {
+                return Err(SolverError::LinearSolver(format!(
+                    "CG breakdown at iteration {iteration}: the tangent is not positive definite"
+                )));
+            }
+            let alpha = rz / pkp;
+            for i in 0..x.len() {
+                x[i] += alpha * p[i];
+                r[i] -= alpha * kp[i];
+            }
+            if norm(&r) <= self.relative_tolerance * b_norm {
+                return Ok(LinearSolution {
+                    x,
+                    method: Factorisation::Cg,
+                    iterations: iteration,
+                });
+            }
+            z = precondition(&r);
+            let rz_next = dot(&r, &z);
+            let beta = rz_next / rz;
+            rz = rz_next;
+            for i in 0..p.len() {
+                p[i] = z[i] + beta * p[i];
+            }
+        }
+        Err(SolverError::LinearSolver(format!(
+            "CG did not reach the relative residual {:e} in {} iterations",
+            self.relative_tolerance, self.max_iterations
+        )))
+    }
+}
+
+/// The default: Cholesky (with the given ordering); LBLᵀ (then LU) for a system whose K is found not SPD
+/// (growth puts the body under compression, and the geometric stiffness can make the first
+/// tangents of a load step indefinite), and LU for good after [`MAX_CHOLESKY_FAILURES`]
+/// consecutive failures; CG when the Cholesky factor would need more than `memory_budget` bytes.
+#[derive(Debug)]
+pub struct AutoSolver {
+    cholesky: CholeskySolver,
+    lu: LuSolver,
+    cg: CgSolver,
+    /// Bytes the Cholesky factor may use before CG is chosen instead.
+    pub memory_budget: usize,
+    choice: Option<Factorisation>,
+    cholesky_failures: usize,
+}
+
+/// Consecutive Cholesky failures after which [`AutoSolver`] stays with LU.
+pub const MAX_CHOLESKY_FAILURES: usize = 3;
+
+impl AutoSolver {
+    /// An automatic solver with the Cholesky ordering `ordering` and a memory budget of
+    /// 8 GiB for the factor.
+    pub fn new(ordering: Ordering) -> Self {
+        Self {
+            cholesky: CholeskySolver::new(ordering),
+            lu: LuSolver::default(),
+            cg: CgSolver::default(),
+            memory_budget: 8 << 30,
+            choice: None,
+            cholesky_failures: 0,
+        }
+    }
+
+    /// The method chosen so far (`None` before the first solve).
+    pub fn choice(&self) -> Option<Factorisation> {
+        self.choice
+    }
+}
+
+impl AutoSolver {
+    /// LBLᵀ, and LU when LBLᵀ gives no finite solution or leaves a residual above 1e-8 ‖b‖.
+    fn indefinite(&mut self, k: SparseColMatRef<'_, usize, f64>, b: &[f64]) -> Result<LinearSolution, SolverError> {
+        if let Some(x) = self.cholesky.solve_indefinite(k, b)? {
+            let r: Vec<f64> = matvec(k, &x.x).iter().zip(b).map(|(a, c)| a - c).collect();
+            if norm(&r) <= 1e-8 * norm(b) {
+                return Ok(x);
+            }
+            log::debug!("LBLᵀ residual {:.2e} of |b| = {:.2e}: LU", norm(&r), norm(b));
+        }
+        self.lu.solve(k, b)
+    }
+}
+
+impl LinearSolver for AutoSolver {
+    fn name(&self) -> &'static str {
+        "auto"
+    }
+    fn solve(&mut self, k: SparseColMatRef<'_, usize, f64>, b: &[f64]) -> Result<LinearSolution, SolverError> {
+        if self.choice.is_none() {
+            let bytes = self.cholesky.factor_nnz(k)? * std::mem::size_of::<f64>();
+            self.choice = Some(if bytes > self.memory_budget {
+                log::info!("Cholesky factor would need {bytes} bytes: using CG");
+                Factorisation::Cg
+            } else {
+                Factorisation::Cholesky
+            });
+        }
+        match self.choice {
+            Some(Factorisation::Cholesky) => match self.cholesky.try_solve(k, b)? {
+                Some(x) => {
+                    self.cholesky_failures = 0;
+                    Ok(x)
+                }
+                None => {
+                    self.cholesky_failures += 1;
+                    if self.cholesky_failures >= MAX_CHOLESKY_FAILURES {
+                        log::info!("tangent not SPD {MAX_CHOLESKY_FAILURES} times in a row: LBLᵀ from now on");
+                        self.choice = Some(Factorisation::Lblt);
+                    } else {
+                        log::debug!("tangent is not SPD: LBLᵀ for this system");
+                    }
+                    self.indefinite(k, b)
+                }
+            },
+            Some(Factorisation::Lblt) => self.indefinite(k, b),
+            Some(Factorisation::Lu) => self.lu.solve(k, b),
+            _ => self.cg.solve(k, b),
+        }
+    }
+    fn reset(&mut self) {
+        self.cholesky.reset();
+        self.lu.reset();
+        self.choice = None;
+    }
+}
+
+/// Solves `k x = b` once with a fresh [`AutoSolver`] (AMD ordering).
+pub fn solve_direct(k: SparseColMatRef<'_, usize, f64>, b: &[f64]) -> Result<(Vec<f64>, Factorisation), SolverError> {
+    let s = AutoSolver::new(Ordering::Amd).solve(k, b)?;
+    Ok((s.x, s.method))
 }

@@ -1,15 +1,28 @@
 //! Load stepping and Newton–Raphson (MATH.md §4).
 //!
 //! The load parameter runs t_k = k / steps, k = 1..steps (growth ϑ(t) = 1 + t (ϑ − 1) is the
-//! material's business). In each step Newton solves K Δu = −R with the direct solver and
-//! stops when ‖R‖₂ ≤ max(rtol · ‖R₀‖₂, atol), R₀ the residual at the start of the step
-//! (unit of R: stress·length²). When the material reports an error that calls for a smaller
-//! step (Jₑ ≤ 0, ...), or Newton does not converge within `max_iterations`, the step is
-//! restarted from the last converged state with half the load increment (simple cut-back),
-//! at most `max_cutbacks` times in total; after a successful sub-step the increment is not
-//! increased again beyond the nominal 1/steps.
+//! material's business). In each step Newton solves K Δu = −R with a [`LinearSolver`] and
+//! stops when
+//! - ‖R‖₂ ≤ max(rtol · ‖R₀‖₂, atol), R₀ the residual at the start of the step (unit of R:
+//!   stress·length²), or
+//! - ‖Δu‖₂ ≤ `increment_tolerance` · ‖u‖₂ while ‖R‖₂ ≤ 10⁻⁶ ‖R₀‖₂ (round-off floor of badly
+//!   conditioned systems: the residual cannot fall further, the iterate no longer moves).
+//!
+//! A backtracking line search damps the update u ← u + s Δu: s = 1, ½, ¼, … (at most
+//! [`NewtonOptions::line_search_steps`] halvings) until ‖R(u + s Δu)‖₂ ≤ (1 − 10⁻⁴ s) ‖R(u)‖₂
+//! or the material accepts the point (a trial with Jₑ ≤ 0 is rejected); when no s is
+//! accepted the full step is taken if its residual is finite (Newton may still converge).
+//! When the material reports an error that calls for a smaller step (Jₑ ≤ 0, ...) at an
+//! accepted point, or Newton does not converge within `max_iterations`, the step is
+//! restarted from the last converged state with half the load increment (cut-back), at
+//! most `max_cutbacks` times in total; after a successful sub-step the increment is not
+//! increased again beyond the nominal 1/steps. Every iteration is logged (`log::debug!`).
+//!
+//! Predictor: with [`NewtonOptions::extrapolate`], a step after the first starts from
+//! u_n + (Δt_{n+1}/Δt_n)(u_n − u_{n−1}) (when that attempt fails, Newton is retried from u_n
+//! before cutting back).
 
-use crate::linear::{solve_direct, Factorisation};
+use crate::linear::{AutoSolver, Factorisation, LinearSolver, LuSolver, Ordering};
 use crate::{Problem, SolverError};
 use immergrow_material::{GrowthLaw, Hyperelastic};
 
@@ -26,6 +39,12 @@ pub struct NewtonOptions {
     pub max_iterations: usize,
     /// Total load cut-backs allowed.
     pub max_cutbacks: usize,
+    /// Relative increment tolerance (see the module documentation).
+    pub increment_tolerance: f64,
+    /// Halvings of the line search (0: plain Newton).
+    pub line_search_steps: usize,
+    /// Start each step from the linear extrapolation of the last two converged states.
+    pub extrapolate: bool,
 }
 
 impl Default for NewtonOptions {
@@ -36,6 +55,9 @@ impl Default for NewtonOptions {
             absolute_tolerance: 1e-12,
             max_iterations: 25,
             max_cutbacks: 8,
+            increment_tolerance: 1e-13,
+            line_search_steps: 4,
+            extrapolate: true,
         }
     }
 }
@@ -49,8 +71,16 @@ pub struct StepRecord {
     pub increment: f64,
     /// ‖R‖₂ before each Newton iteration and after the last (length = iterations + 1).
     pub residuals: Vec<f64>,
-    /// The factorisation used by each iteration.
+    /// The linear solver used by each iteration.
     pub factorisations: Vec<Factorisation>,
+    /// Line-search step length s of each iteration.
+    pub step_lengths: Vec<f64>,
+    /// Whether the step was accepted by the increment criterion (not the residual one).
+    pub by_increment: bool,
+    /// Wall-clock seconds in assembly (residuals and tangents, line search included).
+    pub assembly_seconds: f64,
+    /// Wall-clock seconds in the linear solver.
+    pub solve_seconds: f64,
 }
 
 impl StepRecord {
@@ -81,65 +111,161 @@ enum Attempt {
     Failed,
 }
 
+/// Assembly at a trial point: `None` when the material rejects it (calls for a smaller step).
+fn try_assemble<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
+    problem: &Problem<'_, H, L>,
+    u: &[f64],
+    t: f64,
+    dt: f64,
+    with_tangent: bool,
+) -> Result<Option<crate::Assembled>, SolverError> {
+    match problem.assemble(u, t, dt, with_tangent) {
+        Ok(a) if a.residual.iter().all(|r| r.is_finite()) => Ok(Some(a)),
+        Ok(_) => Ok(None),
+        Err(e) if e.calls_for_smaller_step() => Ok(None),
+        Err(e) => Err(e),
+    }
+}
+
 fn newton_step<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
     problem: &Problem<'_, H, L>,
-    u: &mut [f64],
+    linear: &mut dyn LinearSolver,
+    u: &mut Vec<f64>,
     t: f64,
     dt: f64,
     options: &NewtonOptions,
 ) -> Result<Attempt, SolverError> {
-    let mut residuals = Vec::new();
-    let mut factorisations = Vec::new();
-    let mut r0 = None;
-    for iteration in 0..=options.max_iterations {
-        let assembled = match problem.assemble(u, t, dt, true) {
-            Ok(a) => a,
-            Err(e) if e.calls_for_smaller_step() => return Ok(Attempt::Failed),
-            Err(e) => return Err(e),
-        };
-        let r = norm(&assembled.residual);
-        if !r.is_finite() {
-            return Ok(Attempt::Failed);
-        }
-        residuals.push(r);
-        let r0 = *r0.get_or_insert(r);
+    let mut record = StepRecord {
+        t,
+        increment: dt,
+        residuals: Vec::new(),
+        factorisations: Vec::new(),
+        step_lengths: Vec::new(),
+        by_increment: false,
+        assembly_seconds: 0.0,
+        solve_seconds: 0.0,
+    };
+    let clock = std::time::Instant::now();
+    let first = try_assemble(problem, u, t, dt, true)?;
+    record.assembly_seconds += clock.elapsed().as_secs_f64();
+    let Some(mut assembled) = first else {
+        return Ok(Attempt::Failed);
+    };
+    let mut r = norm(&assembled.residual);
+    record.residuals.push(r);
+    let r0 = r;
+    log::debug!("t = {t:.6}: Newton 0, |R| = {r:.3e}");
+    for iteration in 1..=options.max_iterations {
         if r <= (options.relative_tolerance * r0).max(options.absolute_tolerance) {
-            return Ok(Attempt::Converged(StepRecord {
-                t,
-                increment: dt,
-                residuals,
-                factorisations,
-            }));
+            return Ok(Attempt::Converged(record));
         }
-        if iteration == options.max_iterations {
-            break;
-        }
-        let k = assembled
+        let values = assembled
             .tangent
+            .take()
             .ok_or_else(|| SolverError::Inconsistent("tangent missing".into()))?;
+        let k = problem.matrix(&values)?;
         let minus_r: Vec<f64> = assembled.residual.iter().map(|x| -x).collect();
-        let (du, fact) = solve_direct(&k, &minus_r)?;
-        factorisations.push(fact);
-        for (ui, di) in u.iter_mut().zip(&du) {
-            *ui += di;
+        let clock = std::time::Instant::now();
+        let solution = linear.solve(k, &minus_r)?;
+        record.solve_seconds += clock.elapsed().as_secs_f64();
+        let clock = std::time::Instant::now();
+        record.factorisations.push(solution.method);
+        let du = solution.x;
+        // Backtracking line search on ‖R‖.
+        let mut s = 1.0;
+        let mut accepted = None;
+        let mut full_step = None;
+        for halving in 0..=options.line_search_steps {
+            let trial: Vec<f64> = u.iter().zip(&du).map(|(ui, di)| ui + s * di).collect();
+            // The full step is assembled with the tangent (it is usually accepted).
+            let candidate = try_assemble(problem, &trial, t, dt, halving == 0)?;
+            if let Some(c) = candidate {
+                let rc = norm(&c.residual);
+                if rc <= (1.0 - 1e-4 * s) * r {
+                    accepted = Some((trial, c, rc, s));
+                    break;
+                }
+                if halving == 0 {
+                    full_step = Some((trial, c, rc, s));
+                }
+            }
+            s *= 0.5;
         }
+        let (trial, mut next, r_next, s) = match (accepted, full_step) {
+            (Some(a), _) => a,
+            (None, Some(f)) => f,
+            (None, None) => return Ok(Attempt::Failed),
+        };
+        if next.tangent.is_none() {
+            next = match try_assemble(problem, &trial, t, dt, true)? {
+                Some(a) => a,
+                None => return Ok(Attempt::Failed),
+            };
+        }
+        record.assembly_seconds += clock.elapsed().as_secs_f64();
+        let du_norm = s * norm(&du);
+        *u = trial;
+        assembled = next;
+        r = r_next;
+        record.residuals.push(r);
+        record.step_lengths.push(s);
+        log::debug!(
+            "t = {t:.6}: Newton {iteration}, |R| = {r:.3e}, |du| = {du_norm:.3e}, s = {s}, {} ({} refinement/CG its)",
+            solution.method.name(),
+            solution.iterations
+        );
+        if du_norm <= options.increment_tolerance * norm(u) && r <= 1e-6 * r0 {
+            record.by_increment = true;
+            return Ok(Attempt::Converged(record));
+        }
+    }
+    if r <= (options.relative_tolerance * r0).max(options.absolute_tolerance) {
+        return Ok(Attempt::Converged(record));
     }
     Ok(Attempt::Failed)
 }
 
-/// Solves the problem from u = 0 at t = 0 to t = 1 (see the module documentation).
+/// The default linear solver for `problem`: [`AutoSolver`] with nested dissection when the
+/// tangent is symmetric, LU otherwise.
+pub fn default_linear_solver<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
+    problem: &Problem<'_, H, L>,
+) -> Box<dyn LinearSolver> {
+    if problem.is_symmetric() {
+        Box::new(AutoSolver::new(Ordering::Custom(
+            crate::ordering::nested_dissection_with(problem.space, problem.dofs, problem.extra_couplings()),
+        )))
+    } else {
+        Box::new(LuSolver::default())
+    }
+}
+
+/// Solves the problem from u = 0 at t = 0 to t = 1 (see the module documentation) with the
+/// [`default_linear_solver`].
 pub fn solve<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
     problem: &Problem<'_, H, L>,
     options: &NewtonOptions,
 ) -> Result<NewtonResult, SolverError> {
-    solve_from(problem, vec![0.0; problem.dofs.n_dofs()], options)
+    let mut linear = default_linear_solver(problem);
+    solve_from(problem, vec![0.0; problem.dofs.n_dofs()], options, linear.as_mut())
 }
 
-/// As [`solve`], from the initial guess `u0` at t = 0.
+/// As [`solve`], from the initial guess `u0` at t = 0 and with the given linear solver.
 pub fn solve_from<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
     problem: &Problem<'_, H, L>,
     u0: Vec<f64>,
     options: &NewtonOptions,
+    linear: &mut dyn LinearSolver,
+) -> Result<NewtonResult, SolverError> {
+    solve_observed(problem, u0, options, linear, &mut |_, _| {})
+}
+
+/// As [`solve_from`], calling `observer(record, u)` after every converged (sub-)step.
+pub fn solve_observed<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
+    problem: &Problem<'_, H, L>,
+    u0: Vec<f64>,
+    options: &NewtonOptions,
+    linear: &mut dyn LinearSolver,
+    observer: &mut dyn FnMut(&StepRecord, &[f64]),
 ) -> Result<NewtonResult, SolverError> {
     if options.load_steps == 0 {
         return Err(SolverError::InvalidParameter {
@@ -163,6 +289,8 @@ pub fn solve_from<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
     let mut increment = nominal;
     let mut steps = Vec::new();
     let mut cutbacks = 0;
+    let mut previous: Option<(Vec<f64>, f64)> = None;
+    let mut just_cut = false;
     while k < options.load_steps {
         let target_nominal = (k + 1) as f64 / options.load_steps as f64;
         let t_next = if t + increment >= target_nominal - 1e-14 {
@@ -171,11 +299,27 @@ pub fn solve_from<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
             t + increment
         };
         let dt = t_next - t;
-        let mut trial = u.clone();
-        match newton_step(problem, &mut trial, t_next, dt, options)? {
+        // Linear extrapolation from the last two converged states (none for the first step
+        // and right after a cut-back).
+        let mut trial = match (&previous, options.extrapolate) {
+            (Some((u_prev, dt_prev)), true) if !just_cut => {
+                let f = dt / dt_prev;
+                u.iter().zip(u_prev).map(|(a, b)| a + f * (a - b)).collect()
+            }
+            _ => u.clone(),
+        };
+        let mut outcome = newton_step(problem, linear, &mut trial, t_next, dt, options)?;
+        if matches!(outcome, Attempt::Failed) && previous.is_some() && options.extrapolate && !just_cut {
+            log::debug!("Newton from the extrapolated state failed: retrying from the last state");
+            trial = u.clone();
+            outcome = newton_step(problem, linear, &mut trial, t_next, dt, options)?;
+        }
+        match outcome {
             Attempt::Converged(record) => {
-                u = trial;
+                previous = Some((std::mem::replace(&mut u, trial), dt));
+                just_cut = false;
                 t = t_next;
+                observer(&record, &u);
                 steps.push(record);
                 if t_next == target_nominal {
                     k += 1;
@@ -192,6 +336,8 @@ pub fn solve_from<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
                 }
                 cutbacks += 1;
                 increment = dt / 2.0;
+                just_cut = true;
+                log::info!("Newton failed at t = {t_next:.6}: cutting the load increment to {increment:.3e}");
             }
         }
     }

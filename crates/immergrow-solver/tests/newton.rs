@@ -13,12 +13,7 @@ const SYMMETRY: [&str; 3] = ["x_min", "y_min", "z_min"];
 fn patch(degree: usize) {
     let setup = eighth_ball(4, degree, 1.25, &SYMMETRY);
     let mat = material(10.0, 1.0, |_| 1.5);
-    let problem = Problem {
-        space: &setup.space,
-        rules: &setup.rules,
-        dofs: &setup.dofs,
-        material: &mat,
-    };
+    let problem = Problem::new(&setup.space, &setup.rules, &setup.dofs, &mat).unwrap();
     let options = NewtonOptions {
         load_steps: 2,
         ..Default::default()
@@ -52,12 +47,7 @@ fn constant_growth_reproduces_scaling_q2() {
 fn benchmark(n: usize) -> (immergrow_solver::NewtonResult, common::Setup) {
     let setup = eighth_ball(n, 1, 1.25, &SYMMETRY);
     let mat = material(10.0, 1.0, |x| 1.0 + 0.3 * radial(x));
-    let problem = Problem {
-        space: &setup.space,
-        rules: &setup.rules,
-        dofs: &setup.dofs,
-        material: &mat,
-    };
+    let problem = Problem::new(&setup.space, &setup.rules, &setup.dofs, &mat).unwrap();
     let options = NewtonOptions {
         load_steps: 2,
         relative_tolerance: 1e-12,

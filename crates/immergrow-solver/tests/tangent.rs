@@ -8,12 +8,7 @@ use immergrow_solver::Problem;
 fn check(degree: usize) {
     let setup = eighth_ball(2, degree, 1.25, &[]);
     let mat = material(10.0, 1.0, |x| 1.0 + 0.3 * radial(x));
-    let problem = Problem {
-        space: &setup.space,
-        rules: &setup.rules,
-        dofs: &setup.dofs,
-        material: &mat,
-    };
+    let problem = Problem::new(&setup.space, &setup.rules, &setup.dofs, &mat).unwrap();
     let n = setup.dofs.n_dofs();
     // Deterministic pseudo-random u of size 1e-2.
     let mut state = 0x2545_f491_4f6c_dd1du64;
@@ -26,7 +21,8 @@ fn check(degree: usize) {
         })
         .collect();
     let (t, dt) = (0.7, 0.7);
-    let k = problem.assemble(&u, t, dt, true).unwrap().tangent.unwrap().to_dense();
+    let values = problem.assemble(&u, t, dt, true).unwrap().tangent.unwrap();
+    let k = problem.matrix(&values).unwrap().to_dense();
     let eps = 1e-6;
     let mut max_diff = 0.0_f64;
     let mut max_k = 0.0_f64;
@@ -62,12 +58,7 @@ fn tangent_matches_finite_differences_q2() {
 fn assembly_is_independent_of_thread_count() {
     let setup = eighth_ball(3, 2, 1.25, &["x_min", "y_min", "z_min"]);
     let mat = material(10.0, 1.0, |x| 1.0 + 0.3 * radial(x));
-    let problem = Problem {
-        space: &setup.space,
-        rules: &setup.rules,
-        dofs: &setup.dofs,
-        material: &mat,
-    };
+    let problem = Problem::new(&setup.space, &setup.rules, &setup.dofs, &mat).unwrap();
     let u: Vec<f64> = (0..setup.dofs.n_dofs())
         .map(|i| 1e-3 * ((i * 7919) % 13) as f64)
         .collect();
@@ -77,10 +68,7 @@ fn assembly_is_independent_of_thread_count() {
     };
     let (a, b) = (run(1), run(4));
     assert_eq!(a.residual, b.residual);
-    let (ka, kb) = (a.tangent.unwrap(), b.tangent.unwrap());
-    assert_eq!(ka.col_ptr(), kb.col_ptr());
-    assert_eq!(ka.row_idx(), kb.row_idx());
-    assert_eq!(ka.val(), kb.val());
+    assert_eq!(a.tangent.unwrap(), b.tangent.unwrap());
 }
 
 #[test]
@@ -101,12 +89,7 @@ fn symmetry_constraints_and_errors() {
     }
     assert!(immergrow_solver::DofMap::new(&setup.space, &setup.rules, &["w_min"]).is_err());
     let mat = material(10.0, 1.0, |_| 1.2);
-    let problem = Problem {
-        space: &setup.space,
-        rules: &setup.rules,
-        dofs: &setup.dofs,
-        material: &mat,
-    };
+    let problem = Problem::new(&setup.space, &setup.rules, &setup.dofs, &mat).unwrap();
     assert!(problem.assemble(&[0.0; 3], 1.0, 1.0, false).is_err());
     // u = −2 X gives F = −I, J = −1 < 0: an error that calls for a smaller step.
     let mut folded = vec![0.0; setup.dofs.n_dofs()];

@@ -19,11 +19,14 @@
 //! ```
 
 pub mod benchmarks;
+pub mod runner;
+pub mod scene;
 
 pub use immergrow_geometry as geometry;
 pub use immergrow_material as material;
 pub use immergrow_mesh as mesh;
 pub use immergrow_quadrature as quadrature;
+pub use immergrow_solver as solver;
 
 /// The README's example, compiled and run as a doc test so that it cannot go stale.
 #[cfg(doctest)]

@@ -1,0 +1,108 @@
+//! The sparsity pattern of the tangent, computed once per problem.
+//!
+//! Two dofs couple when their nodes belong to a common active cell, or when an additional
+//! form (the ghost penalty, across a face) couples their nodes; couplings are node blocks of
+//! 3 × 3. The pattern is stored column-compressed with sorted row indices (faer's layout),
+//! so that assembly scatters element matrices straight into the value array without
+//! triplets, and the symbolic factorisation is reused for every Newton iteration.
+
+use crate::{DofMap, SolverError};
+use faer::sparse::{SparseColMatRef, SymbolicSparseColMat, SymbolicSparseColMatRef};
+use immergrow_mesh::LagrangeSpace;
+
+/// A column-compressed pattern with sorted row indices.
+#[derive(Debug, Clone)]
+pub struct SparsityPattern {
+    symbolic: SymbolicSparseColMat<usize>,
+}
+
+impl SparsityPattern {
+    /// The pattern of the cells of `dofs` plus the node couplings `extra` (pairs of node
+    /// ranks, coupled both ways).
+    pub fn new(
+        space: &LagrangeSpace<3>,
+        dofs: &DofMap,
+        extra: impl IntoIterator<Item = (usize, usize)>,
+    ) -> Result<Self, SolverError> {
+        let n_nodes = dofs.active_nodes().len();
+        let mut neighbours: Vec<Vec<u32>> = vec![Vec::new(); n_nodes];
+        let mut nodes = vec![0; space.basis().n_local()];
+        let mut ranks = Vec::with_capacity(nodes.len());
+        for &cell in dofs.active_cells() {
+            space.cell_nodes(cell, &mut nodes);
+            ranks.clear();
+            for &node in &nodes {
+                let r = dofs.node_rank(node);
+                if r == crate::dofs::INACTIVE {
+                    return Err(SolverError::Inconsistent(format!(
+                        "node {node} of active cell {cell} has no rank"
+                    )));
+                }
+                ranks.push(r as u32);
+            }
+            for &a in &ranks {
+                neighbours[a as usize].extend_from_slice(&ranks);
+            }
+        }
+        for (a, b) in extra {
+            if a >= n_nodes || b >= n_nodes {
+                return Err(SolverError::Inconsistent(format!(
+                    "coupling ({a}, {b}) names a node rank beyond {n_nodes}"
+                )));
+            }
+            neighbours[a].push(b as u32);
+            neighbours[b].push(a as u32);
+        }
+        for list in neighbours.iter_mut() {
+            list.sort_unstable();
+            list.dedup();
+        }
+        let n = 3 * n_nodes;
+        let mut col_ptr = Vec::with_capacity(n + 1);
+        col_ptr.push(0);
+        let total: usize = neighbours.iter().map(|l| 9 * l.len()).sum();
+        let mut row_idx = Vec::with_capacity(total);
+        for list in &neighbours {
+            for _component in 0..3 {
+                for &b in list {
+                    let b = 3 * b as usize;
+                    row_idx.extend([b, b + 1, b + 2]);
+                }
+                col_ptr.push(row_idx.len());
+            }
+        }
+        let symbolic = SymbolicSparseColMat::new_checked(n, n, col_ptr, None, row_idx);
+        Ok(Self { symbolic })
+    }
+
+    /// Matrix dimension.
+    pub fn dim(&self) -> usize {
+        self.symbolic.nrows()
+    }
+
+    /// Number of stored entries.
+    pub fn nnz(&self) -> usize {
+        self.symbolic.row_idx().len()
+    }
+
+    /// Position of entry (row, col) in the value array, `None` outside the pattern.
+    #[inline]
+    pub fn position(&self, row: usize, col: usize) -> Option<usize> {
+        let start = self.symbolic.col_ptr()[col];
+        let rows = &self.symbolic.row_idx()[start..self.symbolic.col_ptr()[col + 1]];
+        rows.binary_search(&row).ok().map(|k| start + k)
+    }
+
+    /// The symbolic structure.
+    pub fn symbolic(&self) -> SymbolicSparseColMatRef<'_, usize> {
+        self.symbolic.as_ref()
+    }
+
+    /// The matrix with this pattern and `values` (one per stored entry), borrowed.
+    pub fn matrix<'a>(&'a self, values: &'a [f64]) -> Result<SparseColMatRef<'a, usize, f64>, SolverError> {
+        if values.len() != self.nnz() {
+            return Err(SolverError::Inconsistent("value array does not fit the pattern".into()));
+        }
+        Ok(SparseColMatRef::new(self.symbolic.as_ref(), values))
+    }
+}

@@ -1,0 +1,414 @@
+//! The `immergrow` program: scene files from the command line.
+//!
+//! ```text
+//! immergrow check SCENE.toml
+//! immergrow quadrature SCENE.toml [--method saye|octree|indicator] [--order Q] [--depth K]
+//! immergrow run SCENE.toml [--out DIR]
+//! ```
+//!
+//! Exit status: 0 on success, 1 when the scene is invalid or the command fails (the error on
+//! standard error), 2 for a usage error (with the usage on standard error).
+//!
+//! The arguments are parsed by hand: three subcommands with at most three flags do not
+//! justify a dependency.
+
+use immergrow::scene::{Quadrature, Scene};
+use std::error::Error;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Instant;
+
+const USAGE: &str = "\
+immergrow: immersed finite elements for finite growth, driven by TOML scene files (docs/scenes.md)
+
+Usage:
+  immergrow check SCENE.toml
+      Parse and validate the scene; print the grid, cell and unknown counts, then \"ok\".
+  immergrow quadrature SCENE.toml [--method saye|octree|indicator] [--order Q] [--depth K]
+      Build the cut-cell rules of the scene's body (with the given overrides) and print one
+      JSON line: volume, area (null without surface rule), points, cut_cells, seconds.
+  immergrow run SCENE.toml [--out DIR]
+      Run the simulation; DIR overrides [output] dir.
+  immergrow help
+      Print this text.";
+
+/// A command line that does not parse.
+#[derive(Debug)]
+struct UsageError(String);
+
+/// What the command line asks for.
+#[derive(Debug, PartialEq)]
+enum Command {
+    Help,
+    Check {
+        scene: PathBuf,
+    },
+    Quadrature {
+        scene: PathBuf,
+        method: Option<String>,
+        order: Option<usize>,
+        depth: Option<usize>,
+    },
+    Run {
+        scene: PathBuf,
+        out: Option<PathBuf>,
+    },
+}
+
+fn parse_number(flag: &str, value: &str) -> Result<usize, UsageError> {
+    value
+        .parse()
+        .map_err(|_| UsageError(format!("{flag} needs a non-negative integer, got {value:?}")))
+}
+
+/// Parses the arguments after the program name.
+fn parse_args(args: &[String]) -> Result<Command, UsageError> {
+    let Some((sub, rest)) = args.split_first() else {
+        return Err(UsageError("no command given".into()));
+    };
+    if matches!(sub.as_str(), "help" | "--help" | "-h") {
+        return Ok(Command::Help);
+    }
+    let mut scene: Option<PathBuf> = None;
+    let mut flags: Vec<(String, String)> = Vec::new();
+    let mut i = 0;
+    while i < rest.len() {
+        let arg = &rest[i];
+        if arg == "--help" || arg == "-h" {
+            return Ok(Command::Help);
+        }
+        if let Some(flag) = arg.strip_prefix("--") {
+            let (name, value) = match flag.split_once('=') {
+                Some((name, value)) => (name.to_owned(), value.to_owned()),
+                None => {
+                    i += 1;
+                    let value = rest
+                        .get(i)
+                        .ok_or_else(|| UsageError(format!("--{flag} needs a value")))?;
+                    (flag.to_owned(), value.clone())
+                }
+            };
+            if flags.iter().any(|(n, _)| *n == name) {
+                return Err(UsageError(format!("--{name} is given twice")));
+            }
+            flags.push((name, value));
+        } else if scene.is_none() {
+            scene = Some(PathBuf::from(arg));
+        } else {
+            return Err(UsageError(format!("unexpected argument {arg:?}")));
+        }
+        i += 1;
+    }
+    let allowed: &[&str] = match sub.as_str() {
+        "check" => &[],
+        "quadrature" => &["method", "order", "depth"],
+        "run" => &["out"],
+        other => return Err(UsageError(format!("unknown command {other:?}"))),
+    };
+    let scene = scene.ok_or_else(|| UsageError(format!("`{sub}` needs a scene file")))?;
+    if let Some((name, _)) = flags.iter().find(|(n, _)| !allowed.contains(&n.as_str())) {
+        return Err(UsageError(format!("`{sub}` has no option --{name}")));
+    }
+    let flag = |name: &str| flags.iter().find(|(n, _)| n == name).map(|(_, v)| v.clone());
+    Ok(match sub.as_str() {
+        "check" => Command::Check { scene },
+        "quadrature" => {
+            let method = flag("method");
+            if let Some(m) = &method {
+                if !matches!(m.as_str(), "saye" | "octree" | "indicator") {
+                    return Err(UsageError(format!(
+                        "--method must be saye, octree or indicator, got {m:?}"
+                    )));
+                }
+            }
+            Command::Quadrature {
+                scene,
+                method,
+                order: flag("order").map(|v| parse_number("--order", &v)).transpose()?,
+                depth: flag("depth").map(|v| parse_number("--depth", &v)).transpose()?,
+            }
+        }
+        _ => Command::Run {
+            scene,
+            out: flag("out").map(PathBuf::from),
+        },
+    })
+}
+
+/// `immergrow check`: the summary of a valid scene.
+fn check(path: &Path) -> Result<(), Box<dyn Error>> {
+    let scene = Scene::from_path(path)?;
+    let census = scene.census()?;
+    let m = &scene.mesh;
+    println!("{}", scene.source_name());
+    let point = |p: [f64; 3]| format!("[{}, {}, {}]", p[0], p[1], p[2]);
+    println!(
+        "  grid: {} x {} x {} cells on {} to {}, Q{}",
+        m.cells[0],
+        m.cells[1],
+        m.cells[2],
+        point(m.min),
+        point(m.max),
+        m.degree
+    );
+    println!(
+        "  body: {}, level set {}",
+        scene.geometry.shape.name(),
+        scene.geometry.levelset.name()
+    );
+    println!(
+        "  cells: {} active of {} ({} inside, {} cut)",
+        census.active_cells(),
+        census.cells,
+        census.inside_cells,
+        census.cut_cells
+    );
+    println!(
+        "  dofs: {} (3 x {} active nodes), {} constrained, {} free",
+        census.dofs,
+        census.active_nodes,
+        census.constrained_dofs,
+        census.dofs - census.constrained_dofs
+    );
+    println!("  quadrature: {}", scene.quadrature()?.name());
+    println!("ok");
+    Ok(())
+}
+
+/// The scene's quadrature with the command-line overrides.
+fn overridden(
+    scene: &Scene,
+    method: Option<&str>,
+    order: Option<usize>,
+    depth: Option<usize>,
+) -> Result<Quadrature, Box<dyn Error>> {
+    let current = scene.quadrature;
+    let method = method.unwrap_or(current.name());
+    if depth.is_some() && method != "octree" {
+        return Err(format!("--depth applies to the octree method only, not {method}").into());
+    }
+    let depth = depth.or(match current {
+        Quadrature::Octree { depth, .. } => Some(depth),
+        _ => None,
+    });
+    let order = order.unwrap_or(current.order());
+    Quadrature::from_parts(method, order, depth).ok_or_else(|| format!("unknown quadrature method {method:?}").into())
+}
+
+/// The JSON line printed by `immergrow quadrature`, in this key order.
+#[derive(serde::Serialize)]
+struct QuadratureLine {
+    /// Measure of the body by the rules (length³).
+    volume: f64,
+    /// Area of its surface (length²), `null` for a method without surface rule.
+    area: Option<f64>,
+    /// Volume quadrature points of all cells: the cut cells' and the inside cells'.
+    points: usize,
+    /// Number of cut cells.
+    cut_cells: usize,
+    /// Wall time of building the rules (classification included, level set excluded).
+    seconds: f64,
+    /// The rule, e.g. `saye(q=4)`.
+    method: String,
+}
+
+/// `immergrow quadrature`: volume, area, points and time of the cut-cell rules.
+fn quadrature(
+    path: &Path,
+    method: Option<&str>,
+    order: Option<usize>,
+    depth: Option<usize>,
+) -> Result<(), Box<dyn Error>> {
+    let mut scene = Scene::from_path(path)?;
+    scene.quadrature = overridden(&scene, method, order, depth)?;
+    scene.validate()?;
+    let rule = scene.quadrature()?;
+    let body = scene.discrete_level_set()?;
+    let surface = scene.quadrature.has_surface_rule();
+    let start = Instant::now();
+    let rules = scene.cell_rules_for(&body, rule.as_ref(), surface)?;
+    let seconds = start.elapsed().as_secs_f64();
+    let inside = rules
+        .kinds()
+        .iter()
+        .filter(|k| **k == immergrow::geometry::CellKind::Inside)
+        .count();
+    let interior_points = scene.rule_options().interior_order.pow(3);
+    let line = QuadratureLine {
+        volume: rules.total_volume(),
+        area: surface.then(|| rules.total_area()),
+        points: rules.cut_points().0 + inside * interior_points,
+        cut_cells: rules.cut_cells().len(),
+        seconds,
+        method: rule.name(),
+    };
+    println!("{}", serde_json::to_string(&line)?);
+    Ok(())
+}
+
+/// Log lines on stderr (`RUST_LOG=debug` shows every Newton iteration; default `info`).
+struct StderrLogger;
+
+impl log::Log for StderrLogger {
+    fn enabled(&self, _: &log::Metadata) -> bool {
+        true
+    }
+    fn log(&self, record: &log::Record) {
+        eprintln!("[{}] {}", record.level(), record.args());
+    }
+    fn flush(&self) {}
+}
+
+/// Runs the scene; progress as a one-line bar on a terminal, as log lines otherwise.
+fn run_command(scene: &Scene, out_dir: &Path) -> Result<(), Box<dyn Error>> {
+    use immergrow::runner::{run, RunEvent};
+    use std::io::{IsTerminal, Write};
+    if log::set_logger(&StderrLogger).is_ok() {
+        let level = std::env::var("RUST_LOG").ok().and_then(|l| l.parse().ok());
+        log::set_max_level(level.unwrap_or(log::LevelFilter::Info));
+    }
+    let terminal = std::io::stderr().is_terminal();
+    let started = Instant::now();
+    let mut on_event = |event: RunEvent| match event {
+        RunEvent::Phase(name) => {
+            if terminal {
+                eprint!("\r\x1b[2K[{:7.1} s] {name}", started.elapsed().as_secs_f64());
+            } else {
+                log::info!("phase {name}");
+            }
+        }
+        RunEvent::Step {
+            t,
+            iterations,
+            residual,
+        } => {
+            if terminal {
+                let width = 30;
+                let done = ((t.clamp(0.0, 1.0)) * width as f64).round() as usize;
+                eprint!(
+                    "\r\x1b[2K[{:7.1} s] [{}{}] t = {t:.3}, {iterations} Newton iterations, |R| = {residual:.2e}",
+                    started.elapsed().as_secs_f64(),
+                    "#".repeat(done),
+                    " ".repeat(width - done)
+                );
+            } else {
+                log::info!("load t = {t:.4} converged: {iterations} Newton iterations, |R| = {residual:.3e}");
+            }
+            let _ = std::io::stderr().flush();
+        }
+    };
+    let result = run(scene, out_dir, &mut on_event);
+    if terminal {
+        eprintln!();
+    }
+    let summary = result?;
+    println!(
+        "{} dofs, {} active cells ({} cut), {} load steps; volume {:.6} -> {:.6}; {:.2} s; summary in {}",
+        summary.dofs,
+        summary.cells.active,
+        summary.cells.cut,
+        summary.steps.len(),
+        summary.volume.reference,
+        summary.volume.deformed,
+        summary.timings.total,
+        out_dir.join("summary.json").display()
+    );
+    if let Some(e) = summary.errors {
+        println!(
+            "L2 error against the growing-sphere reference: {:.3e} (relative {:.3e})",
+            e.l2_displacement, e.l2_relative
+        );
+    }
+    Ok(())
+}
+
+/// `immergrow run`: the simulation.
+fn run(path: &Path, out: Option<&Path>) -> Result<(), Box<dyn Error>> {
+    let scene = Scene::from_path(path)?;
+    let out_dir = out.map_or_else(|| scene.output.dir.clone(), Path::to_path_buf);
+    run_command(&scene, &out_dir)
+}
+
+fn main() -> ExitCode {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let command = match parse_args(&args) {
+        Ok(c) => c,
+        Err(UsageError(message)) => {
+            eprintln!("immergrow: {message}\n\n{USAGE}");
+            return ExitCode::from(2);
+        }
+    };
+    let result = match &command {
+        Command::Help => {
+            println!("{USAGE}");
+            Ok(())
+        }
+        Command::Check { scene } => check(scene),
+        Command::Quadrature {
+            scene,
+            method,
+            order,
+            depth,
+        } => quadrature(scene, method.as_deref(), *order, *depth),
+        Command::Run { scene, out } => run(scene, out.as_deref()),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("immergrow: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn args(s: &str) -> Vec<String> {
+        s.split_whitespace().map(String::from).collect()
+    }
+
+    #[test]
+    fn subcommands_and_flags_parse() {
+        assert_eq!(
+            parse_args(&args("check a.toml")).unwrap(),
+            Command::Check { scene: "a.toml".into() }
+        );
+        assert_eq!(
+            parse_args(&args("quadrature a.toml --method octree --order=2 --depth 4")).unwrap(),
+            Command::Quadrature {
+                scene: "a.toml".into(),
+                method: Some("octree".into()),
+                order: Some(2),
+                depth: Some(4)
+            }
+        );
+        assert_eq!(
+            parse_args(&args("run --out o a.toml")).unwrap(),
+            Command::Run {
+                scene: "a.toml".into(),
+                out: Some("o".into())
+            }
+        );
+        assert_eq!(parse_args(&args("help")).unwrap(), Command::Help);
+    }
+
+    #[test]
+    fn usage_errors_say_what_is_wrong() {
+        for (line, text) in [
+            ("", "no command"),
+            ("check", "needs a scene file"),
+            ("check a.toml b.toml", "unexpected argument"),
+            ("check a.toml --out x", "has no option --out"),
+            ("quadrature a.toml --order", "needs a value"),
+            ("quadrature a.toml --order two", "non-negative integer"),
+            ("quadrature a.toml --method gauss", "saye, octree or indicator"),
+            ("run a.toml --out x --out y", "given twice"),
+            ("solve a.toml", "unknown command"),
+        ] {
+            let err = parse_args(&args(line)).unwrap_err();
+            assert!(err.0.contains(text), "{line:?}: {}", err.0);
+        }
+    }
+}

@@ -1,0 +1,648 @@
+//! `immergrow run`: a scene solved end to end, with its summary and VTK output.
+//!
+//! Phases (each timed in the summary): `setup` (grid, level set, classification and cut-cell
+//! rules, dofs, stabilisation, sparsity pattern), `newton` (assembly and linear solves of
+//! every load step), `output` (probes, fields and files). The summary is written as
+//! `DIR/summary.json` (atomically) also when Newton fails: then `steps` holds the converged
+//! steps, `failure` the error, and the function returns the error after writing.
+//!
+//! Growth: the scene's ϑ expression is ramped over the load (see
+//! [`crate::scene::Growth::theta_at`]). Only prescribed isotropic growth is run; a fibre
+//! growth tensor is parsed but rejected here with an error naming `growth.kind`.
+
+use crate::benchmarks::growing_sphere::{GrowingSphere, Growth as RadialGrowth};
+use crate::scene::{BodyLevelSet, GrowthKind, LinearMethod, MaterialModel, Scene, Shape, Stabilization, SurfaceMethod};
+use immergrow_geometry::{CellRules, LevelSet};
+use immergrow_io::interface::triangulate_interface_with;
+use immergrow_io::vtk::{BackgroundMesh, Collection, Field, PolyData};
+use immergrow_io::IoError;
+use immergrow_material::{
+    GrowthLaw, GrowthMaterial, Hyperelastic, NearlyIncompressibleNeoHookean, NeoHookean, PrescribedGrowth,
+};
+use immergrow_mesh::LagrangeSpace;
+use immergrow_solver::stabilization::GhostPenalty;
+use immergrow_solver::{
+    solve_observed, AutoSolver, CgSolver, CholeskySolver, DirichletMethod, DofMap, EmbeddedDirichlet, LinearSolver,
+    LuSolver, NewtonOptions, Ordering, Problem, SolverError, StepRecord,
+};
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Sub-divisions per cell axis of the interface triangulation written to VTK.
+pub const INTERFACE_SUBDIVISIONS: usize = 3;
+
+/// Everything that can stop a run.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    /// The scene could not be built.
+    #[error("{0}")]
+    Scene(#[from] crate::scene::SceneError),
+    /// The solver failed (after the summary was written).
+    #[error("solver: {0}")]
+    Solver(#[from] SolverError),
+    /// Output could not be written.
+    #[error("output: {0}")]
+    Io(#[from] IoError),
+    /// The scene asks for something `run` does not do.
+    #[error("`{key}`: {reason}")]
+    Unsupported {
+        /// Scene key.
+        key: &'static str,
+        /// Why.
+        reason: String,
+    },
+    /// The output directory could not be created.
+    #[error("cannot create the output directory {path}: {source}")]
+    OutputDir {
+        /// The directory.
+        path: PathBuf,
+        /// The cause.
+        source: std::io::Error,
+    },
+}
+
+/// What a run reports while it goes (for a progress bar or log lines).
+#[derive(Debug, Clone, PartialEq)]
+pub enum RunEvent {
+    /// A phase starts.
+    Phase(&'static str),
+    /// A load (sub-)step converged: load parameter reached, Newton iterations, final |R|.
+    Step {
+        /// Load parameter reached.
+        t: f64,
+        /// Newton iterations.
+        iterations: usize,
+        /// Final residual norm.
+        residual: f64,
+    },
+}
+
+/// `summary.json`.
+#[derive(Debug, Clone, Serialize)]
+pub struct Summary {
+    /// The scene file (or source name).
+    pub scene: String,
+    /// Unknowns (3 per active node, constrained ones included).
+    pub dofs: usize,
+    /// Constrained unknowns.
+    pub constrained_dofs: usize,
+    /// Active and cut cell counts.
+    pub cells: CellCounts,
+    /// The converged load steps.
+    pub steps: Vec<StepSummary>,
+    /// Probes, in the scene's order.
+    pub probes: Vec<ProbeSummary>,
+    /// Body volume in the reference and deformed configurations (length³).
+    pub volume: Volumes,
+    /// Wall-clock seconds per phase.
+    pub timings: Timings,
+    /// L² errors against the growing-sphere reference, when it applies.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub errors: Option<Errors>,
+    /// Linear solver used per Newton iteration, counted.
+    pub linear_solver: String,
+    /// Stabilisation applied (`ghost_penalty`, `alpha`, `none`) and its face count.
+    pub stabilization: String,
+    /// The error that ended the run early, if any.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub failure: Option<String>,
+    /// Files written, relative to the output directory.
+    pub files: Vec<String>,
+}
+
+/// Cell counts.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct CellCounts {
+    /// Cells with unknowns (inside or cut with quadrature points).
+    pub active: usize,
+    /// Cut cells.
+    pub cut: usize,
+}
+
+/// One converged load step.
+#[derive(Debug, Clone, Serialize)]
+pub struct StepSummary {
+    /// Load parameter reached.
+    pub t: f64,
+    /// Always true here (failed attempts are not steps; see `failure`).
+    pub converged: bool,
+    /// |R| before each Newton iteration and after the last.
+    pub residuals: Vec<f64>,
+    /// Line-search step lengths.
+    pub step_lengths: Vec<f64>,
+    /// Seconds in assembly (line search included).
+    pub assembly_seconds: f64,
+    /// Seconds in linear solves.
+    pub solve_seconds: f64,
+}
+
+/// One probe.
+#[derive(Debug, Clone, Serialize)]
+pub struct ProbeSummary {
+    /// The reference point.
+    pub point: [f64; 3],
+    /// Whether the point lies in the closed body (level set ≥ 0, in an active cell).
+    pub inside: bool,
+    /// Displacement (length), absent outside.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub displacement: Option<[f64; 3]>,
+    /// Growth variable ϑ, absent outside.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub theta: Option<f64>,
+    /// Cauchy stress σ (stress), absent outside.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub cauchy_stress: Option<[[f64; 3]; 3]>,
+    /// Reference displacement of the growing-sphere benchmark, when it applies.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub reference_displacement: Option<[f64; 3]>,
+}
+
+/// Volumes.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct Volumes {
+    /// ∫_body dV by the volume rules.
+    pub reference: f64,
+    /// ∫_body J dV.
+    pub deformed: f64,
+}
+
+/// Seconds per phase.
+#[derive(Debug, Clone, Copy, Serialize, Default)]
+pub struct Timings {
+    /// Grid, level set, cell rules, dofs, stabilisation, pattern.
+    pub setup: f64,
+    /// Newton: assembly and linear solves.
+    pub newton: f64,
+    /// Of which assembly (residuals and tangents).
+    pub assembly: f64,
+    /// Of which linear solves.
+    pub solve: f64,
+    /// Probes, fields, files.
+    pub output: f64,
+    /// Everything.
+    pub total: f64,
+}
+
+/// Errors against the reference.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct Errors {
+    /// ‖u_h − u_ref‖_{L²(body)} (length^{5/2}).
+    pub l2_displacement: f64,
+    /// ‖u_h − u_ref‖ / ‖u_ref‖.
+    pub l2_relative: f64,
+}
+
+/// Runs `scene`, writing into `out_dir` (created if needed); reports progress to `events`.
+pub fn run(scene: &Scene, out_dir: &Path, events: &mut dyn FnMut(RunEvent)) -> Result<Summary, RunError> {
+    match scene.material.model {
+        MaterialModel::NeoHookean { lambda, mu } => {
+            let elastic = NeoHookean::new(lambda, mu).map_err(|e| RunError::Unsupported {
+                key: "material",
+                reason: e.to_string(),
+            })?;
+            run_with(scene, elastic, out_dir, events)
+        }
+        MaterialModel::NearlyIncompressible { mu, kappa } => {
+            let elastic = NearlyIncompressibleNeoHookean::new(mu, kappa).map_err(|e| RunError::Unsupported {
+                key: "material",
+                reason: e.to_string(),
+            })?;
+            run_with(scene, elastic, out_dir, events)
+        }
+    }
+}
+
+fn linear_solver(
+    scene: &Scene,
+    space: &LagrangeSpace<3>,
+    dofs: &DofMap,
+    couplings: &[(usize, usize)],
+    symmetric: bool,
+) -> Box<dyn LinearSolver> {
+    let nd = || {
+        Ordering::Custom(immergrow_solver::ordering::nested_dissection_with(
+            space, dofs, couplings,
+        ))
+    };
+    match scene.solver.linear {
+        LinearMethod::Auto if symmetric => Box::new(AutoSolver::new(nd())),
+        LinearMethod::Auto | LinearMethod::Lu => Box::new(LuSolver::default()),
+        LinearMethod::Cholesky => Box::new(CholeskySolver::new(nd())),
+        LinearMethod::Cg => Box::new(CgSolver::default()),
+    }
+}
+
+/// The radially symmetric reference, when the scene is the growing-sphere benchmark: a
+/// sphere at the origin, isotropic growth depending on r only, Neo-Hookean, no embedded
+/// condition or fixed face, and on every axis either a symmetry plane at 0 or the whole ball.
+fn sphere_reference(scene: &Scene) -> Option<crate::benchmarks::growing_sphere::RadialSolution> {
+    use crate::scene::expr::Var;
+    let Shape::Sphere { center, radius } = scene.geometry.shape else {
+        return None;
+    };
+    let MaterialModel::NeoHookean { lambda, mu } = scene.material.model else {
+        return None;
+    };
+    let theta = &scene.growth.theta;
+    if center != [0.0; 3]
+        || scene.growth.kind != GrowthKind::Isotropic
+        || theta.uses(Var::X)
+        || theta.uses(Var::Y)
+        || theta.uses(Var::Z)
+        || theta.uses_t()
+        || !scene.boundary.fixed.is_empty()
+        || scene.boundary.surface.is_some()
+    {
+        return None;
+    }
+    for axis in 0..3 {
+        let symmetric = scene.mesh.min[axis] == 0.0
+            && scene
+                .boundary
+                .symmetry
+                .iter()
+                .any(|f| f.axis() == axis && f.side() == 0);
+        let whole = scene.mesh.min[axis] < -radius && scene.mesh.max[axis] > radius;
+        if !(whole || (symmetric && scene.mesh.max[axis] > radius)) {
+            return None;
+        }
+    }
+    let value = {
+        let e = theta.clone();
+        move |r: f64| e.eval([r, 0.0, 0.0], 1.0)
+    };
+    let derivative = {
+        let e = theta.clone();
+        // Central difference: truncation ~ h² ϑ‴, round-off ~ ε/h; h = 1e-5 keeps both ≲ 1e-10.
+        move |r: f64| {
+            let h = 1e-5;
+            (e.eval([r + h, 0.0, 0.0], 1.0) - e.eval([(r - h).max(0.0), 0.0, 0.0], 1.0)) / (r + h - (r - h).max(0.0))
+        }
+    };
+    let growth = RadialGrowth::new(value, derivative);
+    let problem = GrowingSphere::new(lambda, mu, radius, scene.material.energy.convention(), growth).ok()?;
+    match problem.solve(1e-11) {
+        Ok(s) => Some(s),
+        Err(e) => {
+            log::warn!("the growing-sphere reference could not be computed: {e}");
+            None
+        }
+    }
+}
+
+struct Output<'a> {
+    dir: &'a Path,
+    collection: Collection,
+    files: Vec<String>,
+}
+
+impl Output<'_> {
+    fn write_step<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
+        &mut self,
+        problem: &Problem<'_, H, L>,
+        body: &BodyLevelSet,
+        u: &[f64],
+        t: f64,
+        index: usize,
+    ) -> Result<(), RunError> {
+        let space = problem.space;
+        let cells = problem.dofs.active_cells();
+        let fields = problem.cell_fields(u, t)?;
+        let mut mesh = BackgroundMesh::new(space, cells)?;
+        mesh.add_node_field(&Field::vector("u", problem.dofs.nodal_displacements(u)))?;
+        let psi: Vec<f64> = (0..space.n_nodes()).map(|n| body.value(space.node_coords(n))).collect();
+        mesh.add_node_field(&Field::scalar("psi", psi))?;
+        let column = |f: &dyn Fn(&immergrow_solver::CellFields) -> f64| fields.iter().map(f).collect::<Vec<f64>>();
+        mesh.add_cell_field(&Field::scalar("theta", column(&|c| c.theta)))?;
+        mesh.add_cell_field(&Field::tensor(
+            "sigma",
+            fields
+                .iter()
+                .map(|c| {
+                    let s = c.cauchy_stress;
+                    [[s[0], s[1], s[2]], [s[3], s[4], s[5]], [s[6], s[7], s[8]]]
+                })
+                .collect(),
+        ))?;
+        mesh.add_cell_field(&Field::scalar("von_mises", column(&|c| c.von_mises)))?;
+        mesh.add_cell_field(&Field::scalar("J", column(&|c| c.jacobian)))?;
+        mesh.add_cell_field(&Field::scalar("J_g", column(&|c| c.growth_jacobian)))?;
+        mesh.add_cell_field(&Field::scalar("J_e", column(&|c| c.elastic_jacobian)))?;
+        let name = format!("cells_{index:04}.vtu");
+        mesh.write(self.dir.join(&name))?;
+        self.collection.push_part(t, 0, name.clone())?;
+        self.files.push(name);
+
+        // The deformed interface: triangles in the reference configuration moved by u_h.
+        let grid = space.grid();
+        let cut: Vec<usize> = problem.rules.cut_cells().to_vec();
+        let degree = space.degree().max(1);
+        let surface = triangulate_interface_with(grid, &cut, INTERFACE_SUBDIVISIONS, |cell| {
+            let (lo, hi) = grid.cell_box(cell);
+            body.restrict(lo, hi, degree)
+        })?;
+        let displacement: Vec<[f64; 3]> = surface
+            .points
+            .iter()
+            .map(|&x| problem.dofs.displacement_at(space, u, x).unwrap_or([0.0; 3]))
+            .collect();
+        let deformed: Vec<[f64; 3]> = surface
+            .points
+            .iter()
+            .zip(&displacement)
+            .map(|(x, d)| [x[0] + d[0], x[1] + d[1], x[2] + d[2]])
+            .collect();
+        let mut poly = PolyData::new(deformed)?;
+        poly.set_triangles(surface.triangles.clone())?;
+        poly.add_point_field(Field::vector("u", displacement))?;
+        let name = format!("interface_{index:04}.vtp");
+        poly.write(self.dir.join(&name))?;
+        self.collection.push_part(t, 1, name.clone())?;
+        self.files.push(name);
+        Ok(())
+    }
+}
+
+/// The quadrature points of the volume rules (physical, reference configuration) with their
+/// weights, and the surface points with normals when surface rules exist.
+fn write_quadrature_points(
+    rules: &CellRules<3>,
+    cells: &[usize],
+    dir: &Path,
+    files: &mut Vec<String>,
+) -> Result<(), RunError> {
+    let grid = rules.grid();
+    let (mut points, mut weights) = (Vec::new(), Vec::new());
+    for &cell in cells {
+        let rule = rules.volume(cell);
+        for (q, w) in rule.weights.iter().enumerate() {
+            points.push(grid.to_physical(
+                cell,
+                [rule.points[3 * q], rule.points[3 * q + 1], rule.points[3 * q + 2]],
+            ));
+            weights.push(rule.scale * w);
+        }
+    }
+    let mut poly = PolyData::new(points)?;
+    poly.set_vertices(true);
+    poly.add_point_field(Field::scalar("weight", weights))?;
+    poly.write(dir.join("quadrature_points.vtp"))?;
+    files.push("quadrature_points.vtp".into());
+    if rules.has_surface() {
+        let (mut points, mut weights, mut normals) = (Vec::new(), Vec::new(), Vec::new());
+        for &cell in rules.cut_cells() {
+            let rule = rules.surface(cell);
+            for (q, w) in rule.weights.iter().enumerate() {
+                points.push(grid.to_physical(
+                    cell,
+                    [rule.points[3 * q], rule.points[3 * q + 1], rule.points[3 * q + 2]],
+                ));
+                weights.push(*w);
+                normals.push([rule.normals[3 * q], rule.normals[3 * q + 1], rule.normals[3 * q + 2]]);
+            }
+        }
+        let mut poly = PolyData::new(points)?;
+        poly.set_vertices(true);
+        poly.add_point_field(Field::scalar("weight", weights))?;
+        poly.add_point_field(Field::vector("normal", normals))?;
+        poly.write(dir.join("surface_points.vtp"))?;
+        files.push("surface_points.vtp".into());
+    }
+    Ok(())
+}
+
+fn step_summary(record: &StepRecord) -> StepSummary {
+    StepSummary {
+        t: record.t,
+        converged: true,
+        residuals: record.residuals.clone(),
+        step_lengths: record.step_lengths.clone(),
+        assembly_seconds: record.assembly_seconds,
+        solve_seconds: record.solve_seconds,
+    }
+}
+
+fn write_summary(dir: &Path, summary: &Summary) -> Result<(), RunError> {
+    let text = serde_json::to_string_pretty(summary).map_err(|e| RunError::Unsupported {
+        key: "output",
+        reason: format!("summary could not be serialised: {e}"),
+    })?;
+    immergrow_io::atomic::write_atomically(dir.join("summary.json"), |w| w.write_all(text.as_bytes()))?;
+    Ok(())
+}
+
+fn run_with<H: Hyperelastic + Sync + Send + 'static>(
+    scene: &Scene,
+    elastic: H,
+    out_dir: &Path,
+    events: &mut dyn FnMut(RunEvent),
+) -> Result<Summary, RunError> {
+    let start = Instant::now();
+    if let GrowthKind::Fibre { .. } = scene.growth.kind {
+        return Err(RunError::Unsupported {
+            key: "growth.kind",
+            reason: "fibre growth is parsed, but `run` solves isotropic prescribed growth only".into(),
+        });
+    }
+    std::fs::create_dir_all(out_dir).map_err(|source| RunError::OutputDir {
+        path: out_dir.to_path_buf(),
+        source,
+    })?;
+    events(RunEvent::Phase("setup"));
+    let space = scene.space()?;
+    let body = scene.discrete_level_set()?;
+    let method = scene.quadrature()?;
+    let mut rules = scene.cell_rules_for(&body, method.as_ref(), scene.needs_surface())?;
+    if let Stabilization::Alpha { .. } = scene.stabilization {
+        rules
+            .build_fictitious(&body, method.as_ref(), scene.geometry_degree())
+            .map_err(|e| RunError::Unsupported {
+                key: "stabilization",
+                reason: format!("fictitious-domain rules: {e}"),
+            })?;
+    }
+    let symmetry: Vec<String> = scene.boundary.symmetry.iter().map(|f| f.to_string()).collect();
+    let symmetry: Vec<&str> = symmetry.iter().map(String::as_str).collect();
+    let fixed: Vec<String> = scene.boundary.fixed.iter().map(|f| f.to_string()).collect();
+    let fixed: Vec<&str> = fixed.iter().map(String::as_str).collect();
+    let mut dofs = DofMap::new(&space, &rules, &symmetry)?;
+    dofs.fix_faces(&space, &fixed)?;
+    let growth = scene.growth.clone();
+    let material = GrowthMaterial::new(
+        elastic,
+        PrescribedGrowth::new(move |x, t| growth.theta_at(x, t)),
+        scene.material.energy.convention(),
+    );
+    let ghost = match scene.stabilization {
+        Stabilization::GhostPenalty { gamma } => Some(GhostPenalty::new(
+            &space,
+            &dofs,
+            &rules,
+            gamma,
+            scene.material.model.mu(),
+        )?),
+        _ => None,
+    };
+    let surface_condition = scene.boundary.surface.clone();
+    let displacement = surface_condition.as_ref().map(|c| {
+        let e = c.displacement.clone();
+        move |x: [f64; 3], t: f64| [e[0].eval(x, t), e[1].eval(x, t), e[2].eval(x, t)]
+    });
+    let mut problem = Problem::new(&space, &rules, &dofs, &material)?;
+    let mut stabilization = "none".to_string();
+    if let Some(g) = ghost.as_ref() {
+        problem = problem.with_constant_form(g)?;
+        stabilization = format!("ghost_penalty ({} faces)", g.faces());
+    }
+    if let Stabilization::Alpha { alpha } = scene.stabilization {
+        problem = problem.with_fictitious_material(alpha)?;
+        stabilization = format!("alpha ({alpha:e})");
+    }
+    if let (Some(c), Some(g)) = (surface_condition.as_ref(), displacement.as_ref()) {
+        problem = problem.with_embedded_dirichlet(EmbeddedDirichlet {
+            method: match c.method {
+                SurfaceMethod::Nitsche => DirichletMethod::Nitsche,
+                SurfaceMethod::Penalty => DirichletMethod::Penalty,
+            },
+            penalty: c.penalty,
+            displacement: g,
+        })?;
+    }
+    let mut linear = linear_solver(scene, &space, &dofs, problem.extra_couplings(), problem.is_symmetric());
+    let setup = start.elapsed().as_secs_f64();
+
+    let mut output = Output {
+        dir: out_dir,
+        collection: Collection::new(),
+        files: Vec::new(),
+    };
+    let mut summary = Summary {
+        scene: scene.source_name().to_string(),
+        dofs: dofs.n_dofs(),
+        constrained_dofs: dofs.n_constrained(),
+        cells: CellCounts {
+            active: dofs.active_cells().len(),
+            cut: rules.cut_cells().len(),
+        },
+        steps: Vec::new(),
+        probes: Vec::new(),
+        volume: Volumes {
+            reference: rules.total_volume(),
+            deformed: rules.total_volume(),
+        },
+        timings: Timings {
+            setup,
+            ..Default::default()
+        },
+        errors: None,
+        linear_solver: linear.name().to_string(),
+        stabilization,
+        failure: None,
+        files: Vec::new(),
+    };
+    events(RunEvent::Phase("newton"));
+    let newton_start = Instant::now();
+    let options = NewtonOptions {
+        load_steps: scene.solver.load_steps,
+        relative_tolerance: scene.solver.tolerance,
+        max_iterations: scene.solver.max_iterations,
+        ..Default::default()
+    };
+    let mut output_seconds = 0.0;
+    let mut output_error = None;
+    let mut observer = |record: &StepRecord, u: &[f64]| {
+        events(RunEvent::Step {
+            t: record.t,
+            iterations: record.iterations(),
+            residual: *record.residuals.last().unwrap_or(&0.0),
+        });
+        summary.steps.push(step_summary(record));
+        if scene.output.vtk && output_error.is_none() {
+            let t0 = Instant::now();
+            let index = summary.steps.len();
+            if let Err(e) = output.write_step(&problem, &body, u, record.t, index) {
+                output_error = Some(e);
+            }
+            output_seconds += t0.elapsed().as_secs_f64();
+        }
+    };
+    let result = solve_observed(
+        &problem,
+        vec![0.0; dofs.n_dofs()],
+        &options,
+        linear.as_mut(),
+        &mut observer,
+    );
+    summary.timings.newton = newton_start.elapsed().as_secs_f64() - output_seconds;
+    summary.timings.assembly = summary.steps.iter().map(|s| s.assembly_seconds).sum();
+    summary.timings.solve = summary.steps.iter().map(|s| s.solve_seconds).sum();
+    let out_start = Instant::now();
+    if let Some(e) = output_error {
+        return Err(e);
+    }
+    let result = match result {
+        Ok(r) => r,
+        Err(e) => {
+            summary.failure = Some(e.to_string());
+            summary.files = output.files.clone();
+            summary.timings.total = start.elapsed().as_secs_f64();
+            if scene.output.vtk && !output.collection.entries().is_empty() {
+                output.collection.write(out_dir.join("steps.pvd"))?;
+            }
+            write_summary(out_dir, &summary)?;
+            return Err(e.into());
+        }
+    };
+    let u = &result.displacement;
+    let reference = sphere_reference(scene);
+    for &point in &scene.output.probes {
+        let inside = body.value(point) >= 0.0;
+        let probe = if inside { problem.probe(u, 1.0, point)? } else { None };
+        let reference_displacement = reference.as_ref().filter(|_| probe.is_some()).map(|s| {
+            let r = (point[0] * point[0] + point[1] * point[1] + point[2] * point[2]).sqrt();
+            let ur = s.displacement(r);
+            if r == 0.0 {
+                [0.0; 3]
+            } else {
+                [ur * point[0] / r, ur * point[1] / r, ur * point[2] / r]
+            }
+        });
+        summary.probes.push(ProbeSummary {
+            point,
+            inside: probe.is_some(),
+            displacement: probe.map(|p| p.displacement),
+            theta: probe.map(|p| p.theta),
+            cauchy_stress: probe.map(|p| p.cauchy_stress),
+            reference_displacement,
+        });
+    }
+    let fields = problem.cell_fields(u, 1.0)?;
+    summary.volume.deformed = fields.iter().map(|c| c.deformed_volume).sum();
+    if let Some(s) = reference.as_ref() {
+        let exact = |x: [f64; 3]| {
+            let r = (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).sqrt();
+            if r == 0.0 {
+                return [0.0; 3];
+            }
+            let ur = s.displacement(r.min(s.problem().radius()));
+            [ur * x[0] / r, ur * x[1] / r, ur * x[2] / r]
+        };
+        let (err, norm) = problem.l2_error_squared(u, &exact)?;
+        summary.errors = Some(Errors {
+            l2_displacement: err.sqrt(),
+            l2_relative: (err / norm).sqrt(),
+        });
+    }
+    if scene.output.vtk {
+        write_quadrature_points(&rules, dofs.active_cells(), out_dir, &mut output.files)?;
+        output.collection.write(out_dir.join("steps.pvd"))?;
+        output.files.push("steps.pvd".into());
+    }
+    summary.files = output.files;
+    summary.files.push("summary.json".into());
+    summary.timings.output = out_start.elapsed().as_secs_f64() + output_seconds;
+    summary.timings.total = start.elapsed().as_secs_f64();
+    write_summary(out_dir, &summary)?;
+    Ok(summary)
+}

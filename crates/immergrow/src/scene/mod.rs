@@ -1,0 +1,737 @@
+//! Scene files: a whole simulation described in TOML (the user's manual is `docs/scenes.md`).
+//!
+//! A [`Scene`] is read with [`Scene::from_path`] or [`Scene::from_toml_str`], which parse,
+//! convert and [validate](Scene::validate) it; every problem comes back as one
+//! [`SceneError`] naming the file, the key (`geometry.radius`), the value as written and its
+//! line and column. Every key has a default, so a scene states only what it changes:
+//!
+//! ```
+//! use immergrow::scene::{Scene, Shape};
+//!
+//! let scene = Scene::from_toml_str(
+//!     r#"
+//!     [geometry]
+//!     shape = "sphere"
+//!     radius = 1.0
+//!     [boundary]
+//!     symmetry = ["x_min", "y_min", "z_min"]
+//!     "#,
+//!     "benchmark.toml",
+//! )?;
+//! assert_eq!(scene.mesh.cells, [8, 8, 8]);
+//! assert!(matches!(scene.geometry.shape, Shape::Sphere { radius, .. } if radius == 1.0));
+//!
+//! let err = Scene::from_toml_str("[geometry]\nradius = -1.0\n", "bad.toml").unwrap_err();
+//! assert_eq!((err.key.as_str(), err.line), ("geometry.radius", Some(2)));
+//! # Ok::<(), immergrow::scene::SceneError>(())
+//! ```
+//!
+//! The builders turn a scene into the objects of the other crates: [`Scene::grid`],
+//! [`Scene::space`], [`Scene::level_set`] (the exact geometry), [`Scene::discrete_level_set`]
+//! (the body as the run sees it), [`Scene::quadrature`] and [`Scene::cell_rules`].
+
+mod build;
+mod convert;
+pub mod error;
+pub mod expr;
+mod locate;
+mod raw;
+mod validate;
+
+pub use build::{BodyLevelSet, Census, ImageLevelSet};
+pub use error::{SceneError, SceneErrorKind};
+pub use expr::{Expr, ExprError};
+
+use immergrow_mesh::BoxFace;
+use locate::{Locator, Problem};
+use serde::{Deserialize, Serialize, Serializer};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+/// A validated simulation: geometry, discretisation, material, growth, boundary conditions,
+/// solver settings and output. Lengths are in the user's unit throughout; moduli and
+/// stresses in one stress unit (that of `material.mu`).
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct Scene {
+    /// `[mesh]`: the background grid.
+    pub mesh: Mesh,
+    /// `[geometry]`: the body.
+    pub geometry: Geometry,
+    /// `[quadrature]`: the cut-cell rule.
+    pub quadrature: Quadrature,
+    /// `[material]`: the elastic law.
+    pub material: Material,
+    /// `[growth]`: the growth field.
+    pub growth: Growth,
+    /// `[boundary]`: constraints and embedded Dirichlet data.
+    pub boundary: Boundary,
+    /// `[stabilization]`: treatment of small cut cells.
+    pub stabilization: Stabilization,
+    /// `[solver]`: load stepping, Newton and the linear solver.
+    pub solver: Solver,
+    /// `[output]`: where and what to write.
+    pub output: Output,
+    #[serde(skip)]
+    origin: Origin,
+}
+
+impl PartialEq for Scene {
+    /// Scenes are equal when their settings are; where they were read from does not count.
+    fn eq(&self, other: &Self) -> bool {
+        self.mesh == other.mesh
+            && self.geometry == other.geometry
+            && self.quadrature == other.quadrature
+            && self.material == other.material
+            && self.growth == other.growth
+            && self.boundary == other.boundary
+            && self.stabilization == other.stabilization
+            && self.solver == other.solver
+            && self.output == other.output
+    }
+}
+
+/// Where a scene was read from: its name for messages, the directory relative paths are
+/// resolved against, and the positions of its keys.
+#[derive(Debug, Clone)]
+struct Origin {
+    name: String,
+    base_dir: PathBuf,
+    locator: Option<Arc<Locator>>,
+}
+
+impl Default for Origin {
+    fn default() -> Self {
+        Self {
+            name: "<scene>".into(),
+            base_dir: PathBuf::from("."),
+            locator: None,
+        }
+    }
+}
+
+/// `[mesh]`: the structured background grid on the box `[min, max]`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Mesh {
+    /// Lower corner of the box (length). Default `[0, 0, 0]`.
+    pub min: [f64; 3],
+    /// Upper corner of the box (length). Default `[1.25, 1.25, 1.25]`.
+    pub max: [f64; 3],
+    /// Cells per axis, each ≥ 1. Default `[8, 8, 8]`.
+    pub cells: [usize; 3],
+    /// Lagrange degree of the displacement (and of the discrete level set): 1 (Q1) or 2
+    /// (Q2). Default 1.
+    pub degree: usize,
+}
+
+impl Default for Mesh {
+    fn default() -> Self {
+        Self {
+            min: [0.0; 3],
+            max: [1.25; 3],
+            cells: [8; 3],
+            degree: 1,
+        }
+    }
+}
+
+/// How the body's level set is represented on the grid.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LevelSetMethod {
+    /// Nodal interpolation Cᵢ = φ(xᵢ) on the displacement space (paper's eq 22). Default.
+    #[default]
+    Nodal,
+    /// The quasi-interpolant of eq 10 with the indicator of eq 20 (for an image: with its
+    /// gray values minus the threshold). First-order accurate.
+    Average,
+    /// No discretisation: the cut cells see the analytic level set, interpolated per cell at
+    /// degree `exact_degree`.
+    Exact,
+}
+
+impl LevelSetMethod {
+    /// The name written as `levelset = "..."`.
+    pub fn name(self) -> &'static str {
+        match self {
+            LevelSetMethod::Nodal => "nodal",
+            LevelSetMethod::Average => "average",
+            LevelSetMethod::Exact => "exact",
+        }
+    }
+}
+
+/// `[geometry]`: the body {f > 0} and how the run sees it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Geometry {
+    /// Level-set representation. Default [`LevelSetMethod::Nodal`].
+    pub levelset: LevelSetMethod,
+    /// Gauss points per axis and cell of the eq-10 average (`levelset = "average"`). Default 4.
+    pub average_order: usize,
+    /// Degree per axis of the cell polynomial of the analytic level set
+    /// (`levelset = "exact"`). Default 4.
+    pub exact_degree: usize,
+    /// The shape.
+    pub shape: Shape,
+}
+
+impl Serialize for Geometry {
+    /// Writes `average_order` and `exact_degree` only with the level set that uses them (the
+    /// reader rejects them otherwise), and the shape's keys beside `levelset`.
+    fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        #[derive(Serialize)]
+        struct Written<'a> {
+            levelset: LevelSetMethod,
+            #[serde(skip_serializing_if = "Option::is_none")]
+            average_order: Option<usize>,
+            #[serde(skip_serializing_if = "Option::is_none")]
+            exact_degree: Option<usize>,
+            #[serde(flatten)]
+            shape: &'a Shape,
+        }
+        Written {
+            levelset: self.levelset,
+            average_order: (self.levelset == LevelSetMethod::Average).then_some(self.average_order),
+            exact_degree: (self.levelset == LevelSetMethod::Exact).then_some(self.exact_degree),
+            shape: &self.shape,
+        }
+        .serialize(serializer)
+    }
+}
+
+impl Default for Geometry {
+    fn default() -> Self {
+        Self {
+            levelset: LevelSetMethod::Nodal,
+            average_order: 4,
+            exact_degree: 4,
+            shape: Shape::default(),
+        }
+    }
+}
+
+/// A body, selected by the key `shape`. Lengths in the user's unit; f > 0 inside.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(tag = "shape", rename_all = "snake_case")]
+pub enum Shape {
+    /// Ball |x − center| < radius.
+    Sphere {
+        /// Centre (length). Default `[0, 0, 0]`.
+        center: [f64; 3],
+        /// Radius (length) > 0. Default 1.
+        radius: f64,
+    },
+    /// Ellipsoid Σ ((xᵢ − cᵢ)/aᵢ)² < 1.
+    Ellipsoid {
+        /// Centre (length). Default `[0, 0, 0]`.
+        center: [f64; 3],
+        /// Semi-axes aᵢ > 0 (length). Required.
+        semi_axes: [f64; 3],
+    },
+    /// Axis-aligned box `min < x < max`.
+    Box {
+        /// Lower corner (length). Required.
+        min: [f64; 3],
+        /// Upper corner (length). Required.
+        max: [f64; 3],
+    },
+    /// Infinite circular cylinder about the line through `point` along `axis`.
+    Cylinder {
+        /// A point on the axis (length). Default `[0, 0, 0]`.
+        point: [f64; 3],
+        /// Axis direction, non-zero (normalised). Required.
+        axis: [f64; 3],
+        /// Radius (length) > 0. Required.
+        radius: f64,
+    },
+    /// Ring torus about `center` with symmetry axis `axis`.
+    Torus {
+        /// Centre (length). Default `[0, 0, 0]`.
+        center: [f64; 3],
+        /// Symmetry axis, non-zero (normalised). Default `[0, 0, 1]`.
+        axis: [f64; 3],
+        /// Distance from the centre to the tube's centre (length). Required.
+        major_radius: f64,
+        /// Tube radius (length), 0 < minor < major. Required.
+        minor_radius: f64,
+    },
+    /// Half-space (x − point)·normal < 0; `normal` is its outward normal.
+    Plane {
+        /// A point on the plane (length). Default `[0, 0, 0]`.
+        point: [f64; 3],
+        /// Outward normal, non-zero (normalised). Required.
+        normal: [f64; 3],
+    },
+    /// Union of at least one part.
+    Union {
+        /// The parts.
+        parts: Vec<Shape>,
+    },
+    /// Intersection of at least one part.
+    Intersection {
+        /// The parts.
+        parts: Vec<Shape>,
+    },
+    /// The first part with all the others removed (at least two parts).
+    Difference {
+        /// The parts.
+        parts: Vec<Shape>,
+    },
+    /// A voxel image (NIfTI-1, `.nii` or `.nii.gz`): the body is where the gray value
+    /// exceeds `threshold`.
+    Image {
+        /// The image file, relative to the scene file's directory. Required.
+        path: PathBuf,
+        /// Gray-value threshold (the image's unit). Required.
+        threshold: f64,
+    },
+}
+
+impl Default for Shape {
+    fn default() -> Self {
+        Shape::Sphere {
+            center: [0.0; 3],
+            radius: 1.0,
+        }
+    }
+}
+
+impl Shape {
+    /// The name written as `shape = "..."`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Shape::Sphere { .. } => "sphere",
+            Shape::Ellipsoid { .. } => "ellipsoid",
+            Shape::Box { .. } => "box",
+            Shape::Cylinder { .. } => "cylinder",
+            Shape::Torus { .. } => "torus",
+            Shape::Plane { .. } => "plane",
+            Shape::Union { .. } => "union",
+            Shape::Intersection { .. } => "intersection",
+            Shape::Difference { .. } => "difference",
+            Shape::Image { .. } => "image",
+        }
+    }
+}
+
+/// `[quadrature]`: the cut-cell rule, selected by the key `method`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(tag = "method", rename_all = "snake_case")]
+pub enum Quadrature {
+    /// Saye's high-order rule with `order` Gauss points per 1D segment. The default, order 4.
+    Saye {
+        /// Points per segment ≥ 1.
+        order: usize,
+    },
+    /// The finite cell method's bisection to `depth` levels (default 3), `order` points per
+    /// axis on each leaf.
+    Octree {
+        /// Levels of bisection, ≤ 12.
+        depth: usize,
+        /// Gauss points per axis on each leaf ≥ 1.
+        order: usize,
+    },
+    /// Tensor Gauss with the outside points dropped; no surface rule.
+    Indicator {
+        /// Gauss points per axis ≥ 1.
+        order: usize,
+    },
+}
+
+impl Default for Quadrature {
+    fn default() -> Self {
+        Quadrature::Saye { order: 4 }
+    }
+}
+
+impl Quadrature {
+    /// The octree depth used when `depth` is not given.
+    pub const DEFAULT_DEPTH: usize = 3;
+
+    /// The name written as `method = "..."`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Quadrature::Saye { .. } => "saye",
+            Quadrature::Octree { .. } => "octree",
+            Quadrature::Indicator { .. } => "indicator",
+        }
+    }
+
+    /// Gauss points per segment or axis.
+    pub fn order(&self) -> usize {
+        match *self {
+            Quadrature::Saye { order } | Quadrature::Octree { order, .. } | Quadrature::Indicator { order } => order,
+        }
+    }
+
+    /// Whether the rule has a surface rule (all but the indicator).
+    pub fn has_surface_rule(&self) -> bool {
+        !matches!(self, Quadrature::Indicator { .. })
+    }
+
+    /// The rule named `method` (`saye`, `octree`, `indicator`) with `order` and, for the
+    /// octree, `depth` (default [`Quadrature::DEFAULT_DEPTH`]); `None` for an unknown name.
+    pub fn from_parts(method: &str, order: usize, depth: Option<usize>) -> Option<Self> {
+        match method {
+            "saye" => Some(Quadrature::Saye { order }),
+            "octree" => Some(Quadrature::Octree {
+                depth: depth.unwrap_or(Self::DEFAULT_DEPTH),
+                order,
+            }),
+            "indicator" => Some(Quadrature::Indicator { order }),
+            _ => None,
+        }
+    }
+}
+
+/// Which volume the strain-energy density refers to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Energy {
+    /// W = ψ(Cₑ) per unit reference volume (the paper's). Default.
+    #[default]
+    Reference,
+    /// W = J_g ψ(Cₑ): ψ per unit intermediate (grown) volume.
+    Intermediate,
+}
+
+impl Energy {
+    /// The material crate's convention.
+    pub fn convention(self) -> immergrow_material::EnergyConvention {
+        match self {
+            Energy::Reference => immergrow_material::EnergyConvention::PerReferenceVolume,
+            Energy::Intermediate => immergrow_material::EnergyConvention::PerIntermediateVolume,
+        }
+    }
+}
+
+/// The elastic law, selected by the key `model`. Moduli in the stress unit.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[serde(tag = "model", rename_all = "snake_case")]
+pub enum MaterialModel {
+    /// Compressible Neo-Hookean (paper's eq 19).
+    NeoHookean {
+        /// Lamé's first parameter λ ≥ 0. Default 10.
+        lambda: f64,
+        /// Shear modulus μ > 0. Default 1.
+        mu: f64,
+    },
+    /// μ/2 (Ī₁ − 3) + κ U(J), for κ/μ up to 10⁴.
+    NearlyIncompressible {
+        /// Shear modulus μ > 0. Default 1.
+        mu: f64,
+        /// Bulk modulus κ > 0. Required.
+        kappa: f64,
+    },
+}
+
+impl Default for MaterialModel {
+    fn default() -> Self {
+        MaterialModel::NeoHookean { lambda: 10.0, mu: 1.0 }
+    }
+}
+
+impl MaterialModel {
+    /// The shear modulus μ.
+    pub fn mu(&self) -> f64 {
+        match *self {
+            MaterialModel::NeoHookean { mu, .. } | MaterialModel::NearlyIncompressible { mu, .. } => mu,
+        }
+    }
+}
+
+/// `[material]`: the elastic law and the energy convention.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct Material {
+    /// The law and its moduli.
+    #[serde(flatten)]
+    pub model: MaterialModel,
+    /// The energy convention. Default [`Energy::Reference`].
+    pub energy: Energy,
+}
+
+/// The growth evolution law.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum GrowthLawKind {
+    /// ϑ(X, t) given by the expression `theta`; no evolution equation. Default.
+    #[default]
+    Prescribed,
+}
+
+/// The growth tensor, selected by the key `kind`.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum GrowthKind {
+    /// F_g = ϑ I. Default.
+    #[default]
+    Isotropic,
+    /// F_g = I + (ϑ − 1) d₀⊗d₀ along the unit fibre d₀.
+    Fibre {
+        /// The fibre direction (normalised by the solver), non-zero. Required.
+        fibre: [f64; 3],
+    },
+}
+
+/// `[growth]`: the growth field.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Growth {
+    /// The evolution law. Default [`GrowthLawKind::Prescribed`].
+    pub law: GrowthLawKind,
+    /// The growth tensor.
+    #[serde(flatten)]
+    pub kind: GrowthKind,
+    /// The growth variable ϑ(X) at the end of loading (dimensionless, > 0), an expression of
+    /// x, y, z, r = |X| and t. Default `"1 + 0.3*r"`. See [`Growth::theta_at`] for how t
+    /// enters.
+    pub theta: Expr,
+}
+
+impl Default for Growth {
+    fn default() -> Self {
+        Self {
+            law: GrowthLawKind::Prescribed,
+            kind: GrowthKind::Isotropic,
+            theta: Expr::parse(DEFAULT_THETA).unwrap_or_else(|_| Expr::constant(1.0)),
+        }
+    }
+}
+
+/// The default growth field: the paper's growing sphere.
+pub const DEFAULT_THETA: &str = "1 + 0.3*r";
+
+impl Growth {
+    /// ϑ at the reference position `x` and load parameter `t` ∈ [0, 1]. An expression that
+    /// does not mention `t` is the final field and is ramped linearly,
+    /// ϑ(X, t) = 1 + t (θ(X) − 1) (MATH.md §4); one that mentions `t` is used as written.
+    pub fn theta_at(&self, x: [f64; 3], t: f64) -> f64 {
+        if self.theta.uses_t() {
+            self.theta.eval(x, t)
+        } else {
+            1.0 + t * (self.theta.eval(x, 1.0) - 1.0)
+        }
+    }
+}
+
+/// How a Dirichlet condition on the embedded surface {f = 0} is imposed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SurfaceMethod {
+    /// Nitsche's method (consistent, symmetric). Default.
+    #[default]
+    Nitsche,
+    /// A penalty term.
+    Penalty,
+}
+
+/// `[boundary.surface]`: a prescribed displacement on the body's surface {f = 0}.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SurfaceCondition {
+    /// Nitsche or penalty. Default [`SurfaceMethod::Nitsche`].
+    pub method: SurfaceMethod,
+    /// The three displacement components (length), expressions of x, y, z, r, t. Default
+    /// `["0", "0", "0"]`.
+    pub displacement: [Expr; 3],
+    /// Dimensionless penalty factor β > 0; the solver's term is β μ₀ / h_min. Default 100.
+    pub penalty: f64,
+}
+
+impl Default for SurfaceCondition {
+    fn default() -> Self {
+        Self {
+            method: SurfaceMethod::Nitsche,
+            displacement: std::array::from_fn(|_| Expr::constant(0.0)),
+            penalty: 100.0,
+        }
+    }
+}
+
+/// `[boundary]`: constraints on box faces and on the embedded surface.
+#[derive(Debug, Clone, PartialEq, Default, Serialize)]
+pub struct Boundary {
+    /// Box faces that are symmetry planes: the normal displacement component is zero there.
+    /// Default none.
+    #[serde(serialize_with = "serialize_faces")]
+    pub symmetry: Vec<BoxFace>,
+    /// Box faces where all displacement components are zero. Default none.
+    #[serde(serialize_with = "serialize_faces")]
+    pub fixed: Vec<BoxFace>,
+    /// A Dirichlet condition on the body's surface. Default none.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub surface: Option<SurfaceCondition>,
+}
+
+fn serialize_faces<S: Serializer>(faces: &[BoxFace], serializer: S) -> Result<S::Ok, S::Error> {
+    serializer.collect_seq(faces.iter().map(|f| f.to_string()))
+}
+
+/// `[stabilization]`: the treatment of basis functions with tiny support in cut cells,
+/// selected by the key `method`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[serde(tag = "method", rename_all = "snake_case")]
+pub enum Stabilization {
+    /// Ghost penalty on the faces of cut cells with dimensionless factor `gamma` > 0.
+    /// The default, γ = 0.1.
+    GhostPenalty {
+        /// Dimensionless penalty factor.
+        gamma: f64,
+    },
+    /// The finite cell α-method: the fictitious part of active cells with stiffness α,
+    /// 0 < α < 1 (dimensionless, relative to the material). Default α = 1e-6.
+    Alpha {
+        /// Relative stiffness of the fictitious domain.
+        alpha: f64,
+    },
+    /// No stabilisation.
+    None,
+}
+
+impl Default for Stabilization {
+    fn default() -> Self {
+        Stabilization::GhostPenalty { gamma: 0.1 }
+    }
+}
+
+/// The linear solver of each Newton iteration.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LinearMethod {
+    /// Sparse Cholesky, falling back to LU. Default.
+    #[default]
+    Auto,
+    /// Sparse Cholesky only.
+    Cholesky,
+    /// Sparse LU.
+    Lu,
+    /// Preconditioned conjugate gradients.
+    Cg,
+}
+
+/// `[solver]`: load stepping and Newton.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Solver {
+    /// Equal load steps to t = 1, ≥ 1. Default 5.
+    pub load_steps: usize,
+    /// Newton's relative residual tolerance (to the step's initial residual), > 0.
+    /// Default 1e-10.
+    pub tolerance: f64,
+    /// Newton iterations per load step, ≥ 1. Default 25.
+    pub max_iterations: usize,
+    /// The linear solver. Default [`LinearMethod::Auto`].
+    pub linear: LinearMethod,
+}
+
+impl Default for Solver {
+    fn default() -> Self {
+        Self {
+            load_steps: 5,
+            tolerance: 1e-10,
+            max_iterations: 25,
+            linear: LinearMethod::Auto,
+        }
+    }
+}
+
+/// `[output]`: what the run writes.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Output {
+    /// Output directory, relative to the working directory. Default `out`.
+    pub dir: PathBuf,
+    /// Whether to write VTK files. Default true.
+    pub vtk: bool,
+    /// Reference points (length) where displacement, ϑ and stress are reported; inside the
+    /// mesh box. Default none.
+    pub probes: Vec<[f64; 3]>,
+}
+
+impl Default for Output {
+    fn default() -> Self {
+        Self {
+            dir: PathBuf::from("out"),
+            vtk: true,
+            probes: Vec::new(),
+        }
+    }
+}
+
+impl Scene {
+    /// Reads, converts and validates the scene file at `path`. Relative paths in the scene
+    /// (an image's `path`) are resolved against the file's directory.
+    pub fn from_path(path: &Path) -> Result<Self, SceneError> {
+        let name = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| SceneError {
+            file: name.clone(),
+            key: String::new(),
+            value: None,
+            line: None,
+            column: None,
+            kind: SceneErrorKind::Io,
+            message: format!("cannot read the scene file: {e}"),
+        })?;
+        let base_dir = path.parent().map_or_else(|| PathBuf::from("."), Path::to_path_buf);
+        Self::parse(&text, name, base_dir)
+    }
+
+    /// Parses, converts and validates a scene given as text; `source_name` names it in
+    /// errors. Relative paths are resolved against the working directory.
+    pub fn from_toml_str(text: &str, source_name: &str) -> Result<Self, SceneError> {
+        Self::parse(text, source_name.to_owned(), PathBuf::from("."))
+    }
+
+    fn parse(text: &str, name: String, base_dir: PathBuf) -> Result<Self, SceneError> {
+        let (raw, locator) = convert::deserialize(text, &name)?;
+        let locator = Arc::new(locator);
+        let mut scene = convert::scene(&raw).map_err(|p| p.into_error(&name, Some(&locator)))?;
+        scene.origin = Origin {
+            name,
+            base_dir,
+            locator: Some(locator),
+        };
+        scene.validate()?;
+        Ok(scene)
+    }
+
+    /// Checks every value and the body against the mesh: positive sizes, consistent boxes,
+    /// known faces, a body that meets the mesh box and is not empty, ϑ > 0 on the body, box
+    /// faces that touch the body, no rigid-body motion left free, readable images. Called by
+    /// the constructors; call it again after changing a scene in code.
+    pub fn validate(&self) -> Result<(), SceneError> {
+        validate::values(self).map_err(|p| self.error(p))?;
+        validate::body(self).map_err(|p| self.error(p))
+    }
+
+    /// The scene's name in messages (the file name, or `<scene>` for a scene built in code).
+    pub fn source_name(&self) -> &str {
+        &self.origin.name
+    }
+
+    /// The directory against which relative paths in the scene are resolved.
+    pub fn base_dir(&self) -> &Path {
+        &self.origin.base_dir
+    }
+
+    /// `path` resolved against [`Scene::base_dir`] (absolute paths are kept).
+    pub fn resolve(&self, path: &Path) -> PathBuf {
+        if path.is_absolute() {
+            path.to_path_buf()
+        } else {
+            self.origin.base_dir.join(path)
+        }
+    }
+
+    /// The scene as TOML, every key written out (defaults included); reading it back gives an
+    /// equal scene.
+    pub fn to_toml_string(&self) -> Result<String, SceneError> {
+        toml::to_string(self).map_err(|e| {
+            self.error(Problem::new(
+                SceneErrorKind::InvalidValue,
+                "",
+                format!("cannot write the scene as TOML: {e}"),
+            ))
+        })
+    }
+
+    /// A problem of this scene as an error located in its file.
+    fn error(&self, problem: Problem) -> SceneError {
+        problem.into_error(&self.origin.name, self.origin.locator.as_deref())
+    }
+}

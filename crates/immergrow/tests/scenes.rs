@@ -1,0 +1,636 @@
+//! Scene files: the examples parse and validate, defaults are the documented ones, scenes
+//! round-trip through TOML, every bad scene gives one error naming its key and line, the
+//! builders give the expected geometry, and the `immergrow` program's check, quadrature and
+//! usage paths behave.
+
+use immergrow::geometry::image::{write_nifti, VoxelImage};
+use immergrow::geometry::LevelSet;
+use immergrow::mesh::BoxFace;
+use immergrow::scene::{
+    BodyLevelSet, Energy, Growth, GrowthKind, LevelSetMethod, LinearMethod, Material, MaterialModel, Quadrature, Scene,
+    SceneError, SceneErrorKind, Shape, Stabilization, SurfaceMethod,
+};
+use std::f64::consts::PI;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+const SYMMETRY: &str = "[boundary]\nsymmetry = [\"x_min\", \"y_min\", \"z_min\"]\n";
+
+fn examples_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/scenes")
+}
+
+fn example_files() -> Vec<PathBuf> {
+    let mut files: Vec<PathBuf> = std::fs::read_dir(examples_dir())
+        .expect("examples/scenes exists")
+        .map(|e| e.expect("directory entry").path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    files.sort();
+    files
+}
+
+/// A fresh scratch directory for this test.
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("immergrow-scenes-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("scratch directory");
+    dir
+}
+
+fn parse(text: &str) -> Scene {
+    Scene::from_toml_str(text, "test.toml").unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// The error of a bad scene; checks that it is located and that its message names the key.
+fn error(text: &str) -> SceneError {
+    match Scene::from_toml_str(text, "bad.toml") {
+        Ok(_) => panic!("the scene was accepted:\n{text}"),
+        Err(e) => {
+            let shown = e.to_string();
+            assert!(shown.starts_with("bad.toml"), "{shown}");
+            assert!(shown.contains(&e.key), "{shown}");
+            e
+        }
+    }
+}
+
+/// Asserts the key, kind, line and part of the message of an error.
+#[track_caller]
+fn expect(e: &SceneError, kind: SceneErrorKind, key: &str, line: u32, text: &str) {
+    assert_eq!(e.kind, kind, "{e}");
+    assert_eq!(e.key, key, "{e}");
+    assert_eq!(e.line, Some(line), "{e}");
+    assert!(e.column.is_some(), "{e}");
+    assert!(e.to_string().contains(text), "`{text}` not in: {e}");
+}
+
+#[test]
+fn every_example_scene_parses_and_validates() {
+    let files = example_files();
+    assert!(files.len() >= 4, "{files:?}");
+    for file in files {
+        let scene = Scene::from_path(&file).unwrap_or_else(|e| panic!("{e}"));
+        let census = scene.census().unwrap_or_else(|e| panic!("{e}"));
+        assert!(census.active_cells() > 0 && census.cut_cells > 0, "{}", file.display());
+        assert!(census.constrained_dofs > 0, "{}", file.display());
+    }
+}
+
+#[test]
+fn sphere_benchmark_is_the_papers_scene() {
+    let scene = Scene::from_path(&examples_dir().join("sphere_benchmark.toml")).unwrap();
+    assert_eq!(scene.mesh.min, [0.0; 3]);
+    assert_eq!(scene.mesh.max, [1.25; 3]);
+    assert_eq!((scene.mesh.cells, scene.mesh.degree), ([8; 3], 1));
+    assert_eq!(
+        scene.geometry.shape,
+        Shape::Sphere {
+            center: [0.0; 3],
+            radius: 1.0
+        }
+    );
+    assert_eq!(
+        scene.material.model,
+        MaterialModel::NeoHookean { lambda: 10.0, mu: 1.0 }
+    );
+    assert_eq!(scene.material.energy, Energy::Reference);
+    assert_eq!(scene.growth.theta.source(), "1 + 0.3*r");
+    assert_eq!(
+        scene.boundary.symmetry,
+        vec![BoxFace::Min(0), BoxFace::Min(1), BoxFace::Min(2)]
+    );
+    assert_eq!(scene.stabilization, Stabilization::GhostPenalty { gamma: 0.1 });
+    assert_eq!(scene.solver.load_steps, 2);
+    // The counts of docs/benchmarks.md: 97 cut cells, 969 unknowns.
+    let census = scene.census().unwrap();
+    assert_eq!((census.cut_cells, census.dofs), (97, 969));
+}
+
+#[test]
+fn a_minimal_scene_takes_the_documented_defaults() {
+    let scene = parse(SYMMETRY);
+    assert_eq!(scene.mesh.min, [0.0; 3]);
+    assert_eq!(scene.mesh.max, [1.25; 3]);
+    assert_eq!(scene.mesh.cells, [8; 3]);
+    assert_eq!(scene.mesh.degree, 1);
+    assert_eq!(scene.geometry.levelset, LevelSetMethod::Nodal);
+    assert_eq!(scene.geometry.average_order, 4);
+    assert_eq!(scene.geometry.exact_degree, 4);
+    assert_eq!(
+        scene.geometry.shape,
+        Shape::Sphere {
+            center: [0.0; 3],
+            radius: 1.0
+        }
+    );
+    assert_eq!(scene.quadrature, Quadrature::Saye { order: 4 });
+    assert_eq!(scene.material, Material::default());
+    assert_eq!(
+        scene.material.model,
+        MaterialModel::NeoHookean { lambda: 10.0, mu: 1.0 }
+    );
+    assert_eq!(scene.growth, Growth::default());
+    assert_eq!(scene.growth.kind, GrowthKind::Isotropic);
+    assert_eq!(scene.growth.theta.source(), "1 + 0.3*r");
+    assert!(scene.boundary.fixed.is_empty() && scene.boundary.surface.is_none());
+    assert_eq!(scene.stabilization, Stabilization::GhostPenalty { gamma: 0.1 });
+    assert_eq!(scene.solver.load_steps, 5);
+    assert_eq!(scene.solver.tolerance, 1e-10);
+    assert_eq!(scene.solver.max_iterations, 25);
+    assert_eq!(scene.solver.linear, LinearMethod::Auto);
+    assert_eq!(scene.output.dir, PathBuf::from("out"));
+    assert!(scene.output.vtk && scene.output.probes.is_empty());
+    // Defaults of the other variants.
+    let s = parse(&format!("[quadrature]\nmethod = \"octree\"\n{SYMMETRY}"));
+    assert_eq!(s.quadrature, Quadrature::Octree { depth: 3, order: 4 });
+    let s = parse(&format!("[stabilization]\nmethod = \"alpha\"\n{SYMMETRY}"));
+    assert_eq!(s.stabilization, Stabilization::Alpha { alpha: 1e-6 });
+    let s = parse(&format!("{SYMMETRY}[boundary.surface]\n"));
+    let surface = s.boundary.surface.unwrap();
+    assert_eq!((surface.method, surface.penalty), (SurfaceMethod::Nitsche, 100.0));
+    assert!(surface.displacement.iter().all(|u| u.eval([0.3, 0.2, 0.1], 1.0) == 0.0));
+}
+
+#[test]
+fn scenes_round_trip_through_toml() {
+    let mut scenes: Vec<Scene> = example_files().iter().map(|f| Scene::from_path(f).unwrap()).collect();
+    scenes.push(parse(
+        "[geometry]\nshape = \"torus\"\ncenter = [0.6, 0.6, 0.6]\nmajor_radius = 0.4\nminor_radius = 0.15\n\
+         [growth]\nkind = \"fibre\"\nfibre = [0, 0, 1]\n\
+         [boundary]\nfixed = [\"z_min\"]\n[boundary.surface]\nmethod = \"penalty\"\n\
+         displacement = [\"0\", \"0.01*t*x\", \"0\"]\npenalty = 50\n\
+         [stabilization]\nmethod = \"none\"\n[mesh]\nmin = [0, 0, 0.5]\n",
+    ));
+    for scene in scenes {
+        let text = scene.to_toml_string().unwrap();
+        let again = Scene::from_toml_str(&text, "again.toml").unwrap_or_else(|e| panic!("{e}\n{text}"));
+        assert_eq!(again, scene, "{text}");
+    }
+}
+
+#[test]
+fn unknown_keys_are_errors_at_the_key() {
+    let e = error("[mesh]\ncells = [8, 8, 8]\ncel = 3\n");
+    expect(&e, SceneErrorKind::UnknownKey, "mesh.cel", 3, "unknown field `cel`");
+    let e = error("[meshes]\ncells = [8, 8, 8]\n");
+    expect(&e, SceneErrorKind::UnknownKey, "meshes", 1, "unknown field `meshes`");
+    // Inside a shape table of a CSG part.
+    let e = error(
+        "[geometry]\nshape = \"union\"\nparts = [\n  { shape = \"sphere\", radius = 1.0 },\n  \
+         { shape = \"box\", min = [0, 0, 0], max = [1, 1, 1], colour = \"red\" },\n]\n",
+    );
+    expect(
+        &e,
+        SceneErrorKind::UnknownKey,
+        "geometry.parts[1].colour",
+        5,
+        "unknown field `colour`",
+    );
+    // A key of another shape.
+    let e = error("[geometry]\nshape = \"sphere\"\nsemi_axes = [1, 1, 1]\n");
+    expect(
+        &e,
+        SceneErrorKind::UnknownKey,
+        "geometry.semi_axes",
+        3,
+        "does not apply to shape `sphere` (its keys: center, radius)",
+    );
+    // A key of another variant elsewhere.
+    let e = error("[quadrature]\nmethod = \"saye\"\ndepth = 3\n");
+    expect(&e, SceneErrorKind::UnknownKey, "quadrature.depth", 3, "octree");
+    let e = error("[material]\nmodel = \"neo_hookean\"\nkappa = 3\n");
+    expect(&e, SceneErrorKind::UnknownKey, "material.kappa", 3, "neo_hookean");
+    let e = error("[geometry]\nshape = \"union\"\nparts = [{ shape = \"sphere\", levelset = \"exact\" }]\n");
+    expect(
+        &e,
+        SceneErrorKind::UnknownKey,
+        "geometry.parts[0].levelset",
+        3,
+        "not of a part",
+    );
+}
+
+#[test]
+fn wrong_types_name_the_key_and_the_value() {
+    let e = error("[geometry]\nradius = \"one\"\n");
+    expect(&e, SceneErrorKind::WrongType, "geometry.radius", 2, "invalid type");
+    assert_eq!(e.value.as_deref(), Some("\"one\""));
+    let e = error("[mesh]\ncells = [8, 8]\n");
+    expect(&e, SceneErrorKind::WrongType, "mesh.cells", 2, "length 2");
+    let e = error("[mesh]\ncells = [8, -8, 8]\n");
+    expect(&e, SceneErrorKind::WrongType, "mesh.cells[1]", 2, "-8");
+    let e = error("[geometry]\nshape = \"cube\"\n");
+    expect(
+        &e,
+        SceneErrorKind::WrongType,
+        "geometry.shape",
+        2,
+        "unknown variant `cube`",
+    );
+    let e = error("[output]\nprobes = [[1, 0, 0], [0.5, 0.5]]\n");
+    expect(&e, SceneErrorKind::WrongType, "output.probes[1]", 2, "length 2");
+    let e = error("geometry = 5\n");
+    expect(&e, SceneErrorKind::WrongType, "geometry", 1, "expected a table");
+    let e = error("[solver]\nload_steps = 2.5\n");
+    expect(
+        &e,
+        SceneErrorKind::WrongType,
+        "solver.load_steps",
+        2,
+        "expected a non-negative integer",
+    );
+    let e = error("[output]\nvtk = \"yes\"\n");
+    expect(&e, SceneErrorKind::WrongType, "output.vtk", 2, "expected true or false");
+}
+
+#[test]
+fn syntax_errors_give_the_line() {
+    let e = error("[mesh]\ncells = [8, 8, 8]\n[geometry]\nradius = \n");
+    assert_eq!((e.kind, e.line), (SceneErrorKind::Syntax, Some(4)), "{e}");
+    assert!(
+        e.message.starts_with("invalid TOML") && e.message.ends_with("in `radius =`"),
+        "{e}"
+    );
+    let e = error("[mesh]\ndegree = 1\n[mesh]\ndegree = 2\n");
+    assert_eq!((e.kind, e.line), (SceneErrorKind::Syntax, Some(3)), "{e}");
+    assert!(e.message.contains("duplicate key"), "{e}");
+}
+
+#[test]
+fn out_of_range_values_name_their_key() {
+    let cases: &[(&str, &str, u32, &str)] = &[
+        ("[geometry]\nradius = -1.0\n", "geometry.radius", 2, "geometry.radius = -1: the radius must be a positive number"),
+        (
+            "[geometry]\nshape = \"union\"\nparts = [\n { shape = \"sphere\" },\n { shape = \"sphere\", radius = 0 },\n]\n",
+            "geometry.parts[1].radius",
+            5,
+            "positive",
+        ),
+        ("[geometry]\nshape = \"ellipsoid\"\nsemi_axes = [1, 0, 1]\n", "geometry.semi_axes", 3, "semi-axis"),
+        ("[geometry]\nshape = \"box\"\nmin = [0, 0, 0]\nmax = [1, 0, 1]\n", "geometry.max", 4, "axis 1"),
+        ("[geometry]\nshape = \"plane\"\nnormal = [0, 0, 0]\n", "geometry.normal", 3, "zero vector"),
+        (
+            "[geometry]\nshape = \"torus\"\nmajor_radius = 0.2\nminor_radius = 0.3\n",
+            "geometry.minor_radius",
+            4,
+            "below the major radius",
+        ),
+        ("[geometry]\nshape = \"difference\"\nparts = [{ shape = \"sphere\" }]\n", "geometry.parts", 3, "at least 2"),
+        ("[mesh]\nmin = [0, 0, 0]\nmax = [1, 0, 1]\n", "mesh.max", 3, "on axis y"),
+        ("[mesh]\ncells = [8, 0, 8]\n", "mesh.cells", 2, "at least 1 cell"),
+        ("[mesh]\ndegree = 3\n", "mesh.degree", 2, "1 (Q1) or 2 (Q2)"),
+        ("[quadrature]\norder = 0\n", "quadrature.order", 2, "at least 1"),
+        ("[quadrature]\nmethod = \"octree\"\ndepth = 20\n", "quadrature.depth", 3, "exceeds the maximum"),
+        ("[material]\nlambda = -1\n", "material.lambda", 2, "≥ 0"),
+        ("[material]\nmu = 0.0\n", "material.mu", 2, "positive"),
+        ("[material]\nmodel = \"nearly_incompressible\"\nkappa = -5\n", "material.kappa", 3, "positive"),
+        ("[growth]\nkind = \"fibre\"\nfibre = [0, 0, 0]\n", "growth.fibre", 3, "zero vector"),
+        ("[growth]\ntheta = \"1 - 2*r\"\n", "growth.theta", 2, "theta must be positive"),
+        ("[stabilization]\ngamma = -0.1\n", "stabilization.gamma", 2, "positive"),
+        ("[stabilization]\nmethod = \"alpha\"\nalpha = 2\n", "stabilization.alpha", 3, "between 0 and 1"),
+        ("[solver]\nload_steps = 0\n", "solver.load_steps", 2, "at least 1 load step"),
+        ("[solver]\ntolerance = 0.0\n", "solver.tolerance", 2, "positive"),
+        ("[solver]\nmax_iterations = 0\n", "solver.max_iterations", 2, "at least 1"),
+        ("[output]\nprobes = [[0.5, 0.5, 0.5], [2, 0, 0]]\n", "output.probes[1]", 2, "outside the mesh box"),
+        ("[boundary.surface]\npenalty = 0\n", "boundary.surface.penalty", 2, "positive"),
+    ];
+    for (body, key, line, text) in cases {
+        // Symmetry planes first, so that the line numbers of `body` shift by two.
+        let text_with_bc = format!("{SYMMETRY}{body}");
+        let e = error(&text_with_bc);
+        expect(&e, SceneErrorKind::InvalidValue, key, line + 2, text);
+    }
+}
+
+#[test]
+fn missing_required_keys_point_at_their_table() {
+    let e = error("[geometry]\nshape = \"ellipsoid\"\ncenter = [0, 0, 0]\n");
+    expect(
+        &e,
+        SceneErrorKind::MissingKey,
+        "geometry.semi_axes",
+        1,
+        "needs `semi_axes`",
+    );
+    let e = error("[geometry]\nshape = \"union\"\nparts = [{ radius = 1 }]\n");
+    expect(
+        &e,
+        SceneErrorKind::MissingKey,
+        "geometry.parts[0].shape",
+        3,
+        "needs a `shape`",
+    );
+    let e = error("[material]\nmodel = \"nearly_incompressible\"\n");
+    expect(&e, SceneErrorKind::MissingKey, "material.kappa", 1, "kappa");
+    let e = error("[growth]\nkind = \"fibre\"\n");
+    expect(&e, SceneErrorKind::MissingKey, "growth.fibre", 1, "fibre");
+}
+
+#[test]
+fn a_body_outside_the_box_is_an_error_at_its_centre() {
+    let e = error(&format!(
+        "{SYMMETRY}[geometry]\nshape = \"sphere\"\ncenter = [5, 5, 5]\nradius = 1\n"
+    ));
+    expect(
+        &e,
+        SceneErrorKind::Geometry,
+        "geometry.center",
+        5,
+        "outside the mesh box",
+    );
+    assert_eq!(e.value.as_deref(), Some("[5, 5, 5]"));
+}
+
+#[test]
+fn an_empty_body_is_an_error() {
+    // Disjoint parts of an intersection: empty by their extents.
+    let e = error(&format!(
+        "{SYMMETRY}[geometry]\nshape = \"intersection\"\nparts = [\n {{ shape = \"sphere\", radius = 0.4 }},\n \
+         {{ shape = \"sphere\", center = [1, 1, 1], radius = 0.4 }},\n]\n"
+    ));
+    expect(&e, SceneErrorKind::Geometry, "geometry.parts", 5, "the body is empty");
+    // A ball with a larger ball removed: empty on the mesh.
+    let e = error(&format!(
+        "{SYMMETRY}[geometry]\nshape = \"difference\"\nparts = [\n {{ shape = \"sphere\", radius = 0.5 }},\n \
+         {{ shape = \"sphere\", radius = 1.0 }},\n]\n"
+    ));
+    expect(&e, SceneErrorKind::Geometry, "geometry", 3, "no cell is inside or cut");
+}
+
+#[test]
+fn an_unparsable_expression_points_at_the_character() {
+    let e = error("[growth]\ntheta = \"1 + * r\"\n");
+    expect(&e, SceneErrorKind::Expression, "growth.theta", 2, "column 5");
+    // Column of the `*` in the file: `theta = "1 + * r"` has it at column 14.
+    assert_eq!(e.column, Some(14), "{e}");
+    let e = error(&format!(
+        "{SYMMETRY}[boundary.surface]\ndisplacement = [\"0\", \"sin(x\", \"0\"]\n"
+    ));
+    expect(
+        &e,
+        SceneErrorKind::Expression,
+        "boundary.surface.displacement[1]",
+        4,
+        "missing `)`",
+    );
+    let e = error("[growth]\ntheta = \"1 + 0.3*rho\"\n");
+    expect(&e, SceneErrorKind::Expression, "growth.theta", 2, "unknown name `rho`");
+}
+
+#[test]
+fn bad_face_names_are_errors_at_the_list_entry() {
+    let e = error("[boundary]\nsymmetry = [\"x_min\", \"w_max\", \"z_min\"]\n");
+    expect(
+        &e,
+        SceneErrorKind::InvalidValue,
+        "boundary.symmetry[1]",
+        2,
+        "unknown box face name \"w_max\"",
+    );
+    assert_eq!(e.column, Some(22), "{e}");
+    let e = error("[boundary]\nfixed = [\"x_min\", \"x_min\"]\n");
+    expect(&e, SceneErrorKind::InvalidValue, "boundary.fixed[1]", 2, "listed twice");
+}
+
+#[test]
+fn boundary_conditions_must_hold_the_body() {
+    // x_max does not touch the eighth ball.
+    let e = error("[boundary]\nsymmetry = [\"x_min\", \"y_min\", \"z_min\", \"x_max\"]\n");
+    expect(
+        &e,
+        SceneErrorKind::InvalidValue,
+        "boundary.symmetry[3]",
+        2,
+        "does not touch the body",
+    );
+    // A face next to cut cells that the body does not reach: the torus spans z = 0.45..0.75.
+    let e = error(
+        "[mesh]\nmin = [0, 0, 0.4]\n[geometry]\nshape = \"torus\"\ncenter = [0.6, 0.6, 0.6]\nmajor_radius = 0.4\n\
+         minor_radius = 0.15\n[boundary]\nfixed = [\"z_min\"]\n",
+    );
+    expect(
+        &e,
+        SceneErrorKind::InvalidValue,
+        "boundary.fixed[0]",
+        9,
+        "z_min does not touch the body",
+    );
+    // Two symmetry planes leave the translation along z free.
+    let e = error("[boundary]\nsymmetry = [\"x_min\", \"y_min\"]\n");
+    expect(&e, SceneErrorKind::InvalidValue, "boundary.symmetry", 2, "normal to z");
+    // No condition at all: reported at the [boundary] section even if it is not written.
+    let e = Scene::from_toml_str("[mesh]\ncells = [4, 4, 4]\n", "bad.toml").unwrap_err();
+    assert_eq!((e.key.as_str(), e.line), ("boundary.symmetry", None), "{e}");
+    assert!(e.message.contains("free to move rigidly"), "{e}");
+    // A fixed face or a surface condition is enough.
+    parse("[boundary]\nfixed = [\"x_min\"]\n");
+    parse("[boundary.surface]\nmethod = \"penalty\"\n");
+    // The indicator rule has no surface rule for [boundary.surface].
+    let e = error("[quadrature]\nmethod = \"indicator\"\n[boundary.surface]\n");
+    expect(
+        &e,
+        SceneErrorKind::InvalidValue,
+        "quadrature.method",
+        2,
+        "no surface rule",
+    );
+}
+
+/// Writes a 24³ image of a ball of radius 0.6 about the origin (gray 1 inside, 0 outside)
+/// with voxels of 0.05 and returns its path.
+fn write_ball_image(dir: &Path) -> PathBuf {
+    let image = VoxelImage::from_fn([24; 3], [0.05; 3], [0.025; 3], |x| {
+        let r = (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).sqrt();
+        if r < 0.6 {
+            1.0
+        } else {
+            0.0
+        }
+    })
+    .unwrap();
+    let path = dir.join("ball.nii.gz");
+    write_nifti(&path, &image).unwrap();
+    path
+}
+
+#[test]
+fn image_scenes_read_their_file_relative_to_the_scene() {
+    let dir = scratch("image");
+    write_ball_image(&dir);
+    for levelset in ["nodal", "average"] {
+        let scene_path = dir.join(format!("image_{levelset}.toml"));
+        std::fs::write(
+            &scene_path,
+            format!(
+                "[mesh]\nmax = [1.2, 1.2, 1.2]\ncells = [12, 12, 12]\n[geometry]\nshape = \"image\"\n\
+                 path = \"ball.nii.gz\"\nthreshold = 0.5\nlevelset = \"{levelset}\"\n{SYMMETRY}"
+            ),
+        )
+        .unwrap();
+        let scene = Scene::from_path(&scene_path).unwrap_or_else(|e| panic!("{e}"));
+        let f = scene.level_set().unwrap();
+        assert!(f.value([0.1, 0.1, 0.1]) > 0.0 && f.value([1.0, 1.0, 1.0]) < 0.0);
+        let rules = scene.cell_rules().unwrap();
+        let exact = PI * 0.6f64.powi(3) / 6.0;
+        let volume = rules.total_volume();
+        assert!(
+            (volume - exact).abs() < 0.1 * exact,
+            "{levelset}: {volume} against {exact}"
+        );
+    }
+    // A missing image is an error at its path.
+    let scene_path = dir.join("missing.toml");
+    std::fs::write(
+        &scene_path,
+        format!("{SYMMETRY}[geometry]\nshape = \"image\"\npath = \"nothing.nii\"\nthreshold = 0.5\n"),
+    )
+    .unwrap();
+    let e = Scene::from_path(&scene_path).unwrap_err();
+    expect(&e, SceneErrorKind::Image, "geometry.path", 5, "does not exist");
+    assert_eq!(e.file, scene_path.display().to_string());
+    // A file that is not an image.
+    std::fs::write(dir.join("nothing.nii"), b"not an image").unwrap();
+    let e = Scene::from_path(&scene_path).unwrap_err();
+    expect(&e, SceneErrorKind::Image, "geometry.path", 5, "cannot read the image");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_missing_scene_file_is_an_io_error() {
+    let e = Scene::from_path(Path::new("/nonexistent/scene.toml")).unwrap_err();
+    assert_eq!((e.kind, e.line), (SceneErrorKind::Io, None));
+    assert!(e.to_string().starts_with("/nonexistent/scene.toml: cannot read"), "{e}");
+}
+
+#[test]
+fn builders_give_the_body_and_its_rules() {
+    let scene = Scene::from_path(&examples_dir().join("sphere_q2.toml")).unwrap();
+    assert!(matches!(scene.discrete_level_set().unwrap(), BodyLevelSet::Discrete(_)));
+    assert_eq!(scene.quadrature().unwrap().name(), "saye(q=4)");
+    let options = scene.rule_options();
+    assert_eq!(
+        (options.geometry_degree, options.interior_order, options.surface),
+        (2, 3, false)
+    );
+    let rules = scene.cell_rules().unwrap();
+    assert!(
+        (rules.total_volume() - PI / 6.0).abs() < 1e-3,
+        "{}",
+        rules.total_volume()
+    );
+    assert!(!rules.has_surface());
+    // With the exact level set and surface rules: close to the exact volume and area.
+    let mut exact = scene.clone();
+    exact.geometry.levelset = LevelSetMethod::Exact;
+    exact.geometry.exact_degree = 6;
+    exact.validate().unwrap();
+    assert!(matches!(exact.discrete_level_set().unwrap(), BodyLevelSet::Exact(_)));
+    let saye = exact.quadrature().unwrap();
+    let rules = exact.cell_rules_with(saye.as_ref(), true).unwrap();
+    assert!(
+        (rules.total_volume() - PI / 6.0).abs() < 1e-6,
+        "{}",
+        rules.total_volume()
+    );
+    assert!((rules.total_area() - PI / 2.0).abs() < 1e-5, "{}", rules.total_area());
+    // A changed scene is validated again, with the error keyed but not located.
+    let mut bad = scene.clone();
+    bad.mesh.degree = 5;
+    let e = bad.validate().unwrap_err();
+    assert_eq!((e.key.as_str(), e.value.as_deref()), ("mesh.degree", Some("5")));
+}
+
+#[test]
+fn theta_is_ramped_unless_it_mentions_t() {
+    let ramped = parse(&format!("[growth]\ntheta = \"1 + 0.3*r\"\n{SYMMETRY}"));
+    assert!((ramped.growth.theta_at([1.0, 0.0, 0.0], 0.5) - 1.15).abs() < 1e-15);
+    assert_eq!(ramped.growth.theta_at([1.0, 0.0, 0.0], 0.0), 1.0);
+    let explicit = parse(&format!("[growth]\ntheta = \"1 + 0.3*t^2*r\"\n{SYMMETRY}"));
+    assert!((explicit.growth.theta_at([1.0, 0.0, 0.0], 0.5) - 1.075).abs() < 1e-15);
+}
+
+fn program(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_immergrow"))
+        .args(args)
+        .output()
+        .expect("the immergrow program runs");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn program_check_prints_a_summary_or_the_error() {
+    let benchmark = examples_dir().join("sphere_benchmark.toml");
+    let (code, stdout, _) = program(&["check", benchmark.to_str().unwrap()]);
+    assert_eq!(code, 0, "{stdout}");
+    assert!(stdout.contains("97 cut") && stdout.contains("dofs: 969"), "{stdout}");
+    assert_eq!(stdout.lines().last(), Some("ok"));
+
+    let dir = scratch("check");
+    let bad = dir.join("bad.toml");
+    std::fs::write(&bad, "[geometry]\nradius = -2\n").unwrap();
+    let (code, stdout, stderr) = program(&["check", bad.to_str().unwrap()]);
+    assert_eq!(code, 1, "{stdout}{stderr}");
+    assert!(
+        stderr.contains("bad.toml:2:10: geometry.radius = -2: the radius must be a positive number"),
+        "{stderr}"
+    );
+    assert!(stdout.is_empty());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn program_quadrature_prints_one_json_line() {
+    let benchmark = examples_dir().join("sphere_benchmark.toml");
+    let path = benchmark.to_str().unwrap();
+    let (code, stdout, stderr) = program(&["quadrature", path, "--method", "saye", "--order", "4"]);
+    assert_eq!(code, 0, "{stderr}");
+    assert_eq!(stdout.lines().count(), 1);
+    let line: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    let volume = line["volume"].as_f64().unwrap();
+    let area = line["area"].as_f64().unwrap();
+    assert!(
+        (volume - PI / 6.0).abs() < 0.02 && (area - PI / 2.0).abs() < 0.05,
+        "{line}"
+    );
+    assert_eq!(line["cut_cells"], 97);
+    assert!(line["points"].as_u64().unwrap() > 97 && line["seconds"].as_f64().unwrap() >= 0.0);
+    assert!(stdout.starts_with("{\"volume\":"), "{stdout}");
+
+    let (code, stdout, _) = program(&["quadrature", path, "--method", "indicator"]);
+    assert_eq!(code, 0);
+    let line: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    assert!(line["area"].is_null(), "{line}");
+
+    let (code, _, stderr) = program(&["quadrature", path, "--method", "saye", "--depth", "2"]);
+    assert_eq!(code, 1);
+    assert!(stderr.contains("--depth applies to the octree method only"), "{stderr}");
+    let (code, _, stderr) = program(&["quadrature", path, "--method", "octree", "--depth", "99"]);
+    assert_eq!(code, 1);
+    assert!(stderr.contains("quadrature.depth"), "{stderr}");
+}
+
+#[test]
+fn program_usage_errors_print_the_usage() {
+    for args in [
+        &[][..],
+        &["check"],
+        &["frobnicate", "a.toml"],
+        &["run", "a.toml", "--bogus", "1"],
+    ] {
+        let (code, stdout, stderr) = program(args);
+        assert_eq!(code, 2, "{args:?}: {stderr}");
+        assert!(stderr.contains("Usage:") && stdout.is_empty(), "{args:?}: {stderr}");
+    }
+    let (code, stdout, _) = program(&["help"]);
+    assert_eq!(code, 0);
+    assert!(stdout.contains("immergrow check SCENE.toml"));
+    // `run` validates the scene before running it.
+    let (code, _, stderr) = program(&["run", "/nonexistent/scene.toml"]);
+    assert_eq!(code, 1);
+    assert!(stderr.contains("cannot read the scene file"), "{stderr}");
+}
