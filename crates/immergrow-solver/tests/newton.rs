@@ -45,6 +45,10 @@ fn constant_growth_reproduces_scaling_q2() {
 }
 
 fn benchmark(n: usize) -> (immergrow_solver::NewtonResult, common::Setup) {
+    benchmark_with(n, false)
+}
+
+fn benchmark_with(n: usize, extrapolate: bool) -> (immergrow_solver::NewtonResult, common::Setup) {
     let setup = eighth_ball(n, 1, 1.25, &SYMMETRY);
     let mat = material(10.0, 1.0, |x| 1.0 + 0.3 * radial(x));
     let problem = Problem::new(&setup.space, &setup.rules, &setup.dofs, &mat).unwrap();
@@ -52,6 +56,7 @@ fn benchmark(n: usize) -> (immergrow_solver::NewtonResult, common::Setup) {
         load_steps: 2,
         relative_tolerance: 1e-12,
         absolute_tolerance: 1e-14,
+        extrapolate,
         ..Default::default()
     };
     (solve(&problem, &options).unwrap(), setup)
@@ -102,4 +107,26 @@ fn probe_displacement_converges_to_radial_reference_q1() {
     let e8 = (probe(&r8, &s8) - reference).abs();
     eprintln!("u_r(1): reference {reference}, error n=4 {e4:e}, n=8 {e8:e}");
     assert!(e8 < e4, "error did not decrease: {e4:e} -> {e8:e}");
+}
+
+#[test]
+fn extrapolation_predictor_saves_iterations_and_keeps_the_solution() {
+    let (plain, _) = benchmark_with(4, false);
+    let (predicted, _) = benchmark_with(4, true);
+    assert_eq!(plain.steps[0].iterations(), predicted.steps[0].iterations());
+    assert!(
+        predicted.steps[1].iterations() < plain.steps[1].iterations(),
+        "{:?} vs {:?}",
+        predicted.steps[1].residuals,
+        plain.steps[1].residuals
+    );
+    // Both converged to 1e-12 relative residual: the solutions agree to far below the
+    // displacement scale (|u| ~ 0.2).
+    let diff = plain
+        .displacement
+        .iter()
+        .zip(&predicted.displacement)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    assert!(diff < 1e-9, "solutions differ by {diff:e}");
 }

@@ -1,0 +1,291 @@
+//! Stabilisation, embedded Dirichlet conditions and linear solvers on the eighth ball:
+//! patch tests (exact solutions in the finite element space), tangents against finite
+//! differences, and agreement of the linear solvers.
+
+mod common;
+
+use common::{material, radial};
+use immergrow_geometry::{CellRules, DiscreteLevelSet, RuleOptions, Sphere};
+use immergrow_mesh::{Grid, LagrangeSpace};
+use immergrow_quadrature::Saye;
+use immergrow_solver::linear::matvec;
+use immergrow_solver::ordering::{nested_dissection, nested_dissection_with};
+use immergrow_solver::stabilization::GhostPenalty;
+use immergrow_solver::{
+    solve, CgSolver, CholeskySolver, DirichletMethod, DofMap, EmbeddedDirichlet, LinearSolver, LuSolver, NewtonOptions,
+    Ordering, Problem,
+};
+
+const SYMMETRY: [&str; 3] = ["x_min", "y_min", "z_min"];
+
+struct Setup {
+    space: LagrangeSpace<3>,
+    rules: CellRules<3>,
+    dofs: DofMap,
+}
+
+/// The eighth ball on [0, 1.25]³, n³ cells, nodal level set, optionally with surface and
+/// fictitious rules.
+fn setup(n: usize, degree: usize, surface: bool, fictitious: bool) -> Setup {
+    setup_with_order(n, degree, surface, fictitious, degree + 2)
+}
+
+fn setup_with_order(n: usize, degree: usize, surface: bool, fictitious: bool, order: usize) -> Setup {
+    let grid = Grid::new([0.0; 3], [1.25; 3], [n; 3]).unwrap();
+    let space = LagrangeSpace::new(grid.clone(), degree).unwrap();
+    let level_set = DiscreteLevelSet::interpolate(space.clone(), &Sphere::new([0.0; 3], 1.0).unwrap());
+    let saye = Saye::new(order).unwrap();
+    let options = RuleOptions {
+        geometry_degree: degree,
+        interior_order: degree + 1,
+        surface,
+    };
+    let mut rules = CellRules::build(&grid, &level_set, &saye, options).unwrap();
+    if fictitious {
+        rules.build_fictitious(&level_set, &saye, degree).unwrap();
+    }
+    let dofs = DofMap::new(&space, &rules, &SYMMETRY).unwrap();
+    Setup { space, rules, dofs }
+}
+
+fn max_nodal_error(s: &Setup, u: &[f64], exact: impl Fn([f64; 3]) -> [f64; 3]) -> f64 {
+    let nodal = s.dofs.nodal_displacements(u);
+    let mut err = 0.0_f64;
+    for &node in s.dofs.active_nodes() {
+        let e = exact(s.space.node_coords(node));
+        for c in 0..3 {
+            err = err.max((nodal[node][c] - e[c]).abs());
+        }
+    }
+    err
+}
+
+#[test]
+fn constant_growth_is_exact_with_ghost_penalty_and_alpha_method() {
+    // ϑ = 1.5 everywhere: u = 0.5 X is stress free; the ghost penalty vanishes on it (jumps of
+    // derivatives of a linear field are zero) and the fictitious material is stress free too.
+    for degree in [1, 2] {
+        let s = setup(4, degree, false, true);
+        let mat = material(10.0, 1.0, |_| 1.5);
+        let ghost = GhostPenalty::new(&s.space, &s.dofs, &s.rules, 0.1, 1.0).unwrap();
+        let options = NewtonOptions {
+            load_steps: 2,
+            ..Default::default()
+        };
+        let with_ghost = Problem::new(&s.space, &s.rules, &s.dofs, &mat)
+            .unwrap()
+            .with_constant_form(&ghost)
+            .unwrap();
+        let r = solve(&with_ghost, &options).unwrap();
+        let e = max_nodal_error(&s, &r.displacement, |x| [0.5 * x[0], 0.5 * x[1], 0.5 * x[2]]);
+        assert!(e < 1e-9, "Q{degree} ghost penalty: {e:e}");
+        let with_alpha = Problem::new(&s.space, &s.rules, &s.dofs, &mat)
+            .unwrap()
+            .with_fictitious_material(1e-4)
+            .unwrap();
+        let r = solve(&with_alpha, &options).unwrap();
+        let e = max_nodal_error(&s, &r.displacement, |x| [0.5 * x[0], 0.5 * x[1], 0.5 * x[2]]);
+        assert!(e < 1e-9, "Q{degree} alpha: {e:e}");
+    }
+}
+
+/// The homogeneous deformation u = A X with a diagonal A (compatible with the symmetry
+/// planes) prescribed on the sphere, no growth: the exact solution is u = A X everywhere.
+fn homogeneous(x: [f64; 3], t: f64) -> [f64; 3] {
+    [0.10 * t * x[0], -0.05 * t * x[1], 0.08 * t * x[2]]
+}
+
+fn dirichlet_error(method: DirichletMethod, penalty: f64, degree: usize, order: usize) -> f64 {
+    let s = setup_with_order(4, degree, true, false, order);
+    let mat = material(10.0, 1.0, |_| 1.0);
+    let ghost = GhostPenalty::new(&s.space, &s.dofs, &s.rules, 0.1, 1.0).unwrap();
+    let problem = Problem::new(&s.space, &s.rules, &s.dofs, &mat)
+        .unwrap()
+        .with_constant_form(&ghost)
+        .unwrap()
+        .with_embedded_dirichlet(EmbeddedDirichlet {
+            method,
+            penalty,
+            displacement: &homogeneous,
+        })
+        .unwrap();
+    assert_eq!(problem.is_symmetric(), method == DirichletMethod::Penalty);
+    let r = solve(
+        &problem,
+        // The initial residual is penalty-dominated (∝ β): converge to round-off.
+        &NewtonOptions {
+            load_steps: 1,
+            relative_tolerance: 1e-15,
+            absolute_tolerance: 0.0,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    max_nodal_error(&s, &r.displacement, |x| homogeneous(x, 1.0))
+}
+
+#[test]
+fn nitsche_reproduces_a_homogeneous_deformation() {
+    // Nitsche's method is consistent and u = A X is in the space, so the only error left is
+    // the discrete divergence theorem ∫_Ω ∇v ≈ ∮ v ⊗ N of the volume and surface rules on the
+    // curved Γ_h (P is constant): measured 1.3e-6 (Q1, q = 3), 5.7e-12 (q = 5), 3e-15 (q = 8);
+    // Q2: 1.3e-2 (q = 3), 8.6e-6 (q = 5), 1.3e-10 (q = 8), 1.2e-13 (q = 12).
+    assert!(dirichlet_error(DirichletMethod::Nitsche, 100.0, 1, 8) < 1e-12);
+    assert!(dirichlet_error(DirichletMethod::Nitsche, 100.0, 2, 12) < 1e-11);
+    // The quadrature error falls with the order.
+    let (q3, q5) = (
+        dirichlet_error(DirichletMethod::Nitsche, 100.0, 1, 3),
+        dirichlet_error(DirichletMethod::Nitsche, 100.0, 1, 5),
+    );
+    assert!(q5 < 1e-3 * q3, "{q3:e} {q5:e}");
+}
+
+#[test]
+fn penalty_error_falls_with_beta() {
+    // The penalty method is not consistent: with q = 8 (quadrature exact enough, see above)
+    // the error of the homogeneous deformation is the penalty's alone. Measured: 5.1e-3,
+    // 6.5e-4, 1.9e-4, 1.7e-5 for β = 1e2, 1e3, 1e4, 1e6: between 1/β and 1/√β, the latter
+    // at large β (the constraint u = g at every surface point over-determines Q1 cut cells).
+    let e: Vec<f64> = [1e2, 1e3, 1e4, 1e6]
+        .iter()
+        .map(|&b| dirichlet_error(DirichletMethod::Penalty, b, 1, 8))
+        .collect();
+    assert!(e[0] > 1e-4, "the penalty error should be visible at β = 100: {e:?}");
+    assert!(e[1] < e[0] && e[2] < e[1], "{e:?}");
+    // At least 1/√β: a factor 10 per factor 100 in β (measured 11).
+    assert!(e[3] < e[2] / 5.0, "{e:?}");
+}
+
+#[test]
+fn nitsche_penalty_and_alpha_tangents_match_finite_differences() {
+    let s = setup(2, 1, true, true);
+    let mat = material(10.0, 1.0, |x| 1.0 + 0.3 * radial(x));
+    let ghost = GhostPenalty::new(&s.space, &s.dofs, &s.rules, 0.1, 1.0).unwrap();
+    for method in [DirichletMethod::Nitsche, DirichletMethod::Penalty] {
+        let problem = Problem::new(&s.space, &s.rules, &s.dofs, &mat)
+            .unwrap()
+            .with_constant_form(&ghost)
+            .unwrap()
+            .with_fictitious_material(1e-2)
+            .unwrap()
+            .with_embedded_dirichlet(EmbeddedDirichlet {
+                method,
+                penalty: 50.0,
+                displacement: &homogeneous,
+            })
+            .unwrap();
+        let n = s.dofs.n_dofs();
+        // Constrained dofs stay 0 (their columns are zeroed in the tangent by design).
+        let u: Vec<f64> = (0..n)
+            .map(|i| {
+                if s.dofs.is_constrained(i) {
+                    0.0
+                } else {
+                    1e-2 * (((i * 7919) % 17) as f64 / 17.0 - 0.5)
+                }
+            })
+            .collect();
+        let (t, dt) = (0.8, 0.8);
+        let values = problem.assemble(&u, t, dt, true).unwrap().tangent.unwrap();
+        let k = problem.matrix(&values).unwrap().to_dense();
+        let eps = 1e-6;
+        let (mut max_diff, mut max_k) = (0.0_f64, 0.0_f64);
+        for j in (0..n).filter(|&j| !s.dofs.is_constrained(j)) {
+            let (mut up, mut um) = (u.clone(), u.clone());
+            up[j] += eps;
+            um[j] -= eps;
+            let rp = problem.residual(&up, t, dt).unwrap();
+            let rm = problem.residual(&um, t, dt).unwrap();
+            for i in 0..n {
+                let fd = (rp[i] - rm[i]) / (2.0 * eps);
+                max_diff = max_diff.max((fd - k[(i, j)]).abs());
+                max_k = max_k.max(k[(i, j)].abs());
+            }
+        }
+        // Central differences: truncation ~ eps² |R'''| and round-off ~ ε_mach |R| / eps,
+        // both ≲ 1e-9 relative here; 1e-6 leaves margin.
+        assert!(max_diff <= 1e-6 * max_k, "{method:?}: {:e}", max_diff / max_k);
+    }
+}
+
+#[test]
+fn linear_solvers_agree_on_the_stabilised_tangent() {
+    let s = setup(6, 1, false, false);
+    let mat = material(10.0, 1.0, |x| 1.0 + 0.3 * radial(x));
+    let ghost = GhostPenalty::new(&s.space, &s.dofs, &s.rules, 0.1, 1.0).unwrap();
+    let problem = Problem::new(&s.space, &s.rules, &s.dofs, &mat)
+        .unwrap()
+        .with_constant_form(&ghost)
+        .unwrap();
+    let u = vec![0.0; s.dofs.n_dofs()];
+    // The tangent at t = 0 is the SPD small-strain stiffness; the right-hand side is the
+    // residual of full growth.
+    let values = problem.assemble(&u, 0.0, 0.0, true).unwrap().tangent.unwrap();
+    let k = problem.matrix(&values).unwrap();
+    let b: Vec<f64> = problem.residual(&u, 1.0, 1.0).unwrap().iter().map(|r| -r).collect();
+    let nd = nested_dissection_with(&s.space, &s.dofs, problem.extra_couplings());
+    let mut sorted = nd.clone();
+    sorted.sort_unstable();
+    assert_eq!(sorted, (0..s.dofs.n_dofs()).collect::<Vec<_>>(), "not a permutation");
+    assert_eq!(nested_dissection(&s.space, &s.dofs).len(), nd.len());
+    let mut reference = CholeskySolver::new(Ordering::Amd);
+    let x0 = reference.solve(k, &b).unwrap().x;
+    let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+    let mut cg = CgSolver {
+        relative_tolerance: 1e-12,
+        max_iterations: 50_000,
+    };
+    let solutions = [
+        (
+            "cholesky nd",
+            CholeskySolver::new(Ordering::Custom(nd)).solve(k, &b).unwrap().x,
+        ),
+        (
+            "lblt",
+            CholeskySolver::new(Ordering::Amd)
+                .solve_indefinite(k, &b)
+                .unwrap()
+                .unwrap()
+                .x,
+        ),
+        ("lu", LuSolver::default().solve(k, &b).unwrap().x),
+        ("cg", cg.solve(k, &b).unwrap().x),
+    ];
+    for (name, x) in solutions {
+        let diff: Vec<f64> = x.iter().zip(&x0).map(|(a, c)| a - c).collect();
+        // κ(K + G) ≈ 1e4 (see tests/stabilization.rs): a 1e-12 residual allows ~1e-8.
+        assert!(norm(&diff) <= 1e-7 * norm(&x0), "{name}: {:e}", norm(&diff) / norm(&x0));
+        let r: Vec<f64> = matvec(k, &x).iter().zip(&b).map(|(a, c)| a - c).collect();
+        assert!(
+            norm(&r) <= 1e-10 * norm(&b),
+            "{name}: residual {:e}",
+            norm(&r) / norm(&b)
+        );
+    }
+}
+
+#[test]
+fn alpha_and_dirichlet_options_are_checked() {
+    let s = setup(2, 1, false, false);
+    let mat = material(10.0, 1.0, |_| 1.0);
+    let p = Problem::new(&s.space, &s.rules, &s.dofs, &mat).unwrap();
+    assert!(
+        p.with_fictitious_material(1e-3).is_err(),
+        "no fictitious rules were built"
+    );
+    let p = Problem::new(&s.space, &s.rules, &s.dofs, &mat).unwrap();
+    let g = |_: [f64; 3], _: f64| [0.0; 3];
+    let err = p
+        .with_embedded_dirichlet(EmbeddedDirichlet {
+            method: DirichletMethod::Nitsche,
+            penalty: 10.0,
+            displacement: &g,
+        })
+        .unwrap_err();
+    assert!(err.to_string().contains("surface rules"), "{err}");
+    let s = setup(2, 1, true, true);
+    for alpha in [0.0, -1.0, 2.0, f64::NAN] {
+        let p = Problem::new(&s.space, &s.rules, &s.dofs, &mat).unwrap();
+        assert!(p.with_fictitious_material(alpha).is_err(), "alpha = {alpha}");
+    }
+}

@@ -1,0 +1,86 @@
+//! The scene runner on the growing-sphere benchmark: convergence rates of the L² error
+//! against the radial reference, the summary file and probes.
+
+use immergrow::runner::run;
+use immergrow::scene::Scene;
+
+fn scene(n: usize, degree: usize, vtk: bool) -> Scene {
+    let text = format!(
+        r#"
+[mesh]
+min = [0.0, 0.0, 0.0]
+max = [1.25, 1.25, 1.25]
+cells = [{n}, {n}, {n}]
+degree = {degree}
+[geometry]
+shape = "sphere"
+radius = 1.0
+[quadrature]
+method = "saye"
+order = {q}
+[growth]
+theta = "1 + 0.3*r"
+[boundary]
+symmetry = ["x_min", "y_min", "z_min"]
+[solver]
+load_steps = 2
+[output]
+vtk = {vtk}
+probes = [[0.5, 0.0, 0.0], [1.2, 1.2, 1.2]]
+"#,
+        q = degree + 2
+    );
+    Scene::from_toml_str(&text, "test scene").unwrap()
+}
+
+fn l2(n: usize, degree: usize) -> f64 {
+    let dir = std::env::temp_dir().join(format!("immergrow-runner-test-{n}-{degree}-{}", std::process::id()));
+    let summary = run(&scene(n, degree, false), &dir, &mut |_| {}).unwrap();
+    std::fs::remove_dir_all(&dir).ok();
+    summary.errors.expect("the reference applies").l2_displacement
+}
+
+#[test]
+fn l2_error_converges_at_the_optimal_rates_with_the_nodal_level_set() {
+    // Theory: O(h^{p+1}) for Q_p with the nodal level set (geometry error O(h^{p+1})).
+    // Measured (examples/sphere_convergence): Q1 1.97 (4 → 8), Q2 3.3; asserted with 0.2–0.3
+    // below, for pre-asymptotic wobble.
+    let q1 = (l2(4, 1) / l2(8, 1)).log2();
+    assert!(q1 > 1.8, "Q1 rate {q1}");
+    let q2 = (l2(4, 2) / l2(8, 2)).log2();
+    assert!(q2 > 2.7, "Q2 rate {q2}");
+}
+
+#[test]
+fn summary_and_vtk_files_are_written_and_outside_probes_reported() {
+    let dir = std::env::temp_dir().join(format!("immergrow-runner-files-{}", std::process::id()));
+    let summary = run(&scene(4, 1, true), &dir, &mut |_| {}).unwrap();
+    let text = std::fs::read_to_string(dir.join("summary.json")).unwrap();
+    let json: serde_json::Value = serde_json::from_str(&text).unwrap();
+    assert_eq!(json["dofs"].as_u64().unwrap() as usize, summary.dofs);
+    assert_eq!(json["steps"].as_array().unwrap().len(), 2);
+    assert!(json["steps"][1]["converged"].as_bool().unwrap());
+    let probes = json["probes"].as_array().unwrap();
+    assert_eq!(probes.len(), 2);
+    assert!(probes[0]["inside"].as_bool().unwrap());
+    assert!(probes[0]["displacement"].is_array() && probes[0]["cauchy_stress"].is_array());
+    assert!(
+        !probes[1]["inside"].as_bool().unwrap(),
+        "(1.2, 1.2, 1.2) is outside the ball"
+    );
+    assert!(probes[1].get("displacement").is_none());
+    // n = 4 Q1: measured 4.8e-2 (1.2e-2 at n = 8).
+    assert!(json["errors"]["l2_relative"].as_f64().unwrap() < 0.1);
+    // Growth increases the volume: ϑ³ averages about 2 over the ball.
+    assert!(summary.volume.deformed > 1.5 * summary.volume.reference);
+    for file in [
+        "cells_0001.vtu",
+        "cells_0002.vtu",
+        "interface_0002.vtp",
+        "quadrature_points.vtp",
+        "steps.pvd",
+    ] {
+        assert!(dir.join(file).is_file(), "{file} missing");
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
