@@ -16,19 +16,6 @@ use std::path::PathBuf;
 
 const SCENE: &str = include_str!("scenes/sphere_benchmark.toml");
 
-/// Log lines on stderr when `RUST_LOG` is set (`debug` shows every Newton iteration).
-struct StderrLogger;
-
-impl log::Log for StderrLogger {
-    fn enabled(&self, _: &log::Metadata) -> bool {
-        true
-    }
-    fn log(&self, record: &log::Record) {
-        eprintln!("[{}] {}", record.level(), record.args());
-    }
-    fn flush(&self) {}
-}
-
 fn value_after(args: &[String], flag: &str) -> Result<Option<String>, String> {
     match args.iter().position(|a| a == flag) {
         None => Ok(None),
@@ -42,10 +29,9 @@ fn value_after(args: &[String], flag: &str) -> Result<Option<String>, String> {
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    if let Ok(level) = std::env::var("RUST_LOG") {
-        if log::set_logger(&StderrLogger).is_ok() {
-            log::set_max_level(level.parse().unwrap_or(log::LevelFilter::Info));
-        }
+    // Log lines only when RUST_LOG is set (`debug` shows every Newton iteration).
+    if std::env::var("RUST_LOG").is_ok() {
+        immergrow::logging::init_from_env(log::LevelFilter::Info);
     }
     let mut scene = Scene::from_toml_str(SCENE, "examples/scenes/sphere_benchmark.toml")?;
     // Overrides, applied to the TOML text so that they are validated like a scene file.

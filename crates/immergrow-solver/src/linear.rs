@@ -25,7 +25,7 @@ use faer::sparse::linalg::cholesky::{
 };
 use faer::sparse::linalg::solvers::{Lu, SymbolicLu};
 use faer::sparse::SparseColMatRef;
-use faer::{Conj, Mat, Side};
+use faer::{Conj, MatMut, Side};
 
 /// Maximum number of iterative-refinement steps after the first solve.
 pub const REFINEMENT_STEPS: usize = 3;
@@ -111,12 +111,17 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
-/// Solve with `apply` (one application of the factors, in place) plus iterative refinement.
+/// Solve with `apply` (one application of the factors, in place on an n × 1 view of the
+/// vector) plus iterative refinement.
 fn refined(
     k: SparseColMatRef<'_, usize, f64>,
     b: &[f64],
-    mut apply: impl FnMut(&mut [f64]),
+    mut apply: impl FnMut(MatMut<'_, f64>),
 ) -> Option<(Vec<f64>, usize)> {
+    let mut apply = |v: &mut [f64]| {
+        let n = v.len();
+        apply(MatMut::from_column_major_slice_mut(v, n, 1));
+    };
     let mut x = b.to_vec();
     apply(&mut x);
     if !x.iter().all(|v| v.is_finite()) {
@@ -244,18 +249,14 @@ impl CholeskySolver {
             return Ok(None);
         };
         let mut solve_buffer = MemBuffer::new(symbolic.solve_in_place_scratch::<f64>(1, par));
-        let apply = |x: &mut [f64]| {
-            let mut m = Mat::<f64>::from_fn(x.len(), 1, |i, _| x[i]);
+        let apply = |m: MatMut<'_, f64>| {
             LltRef::<'_, usize, f64>::solve_in_place_with_conj(
                 &llt,
                 Conj::No,
-                m.as_mut(),
+                m,
                 par,
                 MemStack::new(&mut solve_buffer),
             );
-            for (i, xi) in x.iter_mut().enumerate() {
-                *xi = m[(i, 0)];
-            }
         };
         Ok(refined(k, b, apply).map(|(x, iterations)| LinearSolution {
             x,
@@ -297,18 +298,14 @@ impl CholeskySolver {
             Default::default(),
         );
         let mut solve_buffer = MemBuffer::new(symbolic.solve_in_place_scratch::<f64>(1, par));
-        let apply = |x: &mut [f64]| {
-            let mut m = Mat::<f64>::from_fn(x.len(), 1, |i, _| x[i]);
+        let apply = |m: MatMut<'_, f64>| {
             IntranodeLbltRef::<'_, usize, f64>::solve_in_place_with_conj(
                 &lblt,
                 Conj::No,
-                m.as_mut(),
+                m,
                 par,
                 MemStack::new(&mut solve_buffer),
             );
-            for (i, xi) in x.iter_mut().enumerate() {
-                *xi = m[(i, 0)];
-            }
         };
         Ok(refined(k, b, apply).map(|(x, iterations)| LinearSolution {
             x,
@@ -352,13 +349,7 @@ impl LinearSolver for LuSolver {
         }
         let symbolic = self.symbolic.clone().expect("computed above");
         let lu = Lu::try_new_with_symbolic(symbolic, k).map_err(|e| SolverError::LinearSolver(format!("LU: {e:?}")))?;
-        let apply = |x: &mut [f64]| {
-            let mut m = Mat::<f64>::from_fn(x.len(), 1, |i, _| x[i]);
-            lu.solve_in_place(m.as_mut());
-            for (i, xi) in x.iter_mut().enumerate() {
-                *xi = m[(i, 0)];
-            }
-        };
+        let apply = |m: MatMut<'_, f64>| lu.solve_in_place(m);
         refined(k, b, apply)
             .map(|(x, iterations)| LinearSolution {
                 x,

@@ -5,6 +5,7 @@
 mod common;
 
 use common::{material, radial};
+
 use immergrow_geometry::{CellRules, DiscreteLevelSet, RuleOptions, Sphere};
 use immergrow_mesh::{Grid, LagrangeSpace};
 use immergrow_quadrature::Saye;
@@ -186,25 +187,10 @@ fn nitsche_penalty_and_alpha_tangents_match_finite_differences() {
             })
             .collect();
         let (t, dt) = (0.8, 0.8);
-        let values = problem.assemble(&u, t, dt, true).unwrap().tangent.unwrap();
-        let k = problem.matrix(&values).unwrap().to_dense();
-        let eps = 1e-6;
-        let (mut max_diff, mut max_k) = (0.0_f64, 0.0_f64);
-        for j in (0..n).filter(|&j| !s.dofs.is_constrained(j)) {
-            let (mut up, mut um) = (u.clone(), u.clone());
-            up[j] += eps;
-            um[j] -= eps;
-            let rp = problem.residual(&up, t, dt).unwrap();
-            let rm = problem.residual(&um, t, dt).unwrap();
-            for i in 0..n {
-                let fd = (rp[i] - rm[i]) / (2.0 * eps);
-                max_diff = max_diff.max((fd - k[(i, j)]).abs());
-                max_k = max_k.max(k[(i, j)].abs());
-            }
-        }
+        let rel = common::relative_tangent_error(&problem, &u, t, dt);
         // Central differences: truncation ~ eps² |R'''| and round-off ~ ε_mach |R| / eps,
         // both ≲ 1e-9 relative here; 1e-6 leaves margin.
-        assert!(max_diff <= 1e-6 * max_k, "{method:?}: {:e}", max_diff / max_k);
+        assert!(rel <= 1e-6, "{method:?}: {rel:e}");
     }
 }
 

@@ -21,25 +21,7 @@ fn check(degree: usize) {
         })
         .collect();
     let (t, dt) = (0.7, 0.7);
-    let values = problem.assemble(&u, t, dt, true).unwrap().tangent.unwrap();
-    let k = problem.matrix(&values).unwrap().to_dense();
-    let eps = 1e-6;
-    let mut max_diff = 0.0_f64;
-    let mut max_k = 0.0_f64;
-    for j in 0..n {
-        let mut up = u.clone();
-        let mut um = u.clone();
-        up[j] += eps;
-        um[j] -= eps;
-        let rp = problem.residual(&up, t, dt).unwrap();
-        let rm = problem.residual(&um, t, dt).unwrap();
-        for i in 0..n {
-            let fd = (rp[i] - rm[i]) / (2.0 * eps);
-            max_diff = max_diff.max((fd - k[(i, j)]).abs());
-            max_k = max_k.max(k[(i, j)].abs());
-        }
-    }
-    let rel = max_diff / max_k;
+    let rel = common::relative_tangent_error(&problem, &u, t, dt);
     eprintln!("Q{degree}: relative tangent error {rel:e}");
     assert!(rel <= 1e-6, "Q{degree}: relative tangent error {rel:e}");
 }

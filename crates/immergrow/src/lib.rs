@@ -19,6 +19,7 @@
 //! ```
 
 pub mod benchmarks;
+pub mod logging;
 pub mod runner;
 pub mod scene;
 

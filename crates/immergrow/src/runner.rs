@@ -13,7 +13,7 @@
 use crate::benchmarks::growing_sphere::{GrowingSphere, Growth as RadialGrowth};
 use crate::scene::{BodyLevelSet, GrowthKind, LinearMethod, MaterialModel, Scene, Shape, Stabilization, SurfaceMethod};
 use immergrow_geometry::{CellRules, LevelSet};
-use immergrow_io::interface::triangulate_interface_with;
+use immergrow_io::interface::{triangulate_interface_with, TriangleSurface};
 use immergrow_io::vtk::{BackgroundMesh, Collection, Field, PolyData};
 use immergrow_io::IoError;
 use immergrow_material::{
@@ -295,6 +295,8 @@ struct Output<'a> {
     dir: &'a Path,
     collection: Collection,
     files: Vec<String>,
+    /// The interface in the reference configuration, triangulated at the first step.
+    interface: Option<TriangleSurface>,
 }
 
 impl Output<'_> {
@@ -335,13 +337,21 @@ impl Output<'_> {
         self.files.push(name);
 
         // The deformed interface: triangles in the reference configuration moved by u_h.
-        let grid = space.grid();
-        let cut: Vec<usize> = problem.rules.cut_cells().to_vec();
-        let degree = space.degree().max(1);
-        let surface = triangulate_interface_with(grid, &cut, INTERFACE_SUBDIVISIONS, |cell| {
-            let (lo, hi) = grid.cell_box(cell);
-            body.restrict(lo, hi, degree)
-        })?;
+        // The reference interface is the same for every step: triangulated once.
+        if self.interface.is_none() {
+            let grid = space.grid();
+            let degree = space.degree().max(1);
+            self.interface = Some(triangulate_interface_with(
+                grid,
+                problem.rules.cut_cells(),
+                INTERFACE_SUBDIVISIONS,
+                |cell| {
+                    let (lo, hi) = grid.cell_box(cell);
+                    body.restrict(lo, hi, degree)
+                },
+            )?);
+        }
+        let surface = self.interface.as_ref().expect("triangulated above");
         let displacement: Vec<[f64; 3]> = surface
             .points
             .iter()
@@ -516,6 +526,7 @@ fn run_with<H: Hyperelastic + Sync + Send + 'static>(
         dir: out_dir,
         collection: Collection::new(),
         files: Vec::new(),
+        interface: None,
     };
     let mut summary = Summary {
         scene: scene.source_name().to_string(),

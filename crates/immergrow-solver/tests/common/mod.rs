@@ -3,9 +3,10 @@
 
 use immergrow_geometry::{CellRules, DiscreteLevelSet, RuleOptions, Sphere};
 use immergrow_material::{EnergyConvention, GrowthMaterial, NeoHookean, PrescribedGrowth};
+use immergrow_material::{GrowthLaw, Hyperelastic};
 use immergrow_mesh::{Grid, LagrangeSpace};
 use immergrow_quadrature::Saye;
-use immergrow_solver::DofMap;
+use immergrow_solver::{DofMap, Problem};
 
 pub type Material = GrowthMaterial<NeoHookean, PrescribedGrowth>;
 
@@ -44,4 +45,32 @@ pub fn material(lambda: f64, mu: f64, theta: impl Fn([f64; 3]) -> f64 + Send + S
 
 pub fn radial(x: [f64; 3]) -> f64 {
     (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).sqrt()
+}
+
+/// max |K − K_fd| / max |K| over the unconstrained columns, K the assembled tangent at
+/// (u, t, dt) and K_fd central differences (step 1e-6) of the assembled residual.
+pub fn relative_tangent_error<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
+    problem: &Problem<'_, H, L>,
+    u: &[f64],
+    t: f64,
+    dt: f64,
+) -> f64 {
+    let n = u.len();
+    let values = problem.assemble(u, t, dt, true).unwrap().tangent.unwrap();
+    let k = problem.matrix(&values).unwrap().to_dense();
+    let eps = 1e-6;
+    let (mut max_diff, mut max_k) = (0.0_f64, 0.0_f64);
+    for j in (0..n).filter(|&j| !problem.dofs.is_constrained(j)) {
+        let (mut up, mut um) = (u.to_vec(), u.to_vec());
+        up[j] += eps;
+        um[j] -= eps;
+        let rp = problem.residual(&up, t, dt).unwrap();
+        let rm = problem.residual(&um, t, dt).unwrap();
+        for i in 0..n {
+            let fd = (rp[i] - rm[i]) / (2.0 * eps);
+            max_diff = max_diff.max((fd - k[(i, j)]).abs());
+            max_k = max_k.max(k[(i, j)].abs());
+        }
+    }
+    max_diff / max_k
 }

@@ -246,27 +246,11 @@ fn quadrature(
     Ok(())
 }
 
-/// Log lines on stderr (`RUST_LOG=debug` shows every Newton iteration; default `info`).
-struct StderrLogger;
-
-impl log::Log for StderrLogger {
-    fn enabled(&self, _: &log::Metadata) -> bool {
-        true
-    }
-    fn log(&self, record: &log::Record) {
-        eprintln!("[{}] {}", record.level(), record.args());
-    }
-    fn flush(&self) {}
-}
-
 /// Runs the scene; progress as a one-line bar on a terminal, as log lines otherwise.
 fn run_command(scene: &Scene, out_dir: &Path) -> Result<(), Box<dyn Error>> {
     use immergrow::runner::{run, RunEvent};
     use std::io::{IsTerminal, Write};
-    if log::set_logger(&StderrLogger).is_ok() {
-        let level = std::env::var("RUST_LOG").ok().and_then(|l| l.parse().ok());
-        log::set_max_level(level.unwrap_or(log::LevelFilter::Info));
-    }
+    immergrow::logging::init_from_env(log::LevelFilter::Info);
     let terminal = std::io::stderr().is_terminal();
     let started = Instant::now();
     let mut on_event = |event: RunEvent| match event {
