@@ -132,7 +132,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 println!("{x:>24} {:>14.6e} {:>14.6e} {:>10.2e}", norm(u), norm(r), norm(e));
             }
             (Some(u), None) => println!("{x:>24} {u:?}"),
-            _ => println!("{x:>24} outside the body"),
+            _ => println!("{x:>24} outside the discrete body (level set {:.2e})", p.level_set),
         }
     }
     if let Some(e) = summary.errors {

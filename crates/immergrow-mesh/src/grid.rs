@@ -148,6 +148,32 @@ impl<const D: usize> Grid<D> {
         Some((linear_index(multi, self.cells), xi))
     }
 
+    /// Every cell whose closed box contains `x`, with the local coordinates of `x` in it:
+    /// the cell of [`Grid::locate`] first, then, for each axis on which `x` lies on an
+    /// interior face (`xi = 0`), also the lower neighbour (`xi = 1`) — up to 2^D cells.
+    /// Empty when `locate` gives `None`.
+    pub fn cells_containing(&self, x: [f64; D]) -> Vec<(usize, [f64; D])> {
+        let Some((cell, xi)) = self.locate(x) else {
+            return Vec::new();
+        };
+        let mut out = vec![(self.cell_multi_index(cell), xi)];
+        for axis in 0..D {
+            let mut more = Vec::new();
+            for (multi, xi) in &out {
+                if xi[axis] == 0.0 && multi[axis] > 0 {
+                    let (mut m, mut x) = (*multi, *xi);
+                    m[axis] -= 1;
+                    x[axis] = 1.0;
+                    more.push((m, x));
+                }
+            }
+            out.extend(more);
+        }
+        out.into_iter()
+            .map(|(m, xi)| (linear_index(m, self.cells), xi))
+            .collect()
+    }
+
     /// Neighbour of `cell` across its face normal to `axis`; `side` 0 = lower, 1 = upper.
     ///
     /// `None` at the box boundary, and for `axis >= D`, `side > 1` or `cell >= n_cells()`.

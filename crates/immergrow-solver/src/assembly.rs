@@ -571,14 +571,13 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
 
     /// Displacement, ϑ and Cauchy stress of the finite element solution at the reference
     /// point `x` (load parameter `t`); `None` when `x` is outside the grid or its cell is
-    /// not active. Whether `x` lies in the body is the caller's question (level set).
+    /// not active. Whether `x` lies in the body is the caller's question (level set). On a
+    /// face shared with an inactive cell, the active cell is used ([`DofMap::locate_active`]);
+    /// the stress is that of the first active cell found.
     pub fn probe(&self, u: &[f64], t: f64, x: [f64; 3]) -> Result<Option<ProbeValues>, SolverError> {
-        let Some((cell, xi)) = self.space.grid().locate(x) else {
+        let Some((cell, xi)) = self.dofs.locate_active(self.space, x) else {
             return Ok(None);
         };
-        if self.dofs.active_cells().binary_search(&cell).is_err() {
-            return Ok(None);
-        }
         let nl = self.space.basis().n_local();
         let (_, ue) = self.cell_dofs(cell, u)?;
         let mut shape = Shape {

@@ -135,10 +135,22 @@ impl DofMap {
             .collect()
     }
 
+    /// An active cell containing the physical point `x` and the local coordinates of `x` in
+    /// it: on a face, edge or node shared with inactive cells, the active one is chosen (the
+    /// displacement is continuous, so any active cell gives the same value). `None` when no
+    /// cell containing `x` is active.
+    pub fn locate_active(&self, space: &LagrangeSpace<3>, x: [f64; 3]) -> Option<(usize, [f64; 3])> {
+        space
+            .grid()
+            .cells_containing(x)
+            .into_iter()
+            .find(|(cell, _)| self.active_cells.binary_search(cell).is_ok())
+    }
+
     /// The finite element displacement at the physical point `x` from the dof vector `u`;
-    /// `None` when `x` is outside the grid or in a cell with an inactive node.
+    /// `None` when no active cell contains `x` (see [`DofMap::locate_active`]).
     pub fn displacement_at(&self, space: &LagrangeSpace<3>, u: &[f64], x: [f64; 3]) -> Option<[f64; 3]> {
-        let (cell, xi) = space.grid().locate(x)?;
+        let (cell, xi) = self.locate_active(space, x)?;
         let mut values = vec![0.0; space.basis().n_local()];
         space.basis().values(xi, &mut values);
         let mut out = [0.0; 3];

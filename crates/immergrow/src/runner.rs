@@ -29,6 +29,9 @@ use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+/// A probe with level set ψ ≥ −this × h counts as on the body's boundary (round-off).
+pub const PROBE_BOUNDARY_TOLERANCE: f64 = 1e-12;
+
 /// Sub-divisions per cell axis of the interface triangulation written to VTK.
 pub const INTERFACE_SUBDIVISIONS: usize = 3;
 
@@ -142,8 +145,11 @@ pub struct StepSummary {
 pub struct ProbeSummary {
     /// The reference point.
     pub point: [f64; 3],
-    /// Whether the point lies in the closed body (level set ≥ 0, in an active cell).
+    /// Whether the point lies in the closed body (level set ≥ −1e-12 h, in an active cell).
     pub inside: bool,
+    /// The body's level set at the point (positive inside; for a distance-like level set,
+    /// how far inside the discrete body it is, in length).
+    pub level_set: f64,
     /// Displacement (length), absent outside.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub displacement: Option<[f64; 3]>,
@@ -608,7 +614,10 @@ fn run_with<H: Hyperelastic + Sync + Send + 'static>(
     let u = &result.displacement;
     let reference = sphere_reference(scene);
     for &point in &scene.output.probes {
-        let inside = body.value(point) >= 0.0;
+        let level_set = body.value(point);
+        // On the boundary up to round-off of the level-set evaluation (|ψ| ≲ 1e-16 for a point
+        // on the exact surface): counted as inside the closed body.
+        let inside = level_set >= -PROBE_BOUNDARY_TOLERANCE * space.grid().cell_size()[0];
         let probe = if inside { problem.probe(u, 1.0, point)? } else { None };
         let reference_displacement = reference.as_ref().filter(|_| probe.is_some()).map(|s| {
             let r = (point[0] * point[0] + point[1] * point[1] + point[2] * point[2]).sqrt();
@@ -622,6 +631,7 @@ fn run_with<H: Hyperelastic + Sync + Send + 'static>(
         summary.probes.push(ProbeSummary {
             point,
             inside: probe.is_some(),
+            level_set,
             displacement: probe.map(|p| p.displacement),
             theta: probe.map(|p| p.theta),
             cauchy_stress: probe.map(|p| p.cauchy_stress),

@@ -26,7 +26,7 @@ symmetry = ["x_min", "y_min", "z_min"]
 load_steps = 2
 [output]
 vtk = {vtk}
-probes = [[0.5, 0.0, 0.0], [1.2, 1.2, 1.2]]
+probes = [[0.5, 0.0, 0.0], [1.2, 1.2, 1.2], [1.0, 0.0, 0.0]]
 "#,
         q = degree + 2
     );
@@ -61,7 +61,7 @@ fn summary_and_vtk_files_are_written_and_outside_probes_reported() {
     assert_eq!(json["steps"].as_array().unwrap().len(), 2);
     assert!(json["steps"][1]["converged"].as_bool().unwrap());
     let probes = json["probes"].as_array().unwrap();
-    assert_eq!(probes.len(), 2);
+    assert_eq!(probes.len(), 3);
     assert!(probes[0]["inside"].as_bool().unwrap());
     assert!(probes[0]["displacement"].is_array() && probes[0]["cauchy_stress"].is_array());
     assert!(
@@ -69,6 +69,14 @@ fn summary_and_vtk_files_are_written_and_outside_probes_reported() {
         "(1.2, 1.2, 1.2) is outside the ball"
     );
     assert!(probes[1].get("displacement").is_none());
+    // (1, 0, 0) is on the surface (ψ_h is exact along the x axis up to round-off) and on a
+    // face whose upper cell is inactive: reported, from the active cell below.
+    assert!(probes[2]["inside"].as_bool().unwrap(), "{}", probes[2]);
+    let ux = probes[2]["displacement"][0].as_f64().unwrap();
+    let rx = probes[2]["reference_displacement"][0].as_f64().unwrap();
+    // n = 4 Q1 (h = 0.31): measured 11.8 % low (2.4 % at n = 8, O(h²)); the check is that the
+    // value comes from the body's cell, not from the inactive cell (which would give 0).
+    assert!((ux - rx).abs() < 0.2 * rx, "{ux} vs {rx}");
     // n = 4 Q1: measured 4.8e-2 (1.2e-2 at n = 8).
     assert!(json["errors"]["l2_relative"].as_f64().unwrap() < 0.1);
     // Growth increases the volume: ϑ³ averages about 2 over the ball.

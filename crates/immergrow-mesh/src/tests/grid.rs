@@ -238,3 +238,29 @@ fn face_membership_uses_the_face_coordinates_of_cell_box_exactly() {
     assert_eq!(cell, 2);
     assert!((xi[0] - 1.0).abs() <= 8.0 * U * 10.0);
 }
+
+#[test]
+fn cells_containing_a_node_a_face_point_and_an_interior_point() {
+    let grid = Grid::new([0.0; 3], [1.0; 3], [4; 3]).unwrap();
+    // An interior node belongs to 8 cells, each seeing it at a corner.
+    let at_node = grid.cells_containing([0.5, 0.25, 0.75]);
+    assert_eq!(at_node.len(), 8);
+    for (cell, xi) in &at_node {
+        assert_eq!(grid.to_physical(*cell, *xi), [0.5, 0.25, 0.75]);
+        assert!(xi.iter().all(|t| *t == 0.0 || *t == 1.0));
+    }
+    let mut cells: Vec<usize> = at_node.iter().map(|c| c.0).collect();
+    cells.sort_unstable();
+    cells.dedup();
+    assert_eq!(cells.len(), 8);
+    // A point on one interior face: 2 cells; inside a cell: 1; on the box corner: 1.
+    assert_eq!(grid.cells_containing([0.5, 0.3, 0.6]).len(), 2);
+    assert_eq!(grid.cells_containing([0.1, 0.3, 0.6]).len(), 1);
+    assert_eq!(grid.cells_containing([0.0, 0.0, 0.0]).len(), 1);
+    assert!(grid.cells_containing([2.0, 0.0, 0.0]).is_empty());
+    // The first is always locate's cell.
+    assert_eq!(
+        grid.cells_containing([0.5, 0.3, 0.6])[0],
+        grid.locate([0.5, 0.3, 0.6]).unwrap()
+    );
+}
