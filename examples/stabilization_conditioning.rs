@@ -35,17 +35,22 @@ where
     L: immergrow::material::GrowthLaw + Sync,
 {
     let u = vec![0.0; dofs.n_dofs()];
-    let values = problem.assemble(&u, 0.0, 0.0, true)?.tangent.expect("tangent requested");
+    let values = problem
+        .assemble(&u, 0.0, 0.0, true)?
+        .tangent
+        .expect("tangent requested");
     let k = problem.matrix(&values)?;
     let options = ConditionOptions {
         tolerance: 1e-4,
         max_steps: 300,
     };
-    Ok(match estimate_condition_number_with(k, |d| dofs.is_constrained(d), &options) {
-        Ok(e) => format!("{:.2e}", e.condition),
-        Err(SolverError::LinearSolver(_)) => "fails".into(),
-        Err(e) => return Err(e),
-    })
+    Ok(
+        match estimate_condition_number_with(k, |d| dofs.is_constrained(d), &options) {
+            Ok(e) => format!("{:.2e}", e.condition),
+            Err(SolverError::LinearSolver(_)) => "fails".into(),
+            Err(e) => return Err(e),
+        },
+    )
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {

@@ -275,3 +275,53 @@ fn alpha_and_dirichlet_options_are_checked() {
         assert!(p.with_fictitious_material(alpha).is_err(), "alpha = {alpha}");
     }
 }
+
+#[test]
+fn fixed_faces_clamp_every_component_and_the_solution_respects_them() {
+    // The ball R = 1 on [0, 0.9]³: the face x = 0.9 cuts the body and is clamped.
+    let grid = Grid::new([0.0; 3], [0.9; 3], [4; 3]).unwrap();
+    let space = LagrangeSpace::new(grid.clone(), 1).unwrap();
+    let level_set = DiscreteLevelSet::interpolate(space.clone(), &Sphere::new([0.0; 3], 1.0).unwrap());
+    let options = RuleOptions {
+        geometry_degree: 1,
+        interior_order: 2,
+        surface: false,
+    };
+    let rules = CellRules::build(&grid, &level_set, &Saye::new(3).unwrap(), options).unwrap();
+    let mut dofs = DofMap::new(&space, &rules, &SYMMETRY).unwrap();
+    let before = dofs.n_constrained();
+    dofs.fix_faces(&space, &["x_max"]).unwrap();
+    let face = space.face_nodes(immergrow_mesh::BoxFace::from_name("x_max").unwrap());
+    let mut clamped = 0;
+    for &node in &face {
+        if let Some(d) = dofs.dof(node, 0) {
+            assert!((0..3).all(|c| dofs.is_constrained(d + c)));
+            clamped += 1;
+        }
+    }
+    assert!(clamped > 0 && dofs.n_constrained() > before);
+    assert!(dofs.fix_faces(&space, &["x_mux"]).is_err());
+    let mat = material(10.0, 1.0, |_| 1.3);
+    let problem = Problem::new(&space, &rules, &dofs, &mat).unwrap();
+    let r = solve(
+        &problem,
+        &NewtonOptions {
+            load_steps: 2,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    for &node in &face {
+        if let Some(d) = dofs.dof(node, 0) {
+            assert!((0..3).all(|c| r.displacement[d + c] == 0.0));
+        }
+    }
+    // Growth against the clamp is not the free expansion u = 0.3 X (which the same problem
+    // without the clamp reproduces: constant_growth_is_exact_with_ghost_penalty_and_alpha_method).
+    let u = dofs.displacement_at(&space, &r.displacement, [0.45, 0.0, 0.0]).unwrap();
+    assert!((u[0] - 0.3 * 0.45).abs() > 0.1 * 0.3 * 0.45, "{u:?}");
+    assert!(r
+        .steps
+        .iter()
+        .all(|s| *s.residuals.last().unwrap() <= 1e-10 * s.residuals[0]));
+}

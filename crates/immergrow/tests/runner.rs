@@ -92,3 +92,35 @@ fn summary_and_vtk_files_are_written_and_outside_probes_reported() {
     }
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn nitsche_and_alpha_scene_approaches_the_homogeneous_deformation_as_alpha_falls() {
+    // examples/scenes/sphere_nitsche_alpha.toml: u = A X on the surface, no growth. The exact
+    // solution u = A X is in the space and Nitsche is consistent (with ghost penalty it is
+    // reproduced to round-off: tests of immergrow-solver), but the α-method adds the stress of
+    // the fictitious material, α ∫ P : ∇v over the fictitious part, which is not balanced:
+    // an O(α^s) error. Measured max probe errors: 2.3e-4 (α = 1e-2), 7.6e-5 (α = 1e-3).
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../examples/scenes/sphere_nitsche_alpha.toml"
+    );
+    let mut scene = Scene::from_path(std::path::Path::new(path)).unwrap();
+    let mut errors = Vec::new();
+    for alpha in [1e-2, 1e-3] {
+        scene.stabilization = immergrow::scene::Stabilization::Alpha { alpha };
+        let dir = std::env::temp_dir().join(format!("immergrow-runner-nitsche-{}", std::process::id()));
+        let summary = run(&scene, &dir, &mut |_| {}).unwrap();
+        std::fs::remove_dir_all(&dir).ok();
+        assert!(summary.errors.is_none(), "not the growing-sphere benchmark");
+        let mut worst = 0.0_f64;
+        for p in &summary.probes {
+            let u = p.displacement.expect("probes are inside");
+            let exact = [0.1 * p.point[0], -0.05 * p.point[1], 0.08 * p.point[2]];
+            worst = (0..3).map(|c| (u[c] - exact[c]).abs()).fold(worst, f64::max);
+        }
+        errors.push(worst);
+    }
+    assert!(errors[1] < 0.5 * errors[0], "{errors:?}");
+    // Against |u| ~ 0.1: under 1 % at α = 1e-3.
+    assert!(errors[1] < 1e-3, "{errors:?}");
+}
