@@ -99,6 +99,8 @@ pub struct Problem<'a, H, L> {
     /// Node-rank couplings of the constant form (for the ordering).
     couplings: Vec<(usize, usize)>,
     dirichlet: Option<EmbeddedDirichlet<'a>>,
+    /// The growth state every point starts each evaluation from (no history is stored).
+    initial_state: GrowthState,
     pattern: SparsityPattern,
 }
 
@@ -195,6 +197,7 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
             constant_entries: Vec::new(),
             couplings: Vec::new(),
             dirichlet: None,
+            initial_state: GrowthState::default(),
             pattern,
         })
     }
@@ -265,6 +268,15 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
     /// Node-rank pairs coupled by the constant form beyond the cells (ghost penalty).
     pub fn extra_couplings(&self) -> &[(usize, usize)] {
         &self.couplings
+    }
+
+    /// The growth state from which every point's growth law starts (default: isotropic,
+    /// ϑ = 1). A fibre or orthotropic growth tensor given here fixes the growth directions,
+    /// e.g. `GrowthState::new(GrowthTensor::transversely_isotropic(1.0, fibre)?)` for growth
+    /// along a uniform fibre d₀ with a prescribed ϑ.
+    pub fn with_initial_growth_state(mut self, state: GrowthState) -> Self {
+        self.initial_state = state;
+        self
     }
 
     /// The sparsity pattern of the tangent.
@@ -418,7 +430,7 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
         dt: f64,
     ) -> Result<MaterialPointResponse, SolverError> {
         self.material
-            .material_point(f, &GrowthState::default(), x, t, dt)
+            .material_point(f, &self.initial_state, x, t, dt)
             .map_err(|source| SolverError::Material { cell, source })
     }
 

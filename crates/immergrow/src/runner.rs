@@ -7,8 +7,8 @@
 //! steps, `failure` the error, and the function returns the error after writing.
 //!
 //! Growth: the scene's ϑ expression is ramped over the load (see
-//! [`crate::scene::Growth::theta_at`]). Only prescribed isotropic growth is run; a fibre
-//! growth tensor is parsed but rejected here with an error naming `growth.kind`.
+//! [`crate::scene::Growth::theta_at`]); isotropic F_g = ϑ I, or fibre growth
+//! F_g = I + (ϑ − 1) d₀ ⊗ d₀ along the scene's uniform fibre d₀.
 
 use crate::benchmarks::growing_sphere::{GrowingSphere, Growth as RadialGrowth};
 use crate::scene::{BodyLevelSet, GrowthKind, LinearMethod, MaterialModel, Scene, Shape, Stabilization, SurfaceMethod};
@@ -17,7 +17,8 @@ use immergrow_io::interface::{triangulate_interface_with, TriangleSurface};
 use immergrow_io::vtk::{BackgroundMesh, Collection, Field, PolyData};
 use immergrow_io::IoError;
 use immergrow_material::{
-    GrowthLaw, GrowthMaterial, Hyperelastic, NearlyIncompressibleNeoHookean, NeoHookean, PrescribedGrowth,
+    GrowthLaw, GrowthMaterial, GrowthState, GrowthTensor, Hyperelastic, NearlyIncompressibleNeoHookean, NeoHookean,
+    PrescribedGrowth,
 };
 use immergrow_mesh::LagrangeSpace;
 use immergrow_solver::stabilization::GhostPenalty;
@@ -25,6 +26,7 @@ use immergrow_solver::{
     solve_observed, AutoSolver, CgSolver, CholeskySolver, DirichletMethod, DofMap, EmbeddedDirichlet, LinearSolver,
     LuSolver, NewtonOptions, Ordering, Problem, SolverError, StepRecord,
 };
+use nalgebra::Vector3;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -455,12 +457,6 @@ fn run_with<H: Hyperelastic + Sync + Send + 'static>(
     events: &mut dyn FnMut(RunEvent),
 ) -> Result<Summary, RunError> {
     let start = Instant::now();
-    if let GrowthKind::Fibre { .. } = scene.growth.kind {
-        return Err(RunError::Unsupported {
-            key: "growth.kind",
-            reason: "fibre growth is parsed, but `run` solves isotropic prescribed growth only".into(),
-        });
-    }
     std::fs::create_dir_all(out_dir).map_err(|source| RunError::OutputDir {
         path: out_dir.to_path_buf(),
         source,
@@ -506,6 +502,15 @@ fn run_with<H: Hyperelastic + Sync + Send + 'static>(
         move |x: [f64; 3], t: f64| [e[0].eval(x, t), e[1].eval(x, t), e[2].eval(x, t)]
     });
     let mut problem = Problem::new(&space, &rules, &dofs, &material)?;
+    if let GrowthKind::Fibre { fibre } = scene.growth.kind {
+        // F_g = I + (ϑ − 1) d₀ ⊗ d₀ with the scene's (uniform) fibre d₀.
+        let tensor =
+            GrowthTensor::transversely_isotropic(1.0, Vector3::from(fibre)).map_err(|e| RunError::Unsupported {
+                key: "growth.fibre",
+                reason: e.to_string(),
+            })?;
+        problem = problem.with_initial_growth_state(GrowthState::new(tensor));
+    }
     let mut stabilization = "none".to_string();
     if let Some(g) = ghost.as_ref() {
         problem = problem.with_constant_form(g)?;

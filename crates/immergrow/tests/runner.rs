@@ -124,3 +124,26 @@ fn nitsche_and_alpha_scene_approaches_the_homogeneous_deformation_as_alpha_falls
     // Against |u| ~ 0.1: under 1 % at α = 1e-3.
     assert!(errors[1] < 1e-3, "{errors:?}");
 }
+
+#[test]
+fn uniform_fibre_growth_is_the_stress_free_stretch_along_the_fibre() {
+    // F_g = I + (ϑ − 1) e_x ⊗ e_x with constant ϑ = 1.2 is compatible: u = 0.2 x e_x exactly.
+    let mut scene = scene(4, 1, false);
+    scene.growth.kind = immergrow::scene::GrowthKind::Fibre { fibre: [1.0, 0.0, 0.0] };
+    scene.growth.theta = immergrow::scene::Expr::parse("1.2").unwrap();
+    let dir = std::env::temp_dir().join(format!("immergrow-runner-fibre-{}", std::process::id()));
+    let summary = run(&scene, &dir, &mut |_| {}).unwrap();
+    std::fs::remove_dir_all(&dir).ok();
+    assert!(
+        summary.errors.is_none(),
+        "the radial reference does not apply to fibre growth"
+    );
+    for p in summary.probes.iter().filter(|p| p.inside) {
+        let u = p.displacement.unwrap();
+        let exact = [0.2 * p.point[0], 0.0, 0.0];
+        let err = (0..3).map(|c| (u[c] - exact[c]).abs()).fold(0.0, f64::max);
+        assert!(err < 1e-9, "{:?}: {u:?}", p.point);
+        assert!((p.theta.unwrap() - 1.2).abs() < 1e-14);
+    }
+    assert!((summary.volume.deformed / summary.volume.reference - 1.2).abs() < 1e-9);
+}
