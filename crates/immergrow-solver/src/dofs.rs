@@ -108,7 +108,7 @@ impl DofMap {
     /// The dof of `component` (0..3) of a global node, `None` for inactive nodes.
     pub fn dof(&self, node: usize, component: usize) -> Option<usize> {
         let rank = *self.node_rank.get(node)?;
-        (rank != INACTIVE && component < 3).then_some(3 * rank + component)
+        (rank != INACTIVE && component < 3).then(|| 3 * rank + component)
     }
 
     /// Whether a dof is fixed to zero by a symmetry constraint.
