@@ -3,14 +3,17 @@
 //! which is SPD; the right-hand side is the residual of the first load step t = 0.5):
 //! factor size, symbolic and numeric factorisation time, and solve time per method.
 //!
-//!   cargo run --release --example linear_solvers -- --n 32 --degree 1
+//!   cargo run --release --example linear_solvers -- --n 32 --degree 1 [--gamma 0.1] [--lu] [--cg]
+//!
+//! With `--gamma` the ghost penalty is added (and nested dissection moves its couplings into
+//! the separators).
 
 use immergrow::geometry::{CellRules, DiscreteLevelSet, RuleOptions, Sphere};
 use immergrow::material::{EnergyConvention, GrowthMaterial, NeoHookean, PrescribedGrowth};
 use immergrow::mesh::{Grid, LagrangeSpace};
 use immergrow::quadrature::Saye;
 use immergrow::solver::linear::matvec;
-use immergrow::solver::ordering::nested_dissection;
+use immergrow::solver::ordering::nested_dissection_with;
 use immergrow::solver::{CgSolver, CholeskySolver, DofMap, LinearSolver, LuSolver, Ordering, Problem};
 use std::time::Instant;
 
@@ -46,7 +49,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         PrescribedGrowth::new(|x, t| 1.0 + t * 0.3 * (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).sqrt()),
         EnergyConvention::PerReferenceVolume,
     );
-    let problem = Problem::new(&space, &rules, &dofs, &material)?;
+    let gamma: f64 = value_after(&args, "--gamma", 0.0)?;
+    let ghost = immergrow::solver::stabilization::GhostPenalty::new(&space, &dofs, &rules, gamma, 1.0)?;
+    let mut problem = Problem::new(&space, &rules, &dofs, &material)?;
+    if gamma > 0.0 {
+        problem = problem.with_constant_form(&ghost)?;
+    }
     let u = vec![0.0; dofs.n_dofs()];
     let start = Instant::now();
     let assembled = problem.assemble(&u, 0.0, 0.0, true)?;
@@ -63,7 +71,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "{:<22} {:>12} {:>10} {:>10} {:>10} {:>10}",
         "method", "nnz(L)", "symbolic", "numeric", "2nd numeric", "residual"
     );
-    let nd = nested_dissection(&space, &dofs);
+    let nd = nested_dissection_with(&space, &dofs, problem.extra_couplings());
     let mut inverse_nd = vec![0; nd.len()];
     for (new, &old) in nd.iter().enumerate() {
         inverse_nd[old] = new;
