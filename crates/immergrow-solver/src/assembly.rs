@@ -20,7 +20,9 @@
 //!   where A₀ is the material's elasticity at F = I and t = 0 and μ₀ = A₀_{0101} its shear
 //!   modulus. The symmetric term uses A₀ rather than A(F): it multiplies u − g, which vanishes
 //!   for the exact solution, so consistency is kept and no second derivative of P is needed;
-//!   the tangent is then not symmetric (LU is used).
+//!   the tangent is then not symmetric (LU is used);
+//! - **surface loads** ([`Problem::with_surface_load`]): a traction t on Γ₀ per unit reference
+//!   area (contact, pressure; see [`crate::surface_load`]): R_{ai} −= w_Γ t_i N_a.
 //!
 //! Parallelism: rayon over chunks of [`CHUNK_CELLS`] active cells; the element vectors and
 //! matrices of a chunk are scattered sequentially in cell order into the residual and into
@@ -28,6 +30,7 @@
 //! the thread count, and peak memory holds one chunk of element matrices.
 
 use crate::pattern::SparsityPattern;
+use crate::surface_load::{SurfaceLoad, SurfacePoint};
 use crate::{DofMap, SolverError};
 use faer::sparse::SparseColMatRef;
 use immergrow_geometry::CellRules;
@@ -99,6 +102,10 @@ pub struct Problem<'a, H, L> {
     /// Node-rank couplings of the constant form (for the ordering).
     couplings: Vec<(usize, usize)>,
     dirichlet: Option<EmbeddedDirichlet<'a>>,
+    surface_load: Option<&'a dyn SurfaceLoad>,
+    /// Global index of the first surface point of each active cell (prefix sums; one more
+    /// entry than active cells), empty without surface rules.
+    surface_offsets: Vec<usize>,
     /// The growth state every point starts each evaluation from (no history is stored).
     initial_state: GrowthState,
     pattern: SparsityPattern,
@@ -111,6 +118,7 @@ impl<H, L> std::fmt::Debug for Problem<'_, H, L> {
             .field("alpha", &self.alpha)
             .field("constant_form", &self.constant.is_some())
             .field("dirichlet", &self.dirichlet)
+            .field("surface_load", &self.surface_load.is_some())
             .field("nnz", &self.pattern.nnz())
             .finish_non_exhaustive()
     }
@@ -187,6 +195,16 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
         material: &'a GrowthMaterial<H, L>,
     ) -> Result<Self, SolverError> {
         let pattern = SparsityPattern::new(space, dofs, std::iter::empty())?;
+        let surface_offsets = if rules.has_surface() {
+            let mut offsets = Vec::with_capacity(dofs.active_cells().len() + 1);
+            offsets.push(0);
+            for &cell in dofs.active_cells() {
+                offsets.push(offsets.last().copied().unwrap_or(0) + rules.surface(cell).len());
+            }
+            offsets
+        } else {
+            Vec::new()
+        };
         Ok(Self {
             space,
             rules,
@@ -197,6 +215,8 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
             constant_entries: Vec::new(),
             couplings: Vec::new(),
             dirichlet: None,
+            surface_load: None,
+            surface_offsets,
             initial_state: GrowthState::default(),
             pattern,
         })
@@ -265,6 +285,80 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
         Ok(self)
     }
 
+    /// Adds a traction on the embedded surface (contact, follower pressure, ...). The rules
+    /// need surface rules. The load's couplings stay within cells, so the pattern is kept.
+    pub fn with_surface_load(mut self, load: &'a dyn SurfaceLoad) -> Result<Self, SolverError> {
+        if !self.rules.has_surface() {
+            return Err(SolverError::Inconsistent(
+                "a surface load needs surface rules (RuleOptions::surface)".into(),
+            ));
+        }
+        self.surface_load = Some(load);
+        Ok(self)
+    }
+
+    /// Number of points of the surface rules over the active cells (0 without surface
+    /// rules): the range of [`SurfacePoint::index`].
+    pub fn n_surface_points(&self) -> usize {
+        self.surface_offsets.last().copied().unwrap_or(0)
+    }
+
+    /// Every point of the embedded surface with the solution `u` there, in index order.
+    pub fn surface_points(&self, u: &[f64]) -> Result<Vec<SurfacePoint>, SolverError> {
+        if self.surface_offsets.is_empty() {
+            return Ok(Vec::new());
+        }
+        let per_cell: Vec<Vec<SurfacePoint>> = self
+            .dofs
+            .active_cells()
+            .par_iter()
+            .enumerate()
+            .map(|(active, &cell)| {
+                let (_, ue) = self.cell_dofs(cell, u)?;
+                let nl = self.space.basis().n_local();
+                let mut shape = Shape {
+                    values: vec![0.0; nl],
+                    grads: vec![[0.0; 3]; nl],
+                };
+                let surface = self.rules.surface(cell);
+                Ok((0..surface.len())
+                    .map(|q| self.surface_point(cell, self.surface_offsets[active] + q, q, &ue, &mut shape))
+                    .collect())
+            })
+            .collect::<Result<_, SolverError>>()?;
+        Ok(per_cell.into_iter().flatten().collect())
+    }
+
+    /// Surface point `q` of `cell` (global index `index`); fills `shape` at it.
+    fn surface_point(&self, cell: usize, index: usize, q: usize, ue: &[[f64; 3]], shape: &mut Shape) -> SurfacePoint {
+        let surface = self.rules.surface(cell);
+        let xi = [
+            surface.points[3 * q],
+            surface.points[3 * q + 1],
+            surface.points[3 * q + 2],
+        ];
+        self.shape(xi, shape);
+        let mut displacement = [0.0; 3];
+        for (ua, na) in ue.iter().zip(&shape.values) {
+            for k in 0..3 {
+                displacement[k] += na * ua[k];
+            }
+        }
+        SurfacePoint {
+            index,
+            cell,
+            position: self.space.grid().to_physical(cell, xi),
+            normal: [
+                surface.normals[3 * q],
+                surface.normals[3 * q + 1],
+                surface.normals[3 * q + 2],
+            ],
+            weight: surface.weights[q],
+            displacement,
+            deformation_gradient: Self::deformation_gradient(ue, &shape.grads),
+        }
+    }
+
     /// Node-rank pairs coupled by the constant form beyond the cells (ghost penalty).
     pub fn extra_couplings(&self) -> &[(usize, usize)] {
         &self.couplings
@@ -292,6 +386,7 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
     /// Whether the tangent is symmetric (false with Nitsche's method).
     pub fn is_symmetric(&self) -> bool {
         !matches!(self.dirichlet, Some(d) if d.method == DirichletMethod::Nitsche)
+            && self.surface_load.is_none_or(|load| load.is_symmetric())
     }
 
     /// Assembles residual (and tangent when `with_tangent`) at the dof vector `u` and load
@@ -311,10 +406,11 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
         } else {
             Vec::new()
         };
-        for chunk in self.dofs.active_cells().chunks(CHUNK_CELLS) {
+        for (c, chunk) in self.dofs.active_cells().chunks(CHUNK_CELLS).enumerate() {
             let elements: Vec<Element> = chunk
                 .par_iter()
-                .map(|&cell| self.element(cell, u, t, dt, with_tangent))
+                .enumerate()
+                .map(|(i, &cell)| self.element(cell, c * CHUNK_CELLS + i, u, t, dt, with_tangent))
                 .collect::<Result<_, _>>()?;
             for e in &elements {
                 self.scatter(e, &mut residual, &mut values, with_tangent)?;
@@ -434,7 +530,15 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
             .map_err(|source| SolverError::Material { cell, source })
     }
 
-    fn element(&self, cell: usize, u: &[f64], t: f64, dt: f64, with_tangent: bool) -> Result<Element, SolverError> {
+    fn element(
+        &self,
+        cell: usize,
+        active: usize,
+        u: &[f64],
+        t: f64,
+        dt: f64,
+        with_tangent: bool,
+    ) -> Result<Element, SolverError> {
         let nl = self.space.basis().n_local();
         let (dofs, ue) = self.cell_dofs(cell, u)?;
         let m = 3 * nl;
@@ -514,6 +618,21 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
                     &mut residual,
                     &mut matrix,
                 );
+            }
+        }
+        if let Some(load) = self.surface_load {
+            for q in 0..self.rules.surface(cell).len() {
+                let point = self.surface_point(cell, self.surface_offsets[active] + q, q, &ue, &mut shape);
+                if let Some(traction) = load.traction(&point, t)? {
+                    add_surface_traction(
+                        point.weight,
+                        &traction,
+                        &shape,
+                        with_tangent,
+                        &mut residual,
+                        &mut matrix,
+                    );
+                }
             }
         }
         Ok(Element { dofs, residual, matrix })
@@ -763,6 +882,41 @@ fn add_surface_point(
                         }
                     }
                     matrix[row + 3 * b + k] -= w * (na * c + nb * t0[a][i][k]);
+                }
+            }
+        }
+    }
+}
+
+/// Adds one point of a surface load: R_{ai} −= w t_i N_a and its tangent (see
+/// [`crate::surface_load`]).
+fn add_surface_traction(
+    w: f64,
+    load: &crate::surface_load::SurfaceTraction,
+    shape: &Shape,
+    with_tangent: bool,
+    residual: &mut [f64],
+    matrix: &mut [f64],
+) {
+    let m = 3 * shape.values.len();
+    for (a, &na) in shape.values.iter().enumerate() {
+        for i in 0..3 {
+            residual[3 * a + i] -= w * load.traction[i] * na;
+        }
+    }
+    if !with_tangent {
+        return;
+    }
+    for (a, &na) in shape.values.iter().enumerate() {
+        for i in 0..3 {
+            let row = (3 * a + i) * m;
+            for (b, (&nb, gb)) in shape.values.iter().zip(&shape.grads).enumerate() {
+                for k in 0..3 {
+                    let mut d = load.d_displacement[i][k] * nb;
+                    if let Some(dg) = &load.d_gradient {
+                        d += dg[i][3 * k] * gb[0] + dg[i][3 * k + 1] * gb[1] + dg[i][3 * k + 2] * gb[2];
+                    }
+                    matrix[row + 3 * b + k] -= w * na * d;
                 }
             }
         }

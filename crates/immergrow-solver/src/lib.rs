@@ -7,6 +7,10 @@
 //! - [`assembly`]: total-Lagrangian residual and consistent tangent ([`Problem::assemble`]),
 //!   parallel and deterministic, with the finite cell α-method and embedded Dirichlet
 //!   conditions (Nitsche, penalty) as options;
+//! - [`surface_load`]: tractions on the embedded surface ([`SurfaceLoad`]), the extension point
+//!   for surface physics;
+//! - [`contact`]: frictionless penalty / augmented-Lagrangian contact with rigid obstacles
+//!   ([`ContactTerm`]);
 //! - [`stabilization`]: the ghost penalty ([`stabilization::GhostPenalty`]);
 //! - [`ordering`]: geometric nested dissection of the node lattice;
 //! - [`linear`]: the [`LinearSolver`] trait: Cholesky (cached symbolic factor), LU, CG, auto;
@@ -45,6 +49,7 @@
 
 pub mod assembly;
 pub mod condition;
+pub mod contact;
 pub mod dofs;
 pub mod error;
 pub mod linear;
@@ -52,12 +57,18 @@ pub mod newton;
 pub mod ordering;
 pub mod pattern;
 pub mod stabilization;
+pub mod surface_load;
 
 pub use assembly::{Assembled, CellFields, ConstantForm, DirichletMethod, EmbeddedDirichlet, ProbeValues, Problem};
+pub use contact::{ContactPointState, ContactReport, ContactTerm};
 pub use dofs::DofMap;
 pub use error::SolverError;
 pub use linear::{
     solve_direct, AutoSolver, CgSolver, CholeskySolver, Factorisation, LinearSolution, LinearSolver, LuSolver, Ordering,
 };
-pub use newton::{default_linear_solver, solve, solve_from, solve_observed, NewtonOptions, NewtonResult, StepRecord};
+pub use newton::{
+    default_linear_solver, solve, solve_augmented, solve_from, solve_observed, Augmentation, NewtonOptions,
+    NewtonResult, StepRecord,
+};
 pub use pattern::SparsityPattern;
+pub use surface_load::{SurfaceLoad, SurfacePoint, SurfaceTraction};

@@ -81,12 +81,20 @@ pub struct StepRecord {
     pub assembly_seconds: f64,
     /// Wall-clock seconds in the linear solver.
     pub solve_seconds: f64,
+    /// Residual sequences of the Newton solves repeated after each multiplier update of an
+    /// augmented-Lagrangian step ([`solve_augmented`]); empty otherwise.
+    pub augmentations: Vec<Vec<f64>>,
 }
 
 impl StepRecord {
     /// Newton iterations performed.
     pub fn iterations(&self) -> usize {
         self.residuals.len() - 1
+    }
+
+    /// Newton iterations of the step including those after multiplier updates.
+    pub fn total_iterations(&self) -> usize {
+        self.iterations() + self.augmentations.iter().map(|r| r.len() - 1).sum::<usize>()
     }
 }
 
@@ -144,6 +152,7 @@ fn newton_step<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
         by_increment: false,
         assembly_seconds: 0.0,
         solve_seconds: 0.0,
+        augmentations: Vec::new(),
     };
     let clock = std::time::Instant::now();
     let first = try_assemble(problem, u, t, dt, true)?;
@@ -267,6 +276,38 @@ pub fn solve_observed<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
     linear: &mut dyn LinearSolver,
     observer: &mut dyn FnMut(&StepRecord, &[f64]),
 ) -> Result<NewtonResult, SolverError> {
+    load_stepping(problem, u0, options, linear, observer, None)
+}
+
+/// A multiplier update between Newton solves: called with the converged u of a step, it
+/// updates the problem's multipliers and returns whether the step must be solved again.
+pub type Augmentation<'f> = &'f mut dyn FnMut(&[f64]) -> Result<bool, SolverError>;
+
+/// As [`solve_observed`], with an augmented-Lagrangian loop in every step: after Newton has
+/// converged, `update(u)` is called; while it returns true (it updated the multipliers and
+/// the tolerance is not met) Newton is repeated at the same load from the last solution.
+/// The residual sequences of the repeated solves are in [`StepRecord::augmentations`]. The
+/// update decides when to stop (tolerance, maximum number of updates); if a repeated solve
+/// fails, the last converged state of the step is kept (logged as a warning).
+pub fn solve_augmented<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
+    problem: &Problem<'_, H, L>,
+    u0: Vec<f64>,
+    options: &NewtonOptions,
+    linear: &mut dyn LinearSolver,
+    observer: &mut dyn FnMut(&StepRecord, &[f64]),
+    update: Augmentation<'_>,
+) -> Result<NewtonResult, SolverError> {
+    load_stepping(problem, u0, options, linear, observer, Some(update))
+}
+
+fn load_stepping<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
+    problem: &Problem<'_, H, L>,
+    u0: Vec<f64>,
+    options: &NewtonOptions,
+    linear: &mut dyn LinearSolver,
+    observer: &mut dyn FnMut(&StepRecord, &[f64]),
+    mut augment: Option<Augmentation<'_>>,
+) -> Result<NewtonResult, SolverError> {
     if options.load_steps == 0 {
         return Err(SolverError::InvalidParameter {
             name: "load_steps",
@@ -315,7 +356,29 @@ pub fn solve_observed<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
             outcome = newton_step(problem, linear, &mut trial, t_next, dt, options)?;
         }
         match outcome {
-            Attempt::Converged(record) => {
+            Attempt::Converged(mut record) => {
+                if let Some(update) = augment.as_mut() {
+                    while update(&trial)? {
+                        let mut again = trial.clone();
+                        match newton_step(problem, linear, &mut again, t_next, dt, options)? {
+                            Attempt::Converged(r) => {
+                                record.assembly_seconds += r.assembly_seconds;
+                                record.solve_seconds += r.solve_seconds;
+                                record.factorisations.extend(r.factorisations);
+                                record.step_lengths.extend(r.step_lengths);
+                                record.augmentations.push(r.residuals);
+                                trial = again;
+                            }
+                            Attempt::Failed => {
+                                log::warn!(
+                                    "t = {t_next:.6}: Newton failed after a multiplier update; \
+                                     keeping the last converged state of the step"
+                                );
+                                break;
+                            }
+                        }
+                    }
+                }
                 previous = Some((std::mem::replace(&mut u, trial), dt));
                 just_cut = false;
                 t = t_next;

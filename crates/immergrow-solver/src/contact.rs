@@ -1,0 +1,188 @@
+//! Frictionless contact of the embedded surface with rigid obstacles (MATH.md §8), as a
+//! [`SurfaceLoad`] over the surface rules of the cut cells.
+//!
+//! At every surface point and for every obstacle o, with x = X + u:
+//! p_o = ⟨λ_o − β d_o(x)⟩ and t = Σ_o p_o ∇d_o(x) per unit reference area
+//! ([`immergrow_contact::law`]). Only points with p_o > 0 contribute to residual and tangent;
+//! a scene whose obstacles are never reached assembles nothing but the gap evaluations.
+//!
+//! Augmented Lagrangian: the multipliers λ (stress, one per point and obstacle, zero at the
+//! start) are stored here and updated by [`ContactTerm::update_multipliers`] between Newton
+//! solves (Uzawa); [`crate::newton::solve_augmented`] does so after each converged load step
+//! until the penetration tolerance is met.
+
+use crate::surface_load::{SurfaceLoad, SurfacePoint, SurfaceTraction};
+use crate::{Problem, SolverError};
+use immergrow_contact::{ContactLaw, ContactMethod, Obstacle};
+use immergrow_material::{GrowthLaw, Hyperelastic};
+use std::sync::RwLock;
+
+/// Contact with a set of rigid obstacles under one law.
+#[derive(Debug)]
+pub struct ContactTerm {
+    obstacles: Vec<Box<dyn Obstacle>>,
+    law: ContactLaw,
+    /// λ, index · n_obstacles + o; missing entries are 0.
+    multipliers: RwLock<Vec<f64>>,
+}
+
+/// Contact at one surface point (see [`ContactTerm::report`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ContactPointState {
+    /// Reference position X (length).
+    pub position: [f64; 3],
+    /// Smallest gap over the obstacles, min_o d_o(X + u) (length).
+    pub gap: f64,
+    /// Total contact pressure Σ_o p_o (stress).
+    pub pressure: f64,
+}
+
+/// Summary of the contact state at a solution.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ContactReport {
+    /// Surface points with pressure.
+    pub active_points: usize,
+    /// Total contact force on the body, Σ w t (force: stress·length²).
+    pub force: [f64; 3],
+    /// Largest penetration max(0, −min gap) over the surface points (length).
+    pub max_penetration: f64,
+    /// Every surface point, in index order.
+    pub points: Vec<ContactPointState>,
+}
+
+impl ContactTerm {
+    /// Contact with `obstacles` under `law` (penalty β in stress/length; a common choice is
+    /// β = β̂ μ / h, β̂ dimensionless).
+    pub fn new(obstacles: Vec<Box<dyn Obstacle>>, law: ContactLaw) -> Self {
+        Self {
+            obstacles,
+            law,
+            multipliers: RwLock::new(Vec::new()),
+        }
+    }
+
+    /// The obstacles.
+    pub fn obstacles(&self) -> &[Box<dyn Obstacle>] {
+        &self.obstacles
+    }
+
+    /// The law.
+    pub fn law(&self) -> &ContactLaw {
+        &self.law
+    }
+
+    fn multiplier(multipliers: &[f64], slot: usize) -> f64 {
+        multipliers.get(slot).copied().unwrap_or(0.0)
+    }
+
+    fn read(&self) -> std::sync::RwLockReadGuard<'_, Vec<f64>> {
+        // A poisoned lock only means a panic elsewhere; the numbers are still valid.
+        self.multipliers.read().unwrap_or_else(|e| e.into_inner())
+    }
+
+    /// The multipliers λ (stress), index · n_obstacles + o (empty until the first update).
+    pub fn multipliers(&self) -> Vec<f64> {
+        self.read().clone()
+    }
+
+    /// Gap, pressure and force at every surface point of `problem` at the solution `u`.
+    pub fn report<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
+        &self,
+        problem: &Problem<'_, H, L>,
+        u: &[f64],
+    ) -> Result<ContactReport, SolverError> {
+        let multipliers = self.read();
+        let n_obs = self.obstacles.len();
+        let mut report = ContactReport {
+            active_points: 0,
+            force: [0.0; 3],
+            max_penetration: 0.0,
+            points: Vec::new(),
+        };
+        for point in problem.surface_points(u)? {
+            let x = point.spatial_position();
+            let mut state = ContactPointState {
+                position: point.position,
+                gap: f64::INFINITY,
+                pressure: 0.0,
+            };
+            for (o, obstacle) in self.obstacles.iter().enumerate() {
+                let r = self.law.response(
+                    &obstacle.evaluate(x),
+                    Self::multiplier(&multipliers, point.index * n_obs + o),
+                );
+                state.gap = state.gap.min(r.gap);
+                state.pressure += r.pressure;
+                for k in 0..3 {
+                    report.force[k] += point.weight * r.traction[k];
+                }
+            }
+            if state.pressure > 0.0 {
+                report.active_points += 1;
+            }
+            report.max_penetration = report.max_penetration.max(-state.gap);
+            report.points.push(state);
+        }
+        Ok(report)
+    }
+
+    /// One Uzawa update λ ← ⟨λ − β g⟩ at every point (augmented Lagrangian only; the pure
+    /// penalty method has no multipliers and returns 0). Returns the largest change of a
+    /// multiplier (stress).
+    pub fn update_multipliers<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
+        &self,
+        problem: &Problem<'_, H, L>,
+        u: &[f64],
+    ) -> Result<f64, SolverError> {
+        if self.law.method() != ContactMethod::AugmentedLagrangian {
+            return Ok(0.0);
+        }
+        let points = problem.surface_points(u)?;
+        let n_obs = self.obstacles.len();
+        let mut multipliers = self.multipliers.write().unwrap_or_else(|e| e.into_inner());
+        multipliers.resize(problem.n_surface_points() * n_obs, 0.0);
+        let mut change = 0.0_f64;
+        for point in &points {
+            let x = point.spatial_position();
+            for (o, obstacle) in self.obstacles.iter().enumerate() {
+                let slot = point.index * n_obs + o;
+                let updated = self.law.updated_multiplier(multipliers[slot], obstacle.distance(x));
+                change = change.max((updated - multipliers[slot]).abs());
+                multipliers[slot] = updated;
+            }
+        }
+        Ok(change)
+    }
+}
+
+impl SurfaceLoad for ContactTerm {
+    fn traction(&self, point: &SurfacePoint, _t: f64) -> Result<Option<SurfaceTraction>, SolverError> {
+        let multipliers = self.read();
+        let x = point.spatial_position();
+        let n_obs = self.obstacles.len();
+        let mut out: Option<SurfaceTraction> = None;
+        for (o, obstacle) in self.obstacles.iter().enumerate() {
+            let lambda = Self::multiplier(&multipliers, point.index * n_obs + o);
+            // Cheap test first: only a point that penetrates (or holds a multiplier) is active.
+            if lambda <= 0.0 && obstacle.distance(x) >= 0.0 {
+                continue;
+            }
+            let r = self.law.response(&obstacle.evaluate(x), lambda);
+            if !r.is_active() {
+                continue;
+            }
+            let acc = out.get_or_insert(SurfaceTraction {
+                traction: [0.0; 3],
+                d_displacement: [[0.0; 3]; 3],
+                d_gradient: None,
+            });
+            for i in 0..3 {
+                acc.traction[i] += r.traction[i];
+                for k in 0..3 {
+                    acc.d_displacement[i][k] += r.stiffness[i][k];
+                }
+            }
+        }
+        Ok(out)
+    }
+}
