@@ -31,6 +31,8 @@ pub struct ContactTerm {
 pub struct ContactPointState {
     /// Reference position X (length).
     pub position: [f64; 3],
+    /// Spatial position x = X + u (length).
+    pub spatial_position: [f64; 3],
     /// Smallest gap over the obstacles, min_o d_o(X + u) (length).
     pub gap: f64,
     /// Total contact pressure Σ_o p_o (stress).
@@ -103,6 +105,7 @@ impl ContactTerm {
             let x = point.spatial_position();
             let mut state = ContactPointState {
                 position: point.position,
+                spatial_position: x,
                 gap: f64::INFINITY,
                 pressure: 0.0,
             };

@@ -67,7 +67,7 @@ pub use linear::{
     solve_direct, AutoSolver, CgSolver, CholeskySolver, Factorisation, LinearSolution, LinearSolver, LuSolver, Ordering,
 };
 pub use newton::{
-    default_linear_solver, solve, solve_augmented, solve_from, solve_observed, Augmentation, NewtonOptions,
+    default_linear_solver, solve, solve_augmented, solve_from, solve_observed, Augmentation, LineSearch, NewtonOptions,
     NewtonResult, StepRecord,
 };
 pub use pattern::SparsityPattern;

@@ -45,6 +45,20 @@ pub struct NewtonOptions {
     pub line_search_steps: usize,
     /// Start each step from the linear extrapolation of the last two converged states.
     pub extrapolate: bool,
+    /// The line search: on ‖R‖ (default) or on the energy along the Newton direction.
+    pub line_search: LineSearch,
+}
+
+/// How Newton's update u + s Δu is damped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum LineSearch {
+    /// Backtracking s = 1, ½, ¼, … until ‖R‖ decreases (see the module docs). Default.
+    #[default]
+    Residual,
+    /// Regula falsi on G(s) = Δu · R(u + s Δu), the energy's derivative along Δu (FEAP,
+    /// FEBio); falls back to the residual search when Δu is not a descent direction.
+    /// Recommended with contact at large penalties.
+    Energy,
 }
 
 impl Default for NewtonOptions {
@@ -58,6 +72,7 @@ impl Default for NewtonOptions {
             increment_tolerance: 1e-13,
             line_search_steps: 4,
             extrapolate: true,
+            line_search: LineSearch::Residual,
         }
     }
 }
@@ -180,30 +195,16 @@ fn newton_step<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
         let clock = std::time::Instant::now();
         record.factorisations.push(solution.method);
         let du = solution.x;
-        // Backtracking line search on ‖R‖.
-        let mut s = 1.0;
-        let mut accepted = None;
-        let mut full_step = None;
-        for halving in 0..=options.line_search_steps {
-            let trial: Vec<f64> = u.iter().zip(&du).map(|(ui, di)| ui + s * di).collect();
-            // The full step is assembled with the tangent (it is usually accepted).
-            let candidate = try_assemble(problem, &trial, t, dt, halving == 0)?;
-            if let Some(c) = candidate {
-                let rc = norm(&c.residual);
-                if rc <= (1.0 - 1e-4 * s) * r {
-                    accepted = Some((trial, c, rc, s));
-                    break;
-                }
-                if halving == 0 {
-                    full_step = Some((trial, c, rc, s));
-                }
-            }
-            s *= 0.5;
-        }
-        let (trial, mut next, r_next, s) = match (accepted, full_step) {
-            (Some(a), _) => a,
-            (None, Some(f)) => f,
-            (None, None) => return Ok(Attempt::Failed),
+        let searched = match options.line_search {
+            LineSearch::Energy => energy_line_search(problem, u, &du, &assembled.residual, t, dt, options)?,
+            LineSearch::Residual => None,
+        };
+        let (trial, mut next, r_next, s) = match searched {
+            Some(found) => found,
+            None => match residual_line_search(problem, u, &du, r, t, dt, options)? {
+                Some(found) => found,
+                None => return Ok(Attempt::Failed),
+            },
         };
         if next.tangent.is_none() {
             next = match try_assemble(problem, &trial, t, dt, true)? {
@@ -233,6 +234,138 @@ fn newton_step<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
     }
     Ok(Attempt::Failed)
 }
+
+/// A trial point of a line search: u + s Δu, its assembly, ‖R‖ and s.
+type Trial = (Vec<f64>, crate::Assembled, f64, f64);
+
+/// Backtracking on ‖R‖ (see the module docs); `None` when no trial could be assembled.
+fn residual_line_search<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
+    problem: &Problem<'_, H, L>,
+    u: &[f64],
+    du: &[f64],
+    r: f64,
+    t: f64,
+    dt: f64,
+    options: &NewtonOptions,
+) -> Result<Option<Trial>, SolverError> {
+    let mut s = 1.0;
+    let mut full_step = None;
+    for halving in 0..=options.line_search_steps {
+        let trial: Vec<f64> = u.iter().zip(du).map(|(ui, di)| ui + s * di).collect();
+        // The full step is assembled with the tangent (it is usually accepted).
+        let candidate = try_assemble(problem, &trial, t, dt, halving == 0)?;
+        if let Some(c) = candidate {
+            let rc = norm(&c.residual);
+            if rc <= (1.0 - 1e-4 * s) * r {
+                return Ok(Some((trial, c, rc, s)));
+            }
+            if halving == 0 {
+                full_step = Some((trial, c, rc, s));
+            }
+        }
+        s *= 0.5;
+    }
+    Ok(full_step)
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// The energy line search: along Δu, G(s) = Δu · R(u + s Δu) is the derivative of the
+/// potential energy (for a hyperelastic problem with conservative loads such as penalty
+/// contact), G(0) = −Δu · K Δu < 0 for a positive definite K. The full step is taken when
+/// |G(1)| ≤ η |G(0)| (η = [`ENERGY_LINE_SEARCH_RATIO`]) or G(1) < 0 (the energy still
+/// decreases); otherwise the root of G in (0, 1) is bracketed and approached by the Illinois
+/// variant of regula falsi, at most `line_search_steps` evaluations. Overshooting into an
+/// obstacle raises the penalty energy steeply, so this search keeps Newton from the
+/// active-set cycling that ‖R‖ backtracking allows at large penalties. `None` (fall back to
+/// the residual search) when Δu is not a descent direction or no trial could be assembled.
+fn energy_line_search<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
+    problem: &Problem<'_, H, L>,
+    u: &[f64],
+    du: &[f64],
+    residual: &[f64],
+    t: f64,
+    dt: f64,
+    options: &NewtonOptions,
+) -> Result<Option<Trial>, SolverError> {
+    let g0 = dot(du, residual);
+    if !(g0 < 0.0) {
+        return Ok(None);
+    }
+    let at = |s: f64, with_tangent: bool| -> Result<Option<(Vec<f64>, crate::Assembled, f64)>, SolverError> {
+        let trial: Vec<f64> = u.iter().zip(du).map(|(ui, di)| ui + s * di).collect();
+        Ok(try_assemble(problem, &trial, t, dt, with_tangent)?.map(|a| {
+            let g = dot(du, &a.residual);
+            (trial, a, g)
+        }))
+    };
+    // The full step, halved while the material rejects it.
+    let mut s = 1.0;
+    let mut evaluated = None;
+    for _ in 0..=options.line_search_steps {
+        if let Some(found) = at(s, s == 1.0)? {
+            evaluated = Some(found);
+            break;
+        }
+        s *= 0.5;
+    }
+    let Some((trial, assembled, g1)) = evaluated else {
+        return Ok(None);
+    };
+    if g1 <= ENERGY_LINE_SEARCH_RATIO * g0.abs() {
+        let r = norm(&assembled.residual);
+        return Ok(Some((trial, assembled, r, s)));
+    }
+    // Bracket [a, b] with G(a) < 0 < G(b).
+    let (mut a, mut ga) = (0.0, g0);
+    let (mut b, mut gb) = (s, g1);
+    let mut best = (trial, assembled, g1, s);
+    let mut side = 0i8;
+    for k in 0..ENERGY_LINE_SEARCH_STEPS.max(options.line_search_steps) {
+        // Regula falsi (Illinois), with a bisection every third step: G is only piecewise
+        // smooth (kinks where contact points switch), where regula falsi alone stalls.
+        let c = if k % 3 == 2 {
+            0.5 * (a + b)
+        } else {
+            (b - gb * (b - a) / (gb - ga)).clamp(a + 0.05 * (b - a), b - 0.05 * (b - a))
+        };
+        let Some((trial, assembled, gc)) = at(c, false)? else {
+            b = c;
+            continue;
+        };
+        let done = gc.abs() <= ENERGY_LINE_SEARCH_RATIO * g0.abs();
+        best = (trial, assembled, gc, c);
+        if done {
+            break;
+        }
+        if gc > 0.0 {
+            b = c;
+            gb = gc;
+            if side == 1 {
+                ga *= 0.5;
+            }
+            side = 1;
+        } else {
+            a = c;
+            ga = gc;
+            if side == -1 {
+                gb *= 0.5;
+            }
+            side = -1;
+        }
+    }
+    let (trial, assembled, _, s) = best;
+    let r = norm(&assembled.residual);
+    Ok(Some((trial, assembled, r, s)))
+}
+
+/// η of the energy line search: accept s when |G(s)| ≤ η |G(0)|.
+pub const ENERGY_LINE_SEARCH_RATIO: f64 = 0.5;
+
+/// Evaluations of the energy line search inside the bracket at least.
+pub const ENERGY_LINE_SEARCH_STEPS: usize = 10;
 
 /// The default linear solver for `problem`: [`AutoSolver`] with nested dissection when the
 /// tangent is symmetric, LU otherwise.

@@ -23,6 +23,7 @@ pub mod logging;
 pub mod runner;
 pub mod scene;
 
+pub use immergrow_contact as contact;
 pub use immergrow_geometry as geometry;
 pub use immergrow_material as material;
 pub use immergrow_mesh as mesh;

@@ -11,7 +11,11 @@
 //! F_g = I + (ϑ − 1) d₀ ⊗ d₀ along the scene's uniform fibre d₀.
 
 use crate::benchmarks::growing_sphere::{GrowingSphere, Growth as RadialGrowth};
-use crate::scene::{BodyLevelSet, GrowthKind, LinearMethod, MaterialModel, Scene, Shape, Stabilization, SurfaceMethod};
+use crate::scene::{
+    BodyLevelSet, ContactMethod, GrowthKind, LineSearchMethod, LinearMethod, MaterialModel, Scene, Shape,
+    Stabilization, SurfaceMethod,
+};
+use immergrow_contact::ContactLaw;
 use immergrow_geometry::{CellRules, LevelSet};
 use immergrow_io::interface::{triangulate_interface_with, TriangleSurface};
 use immergrow_io::vtk::{BackgroundMesh, Collection, Field, PolyData};
@@ -23,8 +27,9 @@ use immergrow_material::{
 use immergrow_mesh::LagrangeSpace;
 use immergrow_solver::stabilization::GhostPenalty;
 use immergrow_solver::{
-    solve_observed, AutoSolver, CgSolver, CholeskySolver, DirichletMethod, DofMap, EmbeddedDirichlet, LinearSolver,
-    LuSolver, NewtonOptions, Ordering, Problem, SolverError, StepRecord,
+    solve_augmented, solve_observed, AutoSolver, CgSolver, CholeskySolver, ContactReport, ContactTerm, DirichletMethod,
+    DofMap, EmbeddedDirichlet, LineSearch, LinearSolver, LuSolver, NewtonOptions, Ordering, Problem, SolverError,
+    StepRecord,
 };
 use nalgebra::Vector3;
 use serde::Serialize;
@@ -140,6 +145,24 @@ pub struct StepSummary {
     pub assembly_seconds: f64,
     /// Seconds in linear solves.
     pub solve_seconds: f64,
+    /// Contact at the end of the step, when the scene has `[contact]`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub contact: Option<ContactStepSummary>,
+}
+
+/// Contact at the end of a load step.
+#[derive(Debug, Clone, Serialize)]
+pub struct ContactStepSummary {
+    /// Surface points carrying contact pressure.
+    pub active_points: usize,
+    /// Total contact force on the body Σ w t (force = stress·length²).
+    pub force: [f64; 3],
+    /// Largest penetration of a surface point into an obstacle (length).
+    pub max_penetration: f64,
+    /// Uzawa multiplier updates in the step (augmented Lagrangian; 0 for penalty).
+    pub multiplier_updates: usize,
+    /// |R| sequences of the Newton solves after each multiplier update.
+    pub augmented_residuals: Vec<Vec<f64>>,
 }
 
 /// One probe.
@@ -261,6 +284,7 @@ fn sphere_reference(scene: &Scene) -> Option<crate::benchmarks::growing_sphere::
         || theta.uses_t()
         || !scene.boundary.fixed.is_empty()
         || scene.boundary.surface.is_some()
+        || scene.contact.is_some()
     {
         return None;
     }
@@ -382,6 +406,24 @@ impl Output<'_> {
     }
 }
 
+impl Output<'_> {
+    /// The surface points at their deformed positions with the contact gap and pressure.
+    fn write_contact(&mut self, report: &ContactReport, t: f64, index: usize) -> Result<(), RunError> {
+        let mut poly = PolyData::new(report.points.iter().map(|p| p.spatial_position).collect())?;
+        poly.set_vertices(true);
+        poly.add_point_field(Field::scalar(
+            "contact_pressure",
+            report.points.iter().map(|p| p.pressure).collect(),
+        ))?;
+        poly.add_point_field(Field::scalar("gap", report.points.iter().map(|p| p.gap).collect()))?;
+        let name = format!("contact_{index:04}.vtp");
+        poly.write(self.dir.join(&name))?;
+        self.collection.push_part(t, 2, name.clone())?;
+        self.files.push(name);
+        Ok(())
+    }
+}
+
 /// The quadrature points of the volume rules (physical, reference configuration) with their
 /// weights, and the surface points with normals when surface rules exist.
 fn write_quadrature_points(
@@ -430,8 +472,15 @@ fn write_quadrature_points(
     Ok(())
 }
 
-fn step_summary(record: &StepRecord) -> StepSummary {
+fn step_summary(record: &StepRecord, contact: Option<&ContactReport>) -> StepSummary {
     StepSummary {
+        contact: contact.map(|r| ContactStepSummary {
+            active_points: r.active_points,
+            force: r.force,
+            max_penetration: r.max_penetration,
+            multiplier_updates: record.augmentations.len(),
+            augmented_residuals: record.augmentations.clone(),
+        }),
         t: record.t,
         converged: true,
         residuals: record.residuals.clone(),
@@ -530,6 +579,26 @@ fn run_with<H: Hyperelastic + Sync + Send + 'static>(
             displacement: g,
         })?;
     }
+    let contact = match &scene.contact {
+        Some(c) => {
+            let h_min = space.grid().cell_size().iter().cloned().fold(f64::INFINITY, f64::min);
+            let method = match c.method {
+                ContactMethod::Penalty => immergrow_contact::ContactMethod::Penalty,
+                ContactMethod::AugmentedLagrangian => immergrow_contact::ContactMethod::AugmentedLagrangian,
+            };
+            let law = ContactLaw::new(c.penalty * scene.material.model.mu() / h_min, method).map_err(|e| {
+                RunError::Unsupported {
+                    key: "contact.penalty",
+                    reason: e.to_string(),
+                }
+            })?;
+            Some(ContactTerm::new(scene.obstacles()?, law))
+        }
+        None => None,
+    };
+    if let Some(c) = contact.as_ref() {
+        problem = problem.with_surface_load(c)?;
+    }
     let mut linear = linear_solver(scene, &space, &dofs, problem.extra_couplings(), problem.is_symmetric());
     let setup = start.elapsed().as_secs_f64();
 
@@ -569,33 +638,90 @@ fn run_with<H: Hyperelastic + Sync + Send + 'static>(
         load_steps: scene.solver.load_steps,
         relative_tolerance: scene.solver.tolerance,
         max_iterations: scene.solver.max_iterations,
+        line_search: match (scene.solver.line_search, scene.contact.is_some()) {
+            (LineSearchMethod::Residual, _) | (LineSearchMethod::Auto, false) => LineSearch::Residual,
+            (LineSearchMethod::Energy, _) | (LineSearchMethod::Auto, true) => LineSearch::Energy,
+        },
         ..Default::default()
     };
     let mut output_seconds = 0.0;
     let mut output_error = None;
     let mut observer = |record: &StepRecord, u: &[f64]| {
+        let last = record
+            .augmentations
+            .last()
+            .unwrap_or(&record.residuals)
+            .last()
+            .copied()
+            .unwrap_or(0.0);
         events(RunEvent::Step {
             t: record.t,
-            iterations: record.iterations(),
-            residual: *record.residuals.last().unwrap_or(&0.0),
+            iterations: record.total_iterations(),
+            residual: last,
         });
-        summary.steps.push(step_summary(record));
+        let report = match contact.as_ref().map(|c| c.report(&problem, u)).transpose() {
+            Ok(r) => r,
+            Err(e) => {
+                output_error.get_or_insert(e.into());
+                None
+            }
+        };
+        summary.steps.push(step_summary(record, report.as_ref()));
         if scene.output.vtk && output_error.is_none() {
             let t0 = Instant::now();
             let index = summary.steps.len();
-            if let Err(e) = output.write_step(&problem, &body, u, record.t, index) {
+            let written = output
+                .write_step(&problem, &body, u, record.t, index)
+                .and_then(|()| match &report {
+                    Some(r) => output.write_contact(r, record.t, index),
+                    None => Ok(()),
+                });
+            if let Err(e) = written {
                 output_error = Some(e);
             }
             output_seconds += t0.elapsed().as_secs_f64();
         }
     };
-    let result = solve_observed(
-        &problem,
-        vec![0.0; dofs.n_dofs()],
-        &options,
-        linear.as_mut(),
-        &mut observer,
-    );
+    let result = match (contact.as_ref(), scene.contact.as_ref()) {
+        (Some(term), Some(c)) if c.method == ContactMethod::AugmentedLagrangian => {
+            // Updates of the current step; the step's loop ends with the first `false`, so
+            // the count restarts there.
+            let mut updates = 0usize;
+            let mut update = |u: &[f64]| -> Result<bool, SolverError> {
+                let report = term.report(&problem, u)?;
+                if report.max_penetration <= c.tolerance || updates >= c.max_updates {
+                    if report.max_penetration > c.tolerance {
+                        log::warn!(
+                            "penetration {:.3e} above contact.tolerance = {:.3e} after {} multiplier updates",
+                            report.max_penetration,
+                            c.tolerance,
+                            updates
+                        );
+                    }
+                    updates = 0;
+                    return Ok(false);
+                }
+                updates += 1;
+                term.update_multipliers(&problem, u)?;
+                Ok(true)
+            };
+            solve_augmented(
+                &problem,
+                vec![0.0; dofs.n_dofs()],
+                &options,
+                linear.as_mut(),
+                &mut observer,
+                &mut update,
+            )
+        }
+        _ => solve_observed(
+            &problem,
+            vec![0.0; dofs.n_dofs()],
+            &options,
+            linear.as_mut(),
+            &mut observer,
+        ),
+    };
     summary.timings.newton = newton_start.elapsed().as_secs_f64() - output_seconds;
     summary.timings.assembly = summary.steps.iter().map(|s| s.assembly_seconds).sum();
     summary.timings.solve = summary.steps.iter().map(|s| s.solve_seconds).sum();

@@ -4,6 +4,7 @@
 use super::error::SceneErrorKind;
 use super::locate::{child, element, Problem};
 use super::{LevelSetMethod, Quadrature, Scene, SceneError, Shape};
+use immergrow_contact::{LevelSetObstacle, Obstacle, PlaneObstacle, SphereObstacle};
 use immergrow_geometry::image::{read_nifti, VoxelImage};
 use immergrow_geometry::{
     classify_cells, AxisBox, CellKind, CellRules, Cylinder, Difference, DiscreteLevelSet, DynLevelSet, Ellipsoid,
@@ -291,7 +292,28 @@ impl Scene {
 
     /// Whether the run needs surface rules (for `[boundary.surface]`).
     pub fn needs_surface(&self) -> bool {
-        self.boundary.surface.is_some()
+        self.boundary.surface.is_some() || self.contact.is_some()
+    }
+
+    /// The rigid obstacles of `[contact]` (none without it): a `plane` or `sphere` as the
+    /// exact signed distance, any other shape through its level set (d = −f).
+    pub fn obstacles(&self) -> Result<Vec<Box<dyn Obstacle>>, SceneError> {
+        let Some(contact) = &self.contact else {
+            return Ok(Vec::new());
+        };
+        let mut out: Vec<Box<dyn Obstacle>> = Vec::new();
+        for (i, shape) in contact.obstacles.iter().enumerate() {
+            let path = element("contact.obstacles", i);
+            let bad = |e: immergrow_contact::ContactError| self.error(Problem::invalid(path.clone(), e.to_string()));
+            out.push(match shape {
+                Shape::Plane { point, normal } => Box::new(PlaneObstacle::new(*point, *normal).map_err(bad)?),
+                Shape::Sphere { center, radius } => Box::new(SphereObstacle::new(*center, *radius).map_err(bad)?),
+                other => Box::new(LevelSetObstacle::new(
+                    self.shape_level_set(other, &path).map_err(|p| self.error(p))?,
+                )),
+            });
+        }
+        Ok(out)
     }
 
     /// Degree per axis of the cell polynomials: the mesh degree for discrete level sets

@@ -6,8 +6,8 @@ use super::expr::Expr;
 use super::locate::{child, element, Locator, Problem};
 use super::raw::*;
 use super::{
-    Boundary, Geometry, Growth, GrowthKind, LevelSetMethod, Material, MaterialModel, Mesh, Output, Quadrature, Scene,
-    Shape, Solver, Stabilization, SurfaceCondition, DEFAULT_THETA,
+    Boundary, Contact, Geometry, Growth, GrowthKind, LevelSetMethod, Material, MaterialModel, Mesh, Output, Quadrature,
+    Scene, Shape, Solver, Stabilization, SurfaceCondition, DEFAULT_THETA,
 };
 use immergrow_mesh::BoxFace;
 use std::path::PathBuf;
@@ -97,6 +97,7 @@ pub(crate) fn scene(raw: &RawScene) -> Result<Scene, Problem> {
         stabilization: stabilization(raw.stabilization.as_ref())?,
         solver: solver(raw.solver.as_ref()),
         output: output(raw.output.as_ref()),
+        contact: contact(raw.contact.as_ref())?,
         origin: Default::default(),
     })
 }
@@ -485,6 +486,7 @@ fn solver(raw: Option<&RawSolver>) -> Solver {
         tolerance: raw.tolerance.unwrap_or(d.tolerance),
         max_iterations: raw.max_iterations.unwrap_or(d.max_iterations),
         linear: raw.linear.unwrap_or(d.linear),
+        line_search: raw.line_search.unwrap_or(d.line_search),
     }
 }
 
@@ -496,4 +498,44 @@ fn output(raw: Option<&RawOutput>) -> Output {
         vtk: raw.vtk.unwrap_or(d.vtk),
         probes: raw.probes.clone().unwrap_or_default(),
     }
+}
+
+fn contact(raw: Option<&RawContact>) -> Result<Option<Contact>, Problem> {
+    let Some(raw) = raw else { return Ok(None) };
+    let d = Contact::default();
+    let method = raw.method.unwrap_or(d.method);
+    if method == super::ContactMethod::Penalty {
+        for (key, given) in [
+            ("tolerance", raw.tolerance.is_some()),
+            ("max_updates", raw.max_updates.is_some()),
+        ] {
+            if given {
+                return Err(not_applicable(
+                    "contact",
+                    key,
+                    "applies to method = \"augmented_lagrangian\" only".into(),
+                ));
+            }
+        }
+    }
+    let key = "contact.obstacles";
+    let raw_obstacles = raw.obstacles.as_ref().ok_or_else(|| {
+        Problem::new(
+            SceneErrorKind::MissingKey,
+            key,
+            "[contact] needs at least one [[contact.obstacles]] table",
+        )
+    })?;
+    let obstacles = raw_obstacles
+        .iter()
+        .enumerate()
+        .map(|(i, o)| shape(o, &element(key, i), false))
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok(Some(Contact {
+        method,
+        penalty: raw.penalty.unwrap_or(d.penalty),
+        tolerance: raw.tolerance.unwrap_or(d.tolerance),
+        max_updates: raw.max_updates.unwrap_or(d.max_updates),
+        obstacles,
+    }))
 }

@@ -71,6 +71,9 @@ pub struct Scene {
     pub solver: Solver,
     /// `[output]`: where and what to write.
     pub output: Output,
+    /// `[contact]`: rigid obstacles. Default none (no contact is assembled).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub contact: Option<Contact>,
     #[serde(skip)]
     origin: Origin,
 }
@@ -87,6 +90,7 @@ impl PartialEq for Scene {
             && self.stabilization == other.stabilization
             && self.solver == other.solver
             && self.output == other.output
+            && self.contact == other.contact
     }
 }
 
@@ -618,6 +622,22 @@ pub struct Solver {
     pub max_iterations: usize,
     /// The linear solver. Default [`LinearMethod::Auto`].
     pub linear: LinearMethod,
+    /// Newton's line search. Default [`LineSearchMethod::Auto`].
+    pub line_search: LineSearchMethod,
+}
+
+/// Newton's line search (`solver.line_search`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LineSearchMethod {
+    /// `energy` when the scene has `[contact]`, `residual` otherwise. Default.
+    #[default]
+    Auto,
+    /// Backtracking until ‖R‖ decreases.
+    Residual,
+    /// Regula falsi on the energy's derivative along the Newton direction (robust at large
+    /// contact penalties).
+    Energy,
 }
 
 impl Default for Solver {
@@ -627,6 +647,85 @@ impl Default for Solver {
             tolerance: 1e-10,
             max_iterations: 25,
             linear: LinearMethod::Auto,
+            line_search: LineSearchMethod::Auto,
+        }
+    }
+}
+
+/// How contact is enforced (`contact.method`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ContactMethod {
+    /// Pure penalty: penetration ≈ pressure / β. Default.
+    #[default]
+    Penalty,
+    /// Penalty with Uzawa updates of the multipliers until the penetration is below
+    /// `tolerance`.
+    AugmentedLagrangian,
+}
+
+/// `[contact]`: frictionless contact of the body's surface with rigid obstacles
+/// (`[[contact.obstacles]]`, each a shape with the keys of `[geometry]`; the obstacle is the
+/// inside of the shape).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Contact {
+    /// Penalty or augmented Lagrangian. Default [`ContactMethod::Penalty`].
+    pub method: ContactMethod,
+    /// Dimensionless penalty β̂ > 0; the law's penalty is β = β̂ μ / h_min (stress/length).
+    /// Default 100.
+    pub penalty: f64,
+    /// Penetration tolerance (length) > 0 of the augmented Lagrangian. Default 1e-4.
+    pub tolerance: f64,
+    /// Uzawa updates per load step at most, ≥ 1 (augmented Lagrangian). Default 20.
+    pub max_updates: usize,
+    /// The obstacles, at least one.
+    pub obstacles: Vec<Shape>,
+}
+
+impl Serialize for Contact {
+    /// Writes `tolerance` and `max_updates` only with the augmented Lagrangian (the reader
+    /// rejects them otherwise).
+    fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        #[derive(Serialize)]
+        struct Written<'a> {
+            method: ContactMethod,
+            penalty: f64,
+            #[serde(skip_serializing_if = "Option::is_none")]
+            tolerance: Option<f64>,
+            #[serde(skip_serializing_if = "Option::is_none")]
+            max_updates: Option<usize>,
+            obstacles: &'a [Shape],
+        }
+        let al = self.method == ContactMethod::AugmentedLagrangian;
+        Written {
+            method: self.method,
+            penalty: self.penalty,
+            tolerance: al.then_some(self.tolerance),
+            max_updates: al.then_some(self.max_updates),
+            obstacles: &self.obstacles,
+        }
+        .serialize(serializer)
+    }
+}
+
+impl Contact {
+    /// The scene name of the method.
+    pub fn method_name(&self) -> &'static str {
+        match self.method {
+            ContactMethod::Penalty => "penalty",
+            ContactMethod::AugmentedLagrangian => "augmented_lagrangian",
+        }
+    }
+}
+
+impl Default for Contact {
+    fn default() -> Self {
+        Self {
+            method: ContactMethod::Penalty,
+            penalty: 100.0,
+            tolerance: 1e-4,
+            max_updates: 20,
+            obstacles: Vec::new(),
         }
     }
 }

@@ -4,7 +4,7 @@
 //! apply and builds the typed scene. (serde's internally tagged enums cannot be combined with
 //! `deny_unknown_fields` and a sibling key such as `levelset`, and would lose the key spans.)
 
-use super::{Energy, GrowthLawKind, LevelSetMethod, LinearMethod, SurfaceMethod};
+use super::{ContactMethod, Energy, GrowthLawKind, LevelSetMethod, LineSearchMethod, LinearMethod, SurfaceMethod};
 use serde::Deserialize;
 
 #[derive(Debug, Default, Deserialize)]
@@ -19,6 +19,7 @@ pub(crate) struct RawScene {
     pub stabilization: Option<RawStabilization>,
     pub solver: Option<RawSolver>,
     pub output: Option<RawOutput>,
+    pub contact: Option<RawContact>,
 }
 
 #[derive(Debug, Default, Deserialize)]
@@ -157,6 +158,7 @@ pub(crate) struct RawSolver {
     pub tolerance: Option<f64>,
     pub max_iterations: Option<usize>,
     pub linear: Option<LinearMethod>,
+    pub line_search: Option<LineSearchMethod>,
 }
 
 #[derive(Debug, Default, Deserialize)]
@@ -165,4 +167,14 @@ pub(crate) struct RawOutput {
     pub dir: Option<String>,
     pub vtk: Option<bool>,
     pub probes: Option<Vec<[f64; 3]>>,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawContact {
+    pub method: Option<ContactMethod>,
+    pub penalty: Option<f64>,
+    pub tolerance: Option<f64>,
+    pub max_updates: Option<usize>,
+    pub obstacles: Option<Vec<RawShape>>,
 }

@@ -45,7 +45,33 @@ pub(crate) fn values(scene: &Scene) -> Result<(), Problem> {
     boundary(scene)?;
     stabilization(scene)?;
     solver(scene)?;
-    output(scene)
+    output(scene)?;
+    contact(scene)
+}
+
+fn contact(scene: &Scene) -> Result<(), Problem> {
+    let Some(c) = &scene.contact else { return Ok(()) };
+    positive("contact.penalty", c.penalty, "the penalty")?;
+    positive("contact.tolerance", c.tolerance, "the penetration tolerance")?;
+    if c.max_updates == 0 {
+        return Err(Problem::invalid("contact.max_updates", "at least 1 update is needed").with_value(0usize));
+    }
+    if c.obstacles.is_empty() {
+        return Err(Problem::invalid("contact.obstacles", "at least one obstacle is needed"));
+    }
+    for (i, o) in c.obstacles.iter().enumerate() {
+        shape(o, &element("contact.obstacles", i))?;
+    }
+    if !scene.quadrature.has_surface_rule() {
+        return Err(Problem::invalid(
+            "quadrature.method",
+            format!(
+                "contact is integrated over the body's surface, and the `{}` rule has no surface rule",
+                scene.quadrature.name()
+            ),
+        ));
+    }
+    Ok(())
 }
 
 fn mesh(scene: &Scene) -> Result<(), Problem> {
