@@ -291,7 +291,7 @@ fn energy_line_search<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
     options: &NewtonOptions,
 ) -> Result<Option<Trial>, SolverError> {
     let g0 = dot(du, residual);
-    if !(g0 < 0.0) {
+    if g0.is_nan() || g0 >= 0.0 {
         return Ok(None);
     }
     let at = |s: f64, with_tangent: bool| -> Result<Option<(Vec<f64>, crate::Assembled, f64)>, SolverError> {
