@@ -10,7 +10,7 @@
 //!
 //! `--sweep`: the speed/accuracy trade-off of the penalty. The same problem, composed from
 //! the library directly, for β̂ = 1e1 … 1e8 and 1e10 (β = β̂ μ / h) with the pure penalty, and
-//! for the augmented Lagrangian at β̂ = 10 with 1, 2, 4, 8 and 16 Uzawa updates per step: the
+//! for the augmented Lagrangian at β̂ = 10 and 1000 with 1, 2, 4, 8 and 16 Uzawa updates per step: the
 //! largest penetration, the contact force F_z, Newton iterations per load step, wall time,
 //! and a Lanczos estimate of the condition number of the final tangent. Table on stdout,
 //! plots `out/sphere_contact/penalty_tradeoff.svg`, and `--json` for the rows.
@@ -175,7 +175,7 @@ fn plot(rows: &[Row], path: &Path) -> Result<(), Box<dyn std::error::Error>> {
         chart.configure_series_labels().border_style(BLACK).draw()?;
         let umax = al.iter().map(|r| r.updates).max().unwrap_or(1) as f64;
         let mut chart = ChartBuilder::on(&right)
-            .caption("Augmented Lagrangian (beta = 10 mu/h)", ("sans-serif", 20))
+            .caption("Augmented Lagrangian", ("sans-serif", 20))
             .margin(15)
             .x_label_area_size(45)
             .y_label_area_size(70)
@@ -187,12 +187,20 @@ fn plot(rows: &[Row], path: &Path) -> Result<(), Box<dyn std::error::Error>> {
             .x_label_formatter(&|v| format!("{v:.0}"))
             .y_label_formatter(&|v| format!("{v:.0e}"))
             .draw()?;
-        let pts: Vec<(f64, f64)> = al
-            .iter()
-            .map(|r| (r.updates as f64, r.max_penetration.max(floor)))
-            .collect();
-        chart.draw_series(LineSeries::new(pts.clone(), &BLUE))?;
-        chart.draw_series(pts.iter().map(|&p| Circle::new(p, 4, BLUE.filled())))?;
+        for (beta_hat, colour) in [(10.0, BLUE), (1000.0, GREEN)] {
+            let pts: Vec<(f64, f64)> = al
+                .iter()
+                .filter(|r| r.penalty == beta_hat)
+                .map(|r| (r.updates as f64, r.max_penetration.max(floor)))
+                .collect();
+            chart
+                .draw_series(LineSeries::new(pts.clone(), &colour))?
+                .label(format!("beta = {beta_hat} mu/h"))
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour));
+            chart.draw_series(pts.iter().map(|&p| Circle::new(p, 4, colour.filled())))?;
+        }
+        chart.configure_series_labels().border_style(BLACK).draw()?;
+
         root.present()?;
     }
     std::fs::rename(&tmp, path)?;
@@ -260,15 +268,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 line_search,
             )?);
         }
-        for updates in [1, 2, 4, 8, 16] {
-            eprintln!("augmented Lagrangian, beta^ = 10, {updates} updates");
-            rows.push(solve_direct(
-                &scene,
-                ContactMethod::AugmentedLagrangian,
-                10.0,
-                updates,
-                line_search,
-            )?);
+        for beta_hat in [10.0, 1000.0] {
+            for updates in [1, 2, 4, 8, 16] {
+                eprintln!("augmented Lagrangian, beta^ = {beta_hat}, {updates} updates");
+                rows.push(solve_direct(
+                    &scene,
+                    ContactMethod::AugmentedLagrangian,
+                    beta_hat,
+                    updates,
+                    line_search,
+                )?);
+            }
         }
         if args.iter().any(|a| a == "--json") {
             println!(

@@ -147,3 +147,92 @@ fn uniform_fibre_growth_is_the_stress_free_stretch_along_the_fibre() {
     }
     assert!((summary.volume.deformed / summary.volume.reference - 1.2).abs() < 1e-9);
 }
+
+fn contact_scene(n: usize, contact: &str, line_search: &str) -> Scene {
+    let text = format!(
+        r#"
+[mesh]
+cells = [{n}, {n}, {n}]
+[growth]
+theta = "1 + 0.3*r"
+[boundary]
+symmetry = ["x_min", "y_min", "z_min"]
+[solver]
+load_steps = 4
+line_search = "{line_search}"
+[output]
+vtk = true
+probes = [[0.0, 0.0, 1.0], [1.0, 0.0, 0.0]]
+{contact}
+"#
+    );
+    Scene::from_toml_str(&text, "contact scene").unwrap()
+}
+
+const PLANE_AT_1_1: &str = "[[contact.obstacles]]\nshape = \"plane\"\npoint = [0, 0, 1.1]\nnormal = [0, 0, -1]\n";
+
+#[test]
+fn contact_runs_report_force_penetration_and_write_contact_points() {
+    let dir = std::env::temp_dir().join(format!("immergrow-runner-contact-{}", std::process::id()));
+    let scene = contact_scene(4, &format!("[contact]\npenalty = 100\n{PLANE_AT_1_1}"), "auto");
+    let summary = run(&scene, &dir, &mut |_| {}).unwrap();
+    let last = summary.steps.last().unwrap().contact.as_ref().expect("contact summary");
+    assert!(last.active_points > 0);
+    // The plane pushes the body down (−z) and nothing else (symmetry of the set-up).
+    assert!(
+        last.force[2] < 0.0 && last.force[0] == 0.0 && last.force[1] == 0.0,
+        "{:?}",
+        last.force
+    );
+    // Penalty: penetration p/β > 0, and small against the free growth (~0.1 beyond the plane).
+    assert!(
+        last.max_penetration > 0.0 && last.max_penetration < 0.02,
+        "{}",
+        last.max_penetration
+    );
+    let pole = summary.probes[0].displacement.unwrap();
+    assert!(
+        pole[2] < 0.1 + last.max_penetration + 1e-12,
+        "the pole {pole:?} went through the plane"
+    );
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    let step = &json["steps"][summary.steps.len() - 1]["contact"];
+    assert_eq!(step["active_points"].as_u64().unwrap() as usize, last.active_points);
+    assert_eq!(step["force"].as_array().unwrap().len(), 3);
+    let name = format!("contact_{:04}.vtp", summary.steps.len());
+    let vtp = std::fs::read_to_string(dir.join(&name)).unwrap();
+    assert!(vtp.contains("contact_pressure") && vtp.contains("\"gap\""), "{name}");
+    assert!(std::fs::read_to_string(dir.join("steps.pvd")).unwrap().contains(&name));
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn a_far_obstacle_changes_nothing_and_the_augmented_lagrangian_meets_its_tolerance() {
+    let dir = std::env::temp_dir().join(format!("immergrow-runner-far-{}", std::process::id()));
+    let far = "[[contact.obstacles]]\nshape = \"plane\"\npoint = [0, 0, 5]\nnormal = [0, 0, -1]\n";
+    let with_far = run(
+        &contact_scene(4, &format!("[contact]\n{far}"), "residual"),
+        &dir,
+        &mut |_| {},
+    )
+    .unwrap();
+    let without = run(&contact_scene(4, "", "residual"), &dir, &mut |_| {}).unwrap();
+    for (a, b) in with_far.probes.iter().zip(&without.probes) {
+        assert_eq!(a.displacement, b.displacement, "a far obstacle must change nothing");
+    }
+    assert!(with_far
+        .steps
+        .iter()
+        .all(|s| s.contact.as_ref().unwrap().active_points == 0));
+    assert!(without.steps.iter().all(|s| s.contact.is_none()));
+
+    let al = format!(
+        "[contact]\nmethod = \"augmented_lagrangian\"\npenalty = 1000\ntolerance = 1e-5\nmax_updates = 30\n{PLANE_AT_1_1}"
+    );
+    let summary = run(&contact_scene(4, &al, "auto"), &dir, &mut |_| {}).unwrap();
+    let last = summary.steps.last().unwrap().contact.as_ref().unwrap();
+    assert!(last.max_penetration <= 1e-5, "{}", last.max_penetration);
+    assert!(last.multiplier_updates > 0 && last.augmented_residuals.len() == last.multiplier_updates);
+    std::fs::remove_dir_all(&dir).ok();
+}

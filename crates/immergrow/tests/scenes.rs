@@ -634,3 +634,98 @@ fn program_usage_errors_print_the_usage() {
     assert_eq!(code, 1);
     assert!(stderr.contains("cannot read the scene file"), "{stderr}");
 }
+
+#[test]
+fn contact_scenes_parse_round_trip_and_name_their_errors() {
+    let text = "[contact]\nmethod = \"augmented_lagrangian\"\npenalty = 50\ntolerance = 1e-6\nmax_updates = 7\n\
+                [[contact.obstacles]]\nshape = \"plane\"\npoint = [0, 0, 1.1]\nnormal = [0, 0, -1]\n\
+                [[contact.obstacles]]\nshape = \"ellipsoid\"\ncenter = [2, 0, 0]\nsemi_axes = [0.5, 0.5, 0.5]\n";
+    let scene = parse(&format!("{text}{SYMMETRY}"));
+    let c = scene.contact.as_ref().expect("contact");
+    assert_eq!((c.penalty, c.tolerance, c.max_updates), (50.0, 1e-6, 7));
+    assert_eq!(c.method_name(), "augmented_lagrangian");
+    assert!(matches!(c.obstacles[0], Shape::Plane { point, .. } if point == [0.0, 0.0, 1.1]));
+    assert!(scene.needs_surface());
+    let obstacles = scene.obstacles().unwrap();
+    // The plane's inside is z > 1.1: a point below is outside the obstacle (d > 0).
+    assert!((obstacles[0].distance([0.0, 0.0, 1.0]) - 0.1).abs() < 1e-15);
+    // Ellipsoid through its level set: d = −f < 0 at its centre.
+    assert!(obstacles[1].distance([2.0, 0.0, 0.0]) < 0.0);
+    let again = Scene::from_toml_str(&scene.to_toml_string().unwrap(), "again.toml").unwrap();
+    assert_eq!(again, scene);
+    // Defaults: penalty, β̂ = 100; no contact without [contact].
+    let plain = parse(&format!(
+        "[[contact.obstacles]]\nshape = \"sphere\"\ncenter = [0, 0, 3]\nradius = 1\n{SYMMETRY}"
+    ));
+    assert_eq!(plain.contact.as_ref().unwrap().penalty, 100.0);
+    assert!(parse(SYMMETRY).contact.is_none());
+
+    let e = error(&format!(concat!("[contact]\npenalty = 10\n", "{}"), SYMMETRY));
+    expect(
+        &e,
+        SceneErrorKind::MissingKey,
+        "contact.obstacles",
+        1,
+        "[[contact.obstacles]]",
+    );
+    let e = error(&format!(
+        concat!(
+            "[contact]\ntolerance = 1e-3\n[[contact.obstacles]]\nshape = \"plane\"\nnormal = [0, 0, 1]\n",
+            "{}"
+        ),
+        SYMMETRY
+    ));
+    expect(
+        &e,
+        SceneErrorKind::UnknownKey,
+        "contact.tolerance",
+        2,
+        "augmented_lagrangian",
+    );
+    let e = error(&format!(
+        concat!(
+            "[contact]\npenalty = -1\n[[contact.obstacles]]\nshape = \"plane\"\nnormal = [0, 0, 1]\n",
+            "{}"
+        ),
+        SYMMETRY
+    ));
+    expect(&e, SceneErrorKind::InvalidValue, "contact.penalty", 2, "positive");
+    let e = error(&format!(
+        concat!(
+            "[[contact.obstacles]]\nshape = \"plane\"\nnormal = [0, 0, 1]\ncolour = 1\n",
+            "{}"
+        ),
+        SYMMETRY
+    ));
+    expect(
+        &e,
+        SceneErrorKind::UnknownKey,
+        "contact.obstacles[0].colour",
+        4,
+        "unknown field `colour`",
+    );
+    let e = error(&format!(
+        concat!("[[contact.obstacles]]\nshape = \"sphere\"\nradius = 0\n", "{}"),
+        SYMMETRY
+    ));
+    expect(
+        &e,
+        SceneErrorKind::InvalidValue,
+        "contact.obstacles[0].radius",
+        3,
+        "radius",
+    );
+    let e = error(&format!(
+        concat!("[[contact.obstacles]]\nnormal = [0, 0, 1]\n", "{}"),
+        SYMMETRY
+    ));
+    expect(&e, SceneErrorKind::MissingKey, "contact.obstacles[0].shape", 1, "shape");
+    let e = error(&format!(
+        concat!(
+            "[quadrature]\nmethod = \"indicator\"\n[[contact.obstacles]]\nshape = \"plane\"\nnormal = [0, 0, 1]\n",
+            "{}"
+        ),
+        SYMMETRY
+    ));
+    expect(&e, SceneErrorKind::InvalidValue, "quadrature.method", 2, "surface rule");
+}
