@@ -29,6 +29,7 @@
 //! the value array of the cached [`SparsityPattern`], so results are bitwise independent of
 //! the thread count, and peak memory holds one chunk of element matrices.
 
+use crate::mapping::{Accumulated, ReferenceMap};
 use crate::pattern::SparsityPattern;
 use crate::surface_load::{SurfaceLoad, SurfacePoint};
 use crate::{DofMap, SolverError};
@@ -103,6 +104,8 @@ pub struct Problem<'a, H, L> {
     couplings: Vec<(usize, usize)>,
     dirichlet: Option<EmbeddedDirichlet<'a>>,
     surface_load: Option<&'a dyn SurfaceLoad>,
+    /// The map back to the original configuration (staged growth), if any.
+    reference: Option<&'a ReferenceMap>,
     /// Global index of the first surface point of each active cell (prefix sums; one more
     /// entry than active cells), empty without surface rules.
     surface_offsets: Vec<usize>,
@@ -216,6 +219,7 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
             couplings: Vec::new(),
             dirichlet: None,
             surface_load: None,
+            reference: None,
             surface_offsets,
             initial_state: GrowthState::default(),
             pattern,
@@ -295,6 +299,61 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
         }
         self.surface_load = Some(load);
         Ok(self)
+    }
+
+    /// Continues from an earlier stage (MATH.md §7): the current reference configuration was
+    /// reached from the original one with the accumulated deformation gradient
+    /// F_acc = (∂X₀/∂x)⁻¹ of `map` (on the same space). Every material point is then evaluated
+    /// at F_total = F F_acc and at its original position X₀ (for the growth field), with the
+    /// energy per current reference volume W(F F_acc)/J_acc: P = P_total F_accᵀ / J_acc and
+    /// A_iJkL = A_total_iMkN F_acc_JM F_acc_LN / J_acc. Cell fields and probes report the
+    /// total J and the Cauchy stress of F_total.
+    pub fn with_reference_map(mut self, map: &'a ReferenceMap) -> Result<Self, SolverError> {
+        if map.space().n_nodes() != self.space.n_nodes() || map.space().degree() != self.space.degree() {
+            return Err(SolverError::Inconsistent(
+                "the reference map lives on another space than the displacement".into(),
+            ));
+        }
+        self.reference = Some(map);
+        Ok(self)
+    }
+
+    /// X₀ at the nodes of `cell` when a reference map is set.
+    fn cell_originals(&self, cell: usize) -> Option<Vec<[f64; 3]>> {
+        let map = self.reference?;
+        let nodes = self.space.cell_nodes_vec(cell);
+        Some(nodes.iter().map(|&n| map.original_positions()[n]).collect())
+    }
+
+    /// X₀ and F_acc at a point of a cell from the cell's nodal X₀ and the shape gradients.
+    fn accumulated(
+        &self,
+        cell: usize,
+        originals: Option<&[[f64; 3]]>,
+        shape: &Shape,
+    ) -> Result<Option<Accumulated>, SolverError> {
+        let Some(x0) = originals else { return Ok(None) };
+        let mut original = [0.0; 3];
+        let mut g = Matrix3::zeros();
+        for ((xa, na), ga) in x0.iter().zip(&shape.values).zip(&shape.grads) {
+            for r in 0..3 {
+                original[r] += na * xa[r];
+                for c in 0..3 {
+                    g[(r, c)] += xa[r] * ga[c];
+                }
+            }
+        }
+        let f = g.try_inverse().ok_or_else(|| {
+            SolverError::Inconsistent(format!(
+                "the map to the original configuration is singular in cell {cell}"
+            ))
+        })?;
+        let jacobian = f.determinant();
+        Ok(Some(Accumulated {
+            original,
+            deformation_gradient: f,
+            jacobian,
+        }))
     }
 
     /// Number of points of the surface rules over the active cells (0 without surface
@@ -522,12 +581,34 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
         cell: usize,
         f: &Matrix3<f64>,
         x: [f64; 3],
+        acc: Option<&Accumulated>,
         t: f64,
         dt: f64,
     ) -> Result<MaterialPointResponse, SolverError> {
-        self.material
-            .material_point(f, &self.initial_state, x, t, dt)
-            .map_err(|source| SolverError::Material { cell, source })
+        let Some(acc) = acc else {
+            return self
+                .material
+                .material_point(f, &self.initial_state, x, t, dt)
+                .map_err(|source| SolverError::Material { cell, source });
+        };
+        let fa = &acc.deformation_gradient;
+        let mut resp = self
+            .material
+            .material_point(&(f * fa), &self.initial_state, acc.original, t, dt)
+            .map_err(|source| SolverError::Material { cell, source })?;
+        // Pull back to the current reference configuration (see `with_reference_map`).
+        let mut b = Tensor4::zeros();
+        for i in 0..3 {
+            for jj in 0..3 {
+                for m in 0..3 {
+                    b[(3 * i + jj, 3 * i + m)] = fa[(jj, m)];
+                }
+            }
+        }
+        resp.first_piola_kirchhoff = resp.first_piola_kirchhoff * fa.transpose() / acc.jacobian;
+        resp.first_elasticity = b * resp.first_elasticity * b.transpose() / acc.jacobian;
+        resp.energy /= acc.jacobian;
+        Ok(resp)
     }
 
     fn element(
@@ -549,13 +630,15 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
             grads: vec![[0.0; 3]; nl],
         };
         let grid = self.space.grid();
+        let originals = self.cell_originals(cell);
         let mut volume_part = |points: &[f64], weights: &[f64], scale: f64| -> Result<(), SolverError> {
             for (q, &w_ref) in weights.iter().enumerate() {
                 let xi = [points[3 * q], points[3 * q + 1], points[3 * q + 2]];
                 let w = scale * w_ref;
                 self.shape(xi, &mut shape);
                 let f = Self::deformation_gradient(&ue, &shape.grads);
-                let resp = self.point(cell, &f, grid.to_physical(cell, xi), t, dt)?;
+                let acc = self.accumulated(cell, originals.as_deref(), &shape)?;
+                let resp = self.point(cell, &f, grid.to_physical(cell, xi), acc.as_ref(), t, dt)?;
                 add_volume_point(
                     w,
                     &shape.grads,
@@ -590,7 +673,10 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
                 self.shape(xi, &mut shape);
                 let x = grid.to_physical(cell, xi);
                 let f = Self::deformation_gradient(&ue, &shape.grads);
-                let a0 = self.point(cell, &Matrix3::identity(), x, 0.0, 0.0)?.first_elasticity;
+                let acc = self.accumulated(cell, originals.as_deref(), &shape)?;
+                let a0 = self
+                    .point(cell, &Matrix3::identity(), x, acc.as_ref(), 0.0, 0.0)?
+                    .first_elasticity;
                 let beta = condition.penalty * a0[(1, 1)] / h_min;
                 let g = (condition.displacement)(x, t);
                 let mut gap = [0.0; 3];
@@ -603,7 +689,7 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
                     gap[k] -= g[k];
                 }
                 let nitsche = if condition.method == DirichletMethod::Nitsche {
-                    Some((self.point(cell, &f, x, t, dt)?, &a0))
+                    Some((self.point(cell, &f, x, acc.as_ref(), t, dt)?, &a0))
                 } else {
                     None
                 };
@@ -653,6 +739,7 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
                     grads: vec![[0.0; 3]; nl],
                 };
                 let rule = self.rules.volume(cell);
+                let originals = self.cell_originals(cell);
                 let mut out = CellFields {
                     cell,
                     volume: 0.0,
@@ -669,8 +756,10 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
                     let w = rule.scale * w_ref;
                     self.shape(xi, &mut shape);
                     let f = Self::deformation_gradient(&ue, &shape.grads);
-                    let resp = self.point(cell, &f, grid.to_physical(cell, xi), t, 0.0)?;
+                    let acc = self.accumulated(cell, originals.as_deref(), &shape)?;
+                    let resp = self.point(cell, &f, grid.to_physical(cell, xi), acc.as_ref(), t, 0.0)?;
                     let j = f.determinant();
+                    let j_total = j * acc.map_or(1.0, |a| a.jacobian);
                     let sigma = resp.first_piola_kirchhoff * f.transpose() / j;
                     let s = sigma - Matrix3::identity() * (sigma.trace() / 3.0);
                     out.volume += w;
@@ -682,7 +771,7 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
                         }
                     }
                     out.von_mises += w * (1.5 * s.component_mul(&s).sum()).sqrt();
-                    out.jacobian += w * j;
+                    out.jacobian += w * j_total;
                     out.growth_jacobian += w * resp.state.growth_tensor.jacobian();
                     out.elastic_jacobian += w * resp.elastic_jacobian;
                 }
@@ -723,7 +812,9 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
             }
         }
         let f = Self::deformation_gradient(&ue, &shape.grads);
-        let resp = self.point(cell, &f, x, t, 0.0)?;
+        let originals = self.cell_originals(cell);
+        let acc = self.accumulated(cell, originals.as_deref(), &shape)?;
+        let resp = self.point(cell, &f, x, acc.as_ref(), t, 0.0)?;
         let sigma = resp.first_piola_kirchhoff * f.transpose() / f.determinant();
         let mut cauchy_stress = [[0.0; 3]; 3];
         for (r, row) in cauchy_stress.iter_mut().enumerate() {
@@ -736,7 +827,7 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
             displacement,
             theta: resp.state.growth_tensor.variables().first().copied().unwrap_or(1.0),
             cauchy_stress,
-            jacobian: f.determinant(),
+            jacobian: f.determinant() * acc.map_or(1.0, |a| a.jacobian),
         }))
     }
 

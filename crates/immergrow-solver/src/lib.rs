@@ -14,6 +14,8 @@
 //! - [`stabilization`]: the ghost penalty ([`stabilization::GhostPenalty`]);
 //! - [`ordering`]: geometric nested dissection of the node lattice;
 //! - [`linear`]: the [`LinearSolver`] trait: Cholesky (cached symbolic factor), LU, CG, auto;
+//! - [`mapping`]: pre-images of a deformed configuration, L² projection of the grown level
+//!   set and transfer of the accumulated state (staged growth without remeshing);
 //! - [`condition`]: Lanczos estimates of the condition number of the tangent;
 //! - [`newton`]: load stepping with cut-back, Newton–Raphson with line search ([`solve`]);
 //! - [`error`]: the error type [`SolverError`].
@@ -53,6 +55,7 @@ pub mod contact;
 pub mod dofs;
 pub mod error;
 pub mod linear;
+pub mod mapping;
 pub mod newton;
 pub mod ordering;
 pub mod pattern;

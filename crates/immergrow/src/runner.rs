@@ -12,8 +12,8 @@
 
 use crate::benchmarks::growing_sphere::{GrowingSphere, Growth as RadialGrowth};
 use crate::scene::{
-    BodyLevelSet, ContactMethod, GrowthKind, LineSearchMethod, LinearMethod, MaterialModel, Scene, Shape,
-    Stabilization, SurfaceMethod,
+    BodyLevelSet, ContactMethod, GrowthKind, LineSearchMethod, LinearMethod, MaterialModel, ProjectionMass, Scene,
+    Shape, Stabilization, SurfaceMethod,
 };
 use immergrow_contact::ContactLaw;
 use immergrow_geometry::{CellRules, LevelSet};
@@ -25,6 +25,7 @@ use immergrow_material::{
     PrescribedGrowth,
 };
 use immergrow_mesh::LagrangeSpace;
+use immergrow_solver::mapping::{project_level_set, DeformedMesh, MassMatrix, ProjectionOptions, ReferenceMap};
 use immergrow_solver::stabilization::GhostPenalty;
 use immergrow_solver::{
     solve_augmented, solve_observed, AutoSolver, CgSolver, CholeskySolver, ContactReport, ContactTerm, DirichletMethod,
@@ -38,6 +39,13 @@ use std::time::Instant;
 
 /// A probe with level set ψ ≥ −this × h counts as on the body's boundary (round-off).
 pub const PROBE_BOUNDARY_TOLERANCE: f64 = 1e-12;
+
+/// The level set's value where no deformed cell reaches, in cells (× h_min, negative).
+pub const MAPPING_OUTSIDE_CELLS: f64 = 3.0;
+
+/// How far (in cells) the nearest deformed cell's map is continued beyond the covered region
+/// when the grown body is mapped back onto the grid.
+pub const MAPPING_REACH_CELLS: f64 = 2.0;
 
 /// Sub-divisions per cell axis of the interface triangulation written to VTK.
 pub const INTERFACE_SUBDIVISIONS: usize = 3;
@@ -99,8 +107,11 @@ pub struct Summary {
     pub constrained_dofs: usize,
     /// Active and cut cell counts.
     pub cells: CellCounts,
-    /// The converged load steps.
+    /// The converged load steps (of every stage; `t` is the load parameter of the whole
+    /// growth).
     pub steps: Vec<StepSummary>,
+    /// One entry per stage (`[stages]`; a single one without).
+    pub stages: Vec<StageSummary>,
     /// Probes, in the scene's order.
     pub probes: Vec<ProbeSummary>,
     /// Body volume in the reference and deformed configurations (length³).
@@ -130,11 +141,56 @@ pub struct CellCounts {
     pub cut: usize,
 }
 
+/// One stage of a staged growth.
+#[derive(Debug, Clone, Serialize)]
+pub struct StageSummary {
+    /// Stage number, from 1.
+    pub stage: usize,
+    /// Fraction k/N of the total growth reached at its end.
+    pub theta_fraction: f64,
+    /// Volume of the stage's body at its start and end (length³).
+    pub volume: Volumes,
+    /// Load (sub-)steps of the stage.
+    pub steps: usize,
+    /// Seconds in this stage.
+    pub timings: StageTimings,
+    /// The mapping to the next stage (absent for the last).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub mapping: Option<MappingSummary>,
+}
+
+/// Seconds of one stage.
+#[derive(Debug, Clone, Copy, Serialize, Default)]
+pub struct StageTimings {
+    /// Cell rules, dofs, stabilisation, pattern.
+    pub setup: f64,
+    /// Newton.
+    pub newton: f64,
+    /// Pre-images, projection of the level set and transfer of the state.
+    pub mapping: f64,
+}
+
+/// What the mapping after a stage did.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct MappingSummary {
+    /// Quadrature points of the projection: covered by a deformed cell, reached by the
+    /// continued map of the nearest one, given the outside value.
+    pub quadrature_points: [usize; 3],
+    /// Grid nodes whose X₀ came from a continued map.
+    pub nodes_continued: usize,
+    /// Grid nodes no deformed cell reaches (far outside; not used).
+    pub nodes_outside: usize,
+    /// Seconds.
+    pub seconds: f64,
+}
+
 /// One converged load step.
 #[derive(Debug, Clone, Serialize)]
 pub struct StepSummary {
-    /// Load parameter reached.
+    /// Load parameter reached (of the whole growth, over all stages).
     pub t: f64,
+    /// The stage it belongs to (1 without `[stages]`).
+    pub stage: usize,
     /// Always true here (failed attempts are not steps; see `failure`).
     pub converged: bool,
     /// |R| before each Newton iteration and after the last.
@@ -209,6 +265,8 @@ pub struct Timings {
     pub assembly: f64,
     /// Of which linear solves.
     pub solve: f64,
+    /// Mapping between stages.
+    pub mapping: f64,
     /// Probes, fields, files.
     pub output: f64,
     /// Everything.
@@ -474,6 +532,7 @@ fn write_quadrature_points(
 
 fn step_summary(record: &StepRecord, contact: Option<&ContactReport>) -> StepSummary {
     StepSummary {
+        stage: 1,
         contact: contact.map(|r| ContactStepSummary {
             active_points: r.active_points,
             force: r.force,
@@ -499,7 +558,7 @@ fn write_summary(dir: &Path, summary: &Summary) -> Result<(), RunError> {
     Ok(())
 }
 
-fn run_with<H: Hyperelastic + Sync + Send + 'static>(
+fn run_with<H: Hyperelastic + Sync + Send + Clone + 'static>(
     scene: &Scene,
     elastic: H,
     out_dir: &Path,
@@ -512,128 +571,13 @@ fn run_with<H: Hyperelastic + Sync + Send + 'static>(
     })?;
     events(RunEvent::Phase("setup"));
     let space = scene.space()?;
-    let body = scene.discrete_level_set()?;
     let method = scene.quadrature()?;
-    let mut rules = scene.cell_rules_for(&body, method.as_ref(), scene.needs_surface())?;
-    if let Stabilization::Alpha { .. } = scene.stabilization {
-        rules
-            .build_fictitious(&body, method.as_ref(), scene.geometry_degree())
-            .map_err(|e| RunError::Unsupported {
-                key: "stabilization",
-                reason: format!("fictitious-domain rules: {e}"),
-            })?;
-    }
+    let stages = scene.stages.count;
     let symmetry: Vec<String> = scene.boundary.symmetry.iter().map(|f| f.to_string()).collect();
     let symmetry: Vec<&str> = symmetry.iter().map(String::as_str).collect();
     let fixed: Vec<String> = scene.boundary.fixed.iter().map(|f| f.to_string()).collect();
     let fixed: Vec<&str> = fixed.iter().map(String::as_str).collect();
-    let mut dofs = DofMap::new(&space, &rules, &symmetry)?;
-    dofs.fix_faces(&space, &fixed)?;
-    let growth = scene.growth.clone();
-    let material = GrowthMaterial::new(
-        elastic,
-        PrescribedGrowth::new(move |x, t| growth.theta_at(x, t)),
-        scene.material.energy.convention(),
-    );
-    let ghost = match scene.stabilization {
-        Stabilization::GhostPenalty { gamma } => Some(GhostPenalty::new(
-            &space,
-            &dofs,
-            &rules,
-            gamma,
-            scene.material.model.mu(),
-        )?),
-        _ => None,
-    };
-    let surface_condition = scene.boundary.surface.clone();
-    let displacement = surface_condition.as_ref().map(|c| {
-        let e = c.displacement.clone();
-        move |x: [f64; 3], t: f64| [e[0].eval(x, t), e[1].eval(x, t), e[2].eval(x, t)]
-    });
-    let mut problem = Problem::new(&space, &rules, &dofs, &material)?;
-    if let GrowthKind::Fibre { fibre } = scene.growth.kind {
-        // F_g = I + (ϑ − 1) d₀ ⊗ d₀ with the scene's (uniform) fibre d₀.
-        let tensor =
-            GrowthTensor::transversely_isotropic(1.0, Vector3::from(fibre)).map_err(|e| RunError::Unsupported {
-                key: "growth.fibre",
-                reason: e.to_string(),
-            })?;
-        problem = problem.with_initial_growth_state(GrowthState::new(tensor));
-    }
-    let mut stabilization = "none".to_string();
-    if let Some(g) = ghost.as_ref() {
-        problem = problem.with_constant_form(g)?;
-        stabilization = format!("ghost_penalty ({} faces)", g.faces());
-    }
-    if let Stabilization::Alpha { alpha } = scene.stabilization {
-        problem = problem.with_fictitious_material(alpha)?;
-        stabilization = format!("alpha ({alpha:e})");
-    }
-    if let (Some(c), Some(g)) = (surface_condition.as_ref(), displacement.as_ref()) {
-        problem = problem.with_embedded_dirichlet(EmbeddedDirichlet {
-            method: match c.method {
-                SurfaceMethod::Nitsche => DirichletMethod::Nitsche,
-                SurfaceMethod::Penalty => DirichletMethod::Penalty,
-            },
-            penalty: c.penalty,
-            displacement: g,
-        })?;
-    }
-    let contact = match &scene.contact {
-        Some(c) => {
-            let h_min = space.grid().cell_size().iter().cloned().fold(f64::INFINITY, f64::min);
-            let method = match c.method {
-                ContactMethod::Penalty => immergrow_contact::ContactMethod::Penalty,
-                ContactMethod::AugmentedLagrangian => immergrow_contact::ContactMethod::AugmentedLagrangian,
-            };
-            let law = ContactLaw::new(c.penalty * scene.material.model.mu() / h_min, method).map_err(|e| {
-                RunError::Unsupported {
-                    key: "contact.penalty",
-                    reason: e.to_string(),
-                }
-            })?;
-            Some(ContactTerm::new(scene.obstacles()?, law))
-        }
-        None => None,
-    };
-    if let Some(c) = contact.as_ref() {
-        problem = problem.with_surface_load(c)?;
-    }
-    let mut linear = linear_solver(scene, &space, &dofs, problem.extra_couplings(), problem.is_symmetric());
-    let setup = start.elapsed().as_secs_f64();
-
-    let mut output = Output {
-        dir: out_dir,
-        collection: Collection::new(),
-        files: Vec::new(),
-        interface: None,
-    };
-    let mut summary = Summary {
-        scene: scene.source_name().to_string(),
-        dofs: dofs.n_dofs(),
-        constrained_dofs: dofs.n_constrained(),
-        cells: CellCounts {
-            active: dofs.active_cells().len(),
-            cut: rules.cut_cells().len(),
-        },
-        steps: Vec::new(),
-        probes: Vec::new(),
-        volume: Volumes {
-            reference: rules.total_volume(),
-            deformed: rules.total_volume(),
-        },
-        timings: Timings {
-            setup,
-            ..Default::default()
-        },
-        errors: None,
-        linear_solver: linear.name().to_string(),
-        stabilization,
-        failure: None,
-        files: Vec::new(),
-    };
-    events(RunEvent::Phase("newton"));
-    let newton_start = Instant::now();
+    let h_min = space.grid().cell_size().iter().cloned().fold(f64::INFINITY, f64::min);
     let options = NewtonOptions {
         load_steps: scene.solver.load_steps,
         relative_tolerance: scene.solver.tolerance,
@@ -644,156 +588,385 @@ fn run_with<H: Hyperelastic + Sync + Send + 'static>(
         },
         ..Default::default()
     };
+    let mut output = Output {
+        dir: out_dir,
+        collection: Collection::new(),
+        files: Vec::new(),
+        interface: None,
+    };
+    let mut summary = Summary {
+        scene: scene.source_name().to_string(),
+        dofs: 0,
+        constrained_dofs: 0,
+        cells: CellCounts { active: 0, cut: 0 },
+        steps: Vec::new(),
+        stages: Vec::new(),
+        probes: Vec::new(),
+        volume: Volumes {
+            reference: 0.0,
+            deformed: 0.0,
+        },
+        timings: Timings::default(),
+        errors: None,
+        linear_solver: String::new(),
+        stabilization: String::new(),
+        failure: None,
+        files: Vec::new(),
+    };
+    // The body, the map back to the original configuration and the probes' current reference
+    // positions, carried from stage to stage.
+    let mut body = scene.discrete_level_set()?;
+    let mut map = ReferenceMap::identity(&space);
+    let mut probe_positions: Vec<Option<[f64; 3]>> = scene.output.probes.iter().map(|&p| Some(p)).collect();
+    summary.timings.setup = start.elapsed().as_secs_f64();
     let mut output_seconds = 0.0;
-    let mut output_error = None;
-    let mut observer = |record: &StepRecord, u: &[f64]| {
-        let last = record
-            .augmentations
-            .last()
-            .unwrap_or(&record.residuals)
-            .last()
-            .copied()
-            .unwrap_or(0.0);
-        events(RunEvent::Step {
-            t: record.t,
-            iterations: record.total_iterations(),
-            residual: last,
+    for stage in 1..=stages {
+        let stage_start = Instant::now();
+        let mut rules = scene.cell_rules_for(&body, method.as_ref(), scene.needs_surface())?;
+        if let Stabilization::Alpha { .. } = scene.stabilization {
+            rules
+                .build_fictitious(&body, method.as_ref(), scene.geometry_degree())
+                .map_err(|e| RunError::Unsupported {
+                    key: "stabilization",
+                    reason: format!("fictitious-domain rules: {e}"),
+                })?;
+        }
+        let mut dofs = DofMap::new(&space, &rules, &symmetry)?;
+        dofs.fix_faces(&space, &fixed)?;
+        let growth = scene.growth.clone();
+        // Stage k runs the load parameter of the whole growth from (k − 1)/N to k/N.
+        let (t0, span) = ((stage - 1) as f64 / stages as f64, 1.0 / stages as f64);
+        let material = GrowthMaterial::new(
+            elastic.clone(),
+            PrescribedGrowth::new(move |x, t| growth.theta_at(x, t0 + span * t)),
+            scene.material.energy.convention(),
+        );
+        let ghost = match scene.stabilization {
+            Stabilization::GhostPenalty { gamma } => Some(GhostPenalty::new(
+                &space,
+                &dofs,
+                &rules,
+                gamma,
+                scene.material.model.mu(),
+            )?),
+            _ => None,
+        };
+        let surface_condition = scene.boundary.surface.clone();
+        let displacement = surface_condition.as_ref().map(|c| {
+            let e = c.displacement.clone();
+            move |x: [f64; 3], t: f64| [e[0].eval(x, t), e[1].eval(x, t), e[2].eval(x, t)]
         });
-        let report = match contact.as_ref().map(|c| c.report(&problem, u)).transpose() {
-            Ok(r) => r,
-            Err(e) => {
-                output_error.get_or_insert(e.into());
-                None
+        let mut problem = Problem::new(&space, &rules, &dofs, &material)?;
+        if stage > 1 {
+            problem = problem.with_reference_map(&map)?;
+        }
+        if let GrowthKind::Fibre { fibre } = scene.growth.kind {
+            // F_g = I + (ϑ − 1) d₀ ⊗ d₀ with the scene's (uniform) fibre d₀.
+            let tensor =
+                GrowthTensor::transversely_isotropic(1.0, Vector3::from(fibre)).map_err(|e| RunError::Unsupported {
+                    key: "growth.fibre",
+                    reason: e.to_string(),
+                })?;
+            problem = problem.with_initial_growth_state(GrowthState::new(tensor));
+        }
+        let mut stabilization = "none".to_string();
+        if let Some(g) = ghost.as_ref() {
+            problem = problem.with_constant_form(g)?;
+            stabilization = format!("ghost_penalty ({} faces)", g.faces());
+        }
+        if let Stabilization::Alpha { alpha } = scene.stabilization {
+            problem = problem.with_fictitious_material(alpha)?;
+            stabilization = format!("alpha ({alpha:e})");
+        }
+        if let (Some(c), Some(g)) = (surface_condition.as_ref(), displacement.as_ref()) {
+            problem = problem.with_embedded_dirichlet(EmbeddedDirichlet {
+                method: match c.method {
+                    SurfaceMethod::Nitsche => DirichletMethod::Nitsche,
+                    SurfaceMethod::Penalty => DirichletMethod::Penalty,
+                },
+                penalty: c.penalty,
+                displacement: g,
+            })?;
+        }
+        let contact = match &scene.contact {
+            Some(c) => {
+                let method = match c.method {
+                    ContactMethod::Penalty => immergrow_contact::ContactMethod::Penalty,
+                    ContactMethod::AugmentedLagrangian => immergrow_contact::ContactMethod::AugmentedLagrangian,
+                };
+                let law = ContactLaw::new(c.penalty * scene.material.model.mu() / h_min, method).map_err(|e| {
+                    RunError::Unsupported {
+                        key: "contact.penalty",
+                        reason: e.to_string(),
+                    }
+                })?;
+                Some(ContactTerm::new(scene.obstacles()?, law))
+            }
+            None => None,
+        };
+        if let Some(c) = contact.as_ref() {
+            problem = problem.with_surface_load(c)?;
+        }
+        let mut linear = linear_solver(scene, &space, &dofs, problem.extra_couplings(), problem.is_symmetric());
+        summary.dofs = dofs.n_dofs();
+        summary.constrained_dofs = dofs.n_constrained();
+        summary.cells = CellCounts {
+            active: dofs.active_cells().len(),
+            cut: rules.cut_cells().len(),
+        };
+        summary.linear_solver = linear.name().to_string();
+        summary.stabilization = stabilization;
+        if stage == 1 {
+            summary.volume.reference = rules.total_volume();
+        }
+        let stage_setup = stage_start.elapsed().as_secs_f64();
+        if stage > 1 {
+            summary.timings.setup += stage_setup;
+        }
+        output.interface = None;
+
+        events(RunEvent::Phase("newton"));
+        let newton_start = Instant::now();
+        let steps_before = summary.steps.len();
+        let mut stage_output_seconds = 0.0;
+        let mut output_error = None;
+        let mut observer = |record: &StepRecord, u: &[f64]| {
+            let last = record
+                .augmentations
+                .last()
+                .unwrap_or(&record.residuals)
+                .last()
+                .copied()
+                .unwrap_or(0.0);
+            let t_global = t0 + span * record.t;
+            events(RunEvent::Step {
+                t: t_global,
+                iterations: record.total_iterations(),
+                residual: last,
+            });
+            let report = match contact.as_ref().map(|c| c.report(&problem, u)).transpose() {
+                Ok(r) => r,
+                Err(e) => {
+                    output_error.get_or_insert(e.into());
+                    None
+                }
+            };
+            let mut step = step_summary(record, report.as_ref());
+            step.t = t_global;
+            step.stage = stage;
+            summary.steps.push(step);
+            if scene.output.vtk && output_error.is_none() {
+                let clock = Instant::now();
+                let index = summary.steps.len();
+                let written = output
+                    .write_step(&problem, &body, u, t_global, index)
+                    .and_then(|()| match &report {
+                        Some(r) => output.write_contact(r, t_global, index),
+                        None => Ok(()),
+                    });
+                if let Err(e) = written {
+                    output_error = Some(e);
+                }
+                stage_output_seconds += clock.elapsed().as_secs_f64();
             }
         };
-        summary.steps.push(step_summary(record, report.as_ref()));
-        if scene.output.vtk && output_error.is_none() {
-            let t0 = Instant::now();
-            let index = summary.steps.len();
-            let written = output
-                .write_step(&problem, &body, u, record.t, index)
-                .and_then(|()| match &report {
-                    Some(r) => output.write_contact(r, record.t, index),
-                    None => Ok(()),
-                });
-            if let Err(e) = written {
-                output_error = Some(e);
-            }
-            output_seconds += t0.elapsed().as_secs_f64();
-        }
-    };
-    let result = match (contact.as_ref(), scene.contact.as_ref()) {
-        (Some(term), Some(c)) if c.method == ContactMethod::AugmentedLagrangian => {
-            // Updates of the current step; the step's loop ends with the first `false`, so
-            // the count restarts there.
-            let mut updates = 0usize;
-            let mut update = |u: &[f64]| -> Result<bool, SolverError> {
-                let report = term.report(&problem, u)?;
-                if report.max_penetration <= c.tolerance || updates >= c.max_updates {
-                    if report.max_penetration > c.tolerance {
-                        log::warn!(
-                            "penetration {:.3e} above contact.tolerance = {:.3e} after {} multiplier updates",
-                            report.max_penetration,
-                            c.tolerance,
-                            updates
-                        );
+        let result = match (contact.as_ref(), scene.contact.as_ref()) {
+            (Some(term), Some(c)) if c.method == ContactMethod::AugmentedLagrangian => {
+                // Updates of the current step; the step's loop ends with the first `false`, so
+                // the count restarts there.
+                let mut updates = 0usize;
+                let mut update = |u: &[f64]| -> Result<bool, SolverError> {
+                    let report = term.report(&problem, u)?;
+                    if report.max_penetration <= c.tolerance || updates >= c.max_updates {
+                        if report.max_penetration > c.tolerance {
+                            log::warn!(
+                                "penetration {:.3e} above contact.tolerance = {:.3e} after {} multiplier updates",
+                                report.max_penetration,
+                                c.tolerance,
+                                updates
+                            );
+                        }
+                        updates = 0;
+                        return Ok(false);
                     }
-                    updates = 0;
-                    return Ok(false);
-                }
-                updates += 1;
-                term.update_multipliers(&problem, u)?;
-                Ok(true)
-            };
-            solve_augmented(
+                    updates += 1;
+                    term.update_multipliers(&problem, u)?;
+                    Ok(true)
+                };
+                solve_augmented(
+                    &problem,
+                    vec![0.0; dofs.n_dofs()],
+                    &options,
+                    linear.as_mut(),
+                    &mut observer,
+                    &mut update,
+                )
+            }
+            _ => solve_observed(
                 &problem,
                 vec![0.0; dofs.n_dofs()],
                 &options,
                 linear.as_mut(),
                 &mut observer,
-                &mut update,
-            )
-        }
-        _ => solve_observed(
-            &problem,
-            vec![0.0; dofs.n_dofs()],
-            &options,
-            linear.as_mut(),
-            &mut observer,
-        ),
-    };
-    summary.timings.newton = newton_start.elapsed().as_secs_f64() - output_seconds;
-    summary.timings.assembly = summary.steps.iter().map(|s| s.assembly_seconds).sum();
-    summary.timings.solve = summary.steps.iter().map(|s| s.solve_seconds).sum();
-    let out_start = Instant::now();
-    if let Some(e) = output_error {
-        return Err(e);
-    }
-    let result = match result {
-        Ok(r) => r,
-        Err(e) => {
-            summary.failure = Some(e.to_string());
-            summary.files = output.files.clone();
-            summary.timings.total = start.elapsed().as_secs_f64();
-            if scene.output.vtk && !output.collection.entries().is_empty() {
-                output.collection.write(out_dir.join("steps.pvd"))?;
-            }
-            write_summary(out_dir, &summary)?;
-            return Err(e.into());
-        }
-    };
-    let u = &result.displacement;
-    let reference = sphere_reference(scene);
-    for &point in &scene.output.probes {
-        let level_set = body.value(point);
-        // On the boundary up to round-off of the level-set evaluation (|ψ| ≲ 1e-16 for a point
-        // on the exact surface): counted as inside the closed body.
-        let inside = level_set >= -PROBE_BOUNDARY_TOLERANCE * space.grid().cell_size()[0];
-        let probe = if inside { problem.probe(u, 1.0, point)? } else { None };
-        let reference_displacement = reference.as_ref().filter(|_| probe.is_some()).map(|s| {
-            let r = (point[0] * point[0] + point[1] * point[1] + point[2] * point[2]).sqrt();
-            let ur = s.displacement(r);
-            if r == 0.0 {
-                [0.0; 3]
-            } else {
-                [ur * point[0] / r, ur * point[1] / r, ur * point[2] / r]
-            }
-        });
-        summary.probes.push(ProbeSummary {
-            point,
-            inside: probe.is_some(),
-            level_set,
-            displacement: probe.map(|p| p.displacement),
-            theta: probe.map(|p| p.theta),
-            cauchy_stress: probe.map(|p| p.cauchy_stress),
-            reference_displacement,
-        });
-    }
-    let fields = problem.cell_fields(u, 1.0)?;
-    summary.volume.deformed = fields.iter().map(|c| c.deformed_volume).sum();
-    if let Some(s) = reference.as_ref() {
-        let exact = |x: [f64; 3]| {
-            let r = (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).sqrt();
-            if r == 0.0 {
-                return [0.0; 3];
-            }
-            let ur = s.displacement(r.min(s.problem().radius()));
-            [ur * x[0] / r, ur * x[1] / r, ur * x[2] / r]
+            ),
         };
-        let (err, norm) = problem.l2_error_squared(u, &exact)?;
-        summary.errors = Some(Errors {
-            l2_displacement: err.sqrt(),
-            l2_relative: (err / norm).sqrt(),
-        });
+        let newton_seconds = newton_start.elapsed().as_secs_f64() - stage_output_seconds;
+        output_seconds += stage_output_seconds;
+        summary.timings.newton += newton_seconds;
+        summary.timings.assembly = summary.steps.iter().map(|s| s.assembly_seconds).sum();
+        summary.timings.solve = summary.steps.iter().map(|s| s.solve_seconds).sum();
+        if let Some(e) = output_error {
+            return Err(e);
+        }
+        let result = match result {
+            Ok(r) => r,
+            Err(e) => {
+                summary.failure = Some(format!("stage {stage}: {e}"));
+                summary.files = output.files.clone();
+                summary.timings.total = start.elapsed().as_secs_f64();
+                if scene.output.vtk && !output.collection.entries().is_empty() {
+                    output.collection.write(out_dir.join("steps.pvd"))?;
+                }
+                write_summary(out_dir, &summary)?;
+                return Err(e.into());
+            }
+        };
+        let u = &result.displacement;
+        let fields = problem.cell_fields(u, 1.0)?;
+        let deformed_volume: f64 = fields.iter().map(|c| c.deformed_volume).sum();
+        let mut stage_summary = StageSummary {
+            stage,
+            theta_fraction: stage as f64 / stages as f64,
+            volume: Volumes {
+                reference: rules.total_volume(),
+                deformed: deformed_volume,
+            },
+            steps: summary.steps.len() - steps_before,
+            timings: StageTimings {
+                setup: stage_setup,
+                newton: newton_seconds,
+                mapping: 0.0,
+            },
+            mapping: None,
+        };
+
+        if stage < stages {
+            // Map the grown body back onto the grid and carry the state (MATH.md §7).
+            events(RunEvent::Phase("mapping"));
+            let clock = Instant::now();
+            let deformed = DeformedMesh::new(&space, &dofs, u)?;
+            let projection = project_level_set(
+                &deformed,
+                &|x| body.value(x),
+                &ProjectionOptions {
+                    mass: match scene.stages.mass {
+                        ProjectionMass::Consistent => MassMatrix::Consistent,
+                        ProjectionMass::Lumped => MassMatrix::Lumped,
+                    },
+                    outside: -MAPPING_OUTSIDE_CELLS * h_min,
+                    reach: MAPPING_REACH_CELLS,
+                    order: space.degree() + 2,
+                },
+            )?;
+            let (next_map, nodes) = map.transfer(&deformed, MAPPING_REACH_CELLS)?;
+            // Probes are material points: those in the original body are carried along (a
+            // surface probe stays on the mapped surface only up to the projection error, so the
+            // level set is not asked again).
+            for p in probe_positions.iter_mut() {
+                *p = p.and_then(|x| {
+                    let inside = stage > 1 || body.value(x) >= -PROBE_BOUNDARY_TOLERANCE * h_min;
+                    let d = dofs.displacement_at(&space, u, x).filter(|_| inside)?;
+                    Some([x[0] + d[0], x[1] + d[1], x[2] + d[2]])
+                });
+            }
+            let seconds = clock.elapsed().as_secs_f64();
+            stage_summary.timings.mapping = seconds;
+            summary.timings.mapping += seconds;
+            stage_summary.mapping = Some(MappingSummary {
+                quadrature_points: projection.points,
+                nodes_continued: nodes[0],
+                nodes_outside: nodes[1],
+                seconds,
+            });
+            summary.stages.push(stage_summary);
+            map = next_map;
+            body = BodyLevelSet::Discrete(Box::new(projection.level_set));
+            continue;
+        }
+        summary.stages.push(stage_summary);
+
+        // The last stage: probes, volumes, errors, files.
+        let out_start = Instant::now();
+        // The radial reference holds for any number of stages (it is the same final state); the
+        // L² error is computed on the last stage's reference configuration, so only for one.
+        let reference = sphere_reference(scene);
+        for (&original, current) in scene.output.probes.iter().zip(&probe_positions) {
+            let (level_set, probe, point) = match current {
+                Some(x) => {
+                    let level_set = body.value(*x);
+                    // On the boundary up to round-off of the level-set evaluation: inside; after
+                    // a mapping, every carried probe is a point of the body.
+                    let inside = stages > 1 || level_set >= -PROBE_BOUNDARY_TOLERANCE * h_min;
+                    let probe = if inside { problem.probe(u, 1.0, *x)? } else { None };
+                    (level_set, probe, *x)
+                }
+                None => (f64::NEG_INFINITY, None, original),
+            };
+            let reference_displacement = reference.as_ref().filter(|_| probe.is_some()).map(|s| {
+                let r = (original[0] * original[0] + original[1] * original[1] + original[2] * original[2]).sqrt();
+                let ur = s.displacement(r);
+                if r == 0.0 {
+                    [0.0; 3]
+                } else {
+                    [ur * original[0] / r, ur * original[1] / r, ur * original[2] / r]
+                }
+            });
+            // The displacement from the original position: x_current + u − X₀.
+            let displacement = probe.map(|p| {
+                [
+                    point[0] + p.displacement[0] - original[0],
+                    point[1] + p.displacement[1] - original[1],
+                    point[2] + p.displacement[2] - original[2],
+                ]
+            });
+            summary.probes.push(ProbeSummary {
+                point: original,
+                inside: probe.is_some(),
+                level_set,
+                displacement,
+                theta: probe.map(|p| p.theta),
+                cauchy_stress: probe.map(|p| p.cauchy_stress),
+                reference_displacement,
+            });
+        }
+        summary.volume.deformed = deformed_volume;
+        if let Some(s) = reference.as_ref().filter(|_| stages == 1) {
+            let exact = |x: [f64; 3]| {
+                let r = (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).sqrt();
+                if r == 0.0 {
+                    return [0.0; 3];
+                }
+                let ur = s.displacement(r.min(s.problem().radius()));
+                [ur * x[0] / r, ur * x[1] / r, ur * x[2] / r]
+            };
+            let (err, norm) = problem.l2_error_squared(u, &exact)?;
+            summary.errors = Some(Errors {
+                l2_displacement: err.sqrt(),
+                l2_relative: (err / norm).sqrt(),
+            });
+        }
+        if scene.output.vtk {
+            write_quadrature_points(&rules, dofs.active_cells(), out_dir, &mut output.files)?;
+        }
+        output_seconds += out_start.elapsed().as_secs_f64();
     }
     if scene.output.vtk {
-        write_quadrature_points(&rules, dofs.active_cells(), out_dir, &mut output.files)?;
         output.collection.write(out_dir.join("steps.pvd"))?;
         output.files.push("steps.pvd".into());
     }
-    summary.files = output.files;
+    summary.files = std::mem::take(&mut output.files);
     summary.files.push("summary.json".into());
-    summary.timings.output = out_start.elapsed().as_secs_f64() + output_seconds;
+    summary.timings.output = output_seconds;
     summary.timings.total = start.elapsed().as_secs_f64();
     write_summary(out_dir, &summary)?;
     Ok(summary)

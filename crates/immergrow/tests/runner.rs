@@ -236,3 +236,68 @@ fn a_far_obstacle_changes_nothing_and_the_augmented_lagrangian_meets_its_toleran
     assert!(last.multiplier_updates > 0 && last.augmented_residuals.len() == last.multiplier_updates);
     std::fs::remove_dir_all(&dir).ok();
 }
+
+fn staged(text: &str) -> immergrow::runner::Summary {
+    static RUNS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let run_id = RUNS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let dir = std::env::temp_dir().join(format!("immergrow-runner-staged-{}-{run_id}", std::process::id()));
+    let scene = Scene::from_toml_str(text, "staged scene").unwrap();
+    let summary = run(&scene, &dir, &mut |_| {}).unwrap();
+    std::fs::remove_dir_all(&dir).ok();
+    summary
+}
+
+#[test]
+fn compatible_growth_in_stages_stays_stress_free_and_exact() {
+    // ϑ = 2 in 4 stages: every length doubles once (x = 2 X), not 2⁴ times.
+    let summary = staged(
+        "[mesh]\ncells = [8, 8, 8]\n[geometry]\nradius = 0.5\n[growth]\ntheta = \"2\"\n\
+         [boundary]\nsymmetry = [\"x_min\", \"y_min\", \"z_min\"]\n[solver]\nload_steps = 1\n\
+         [stages]\ncount = 4\n[output]\nvtk = false\nprobes = [[0.25, 0.25, 0.0], [0.2, 0.1, 0.3], [0.5, 0.0, 0.0]]\n",
+    );
+    assert_eq!(summary.stages.len(), 4);
+    for p in &summary.probes {
+        let d = p.displacement.expect("carried through the stages");
+        for k in 0..3 {
+            // The homogeneous state is exact in Q1: round-off of Newton and of the mapping.
+            assert!((d[k] - p.point[k]).abs() < 1e-9, "{p:?}");
+        }
+    }
+    // Each mapping conserves the volume up to the projection error, O(h²) (h² = 0.024 here).
+    let h2 = (1.25f64 / 8.0).powi(2);
+    for pair in summary.stages.windows(2) {
+        let (before, after) = (pair[0].volume.deformed, pair[1].volume.reference);
+        assert!((after - before).abs() / before < h2, "{before} → {after}");
+    }
+    // The last stage ends at ϑ = 2 (J = 8 times the first reference volume, within O(h²)).
+    let ratio = summary.stages[3].volume.deformed / summary.stages[0].volume.reference;
+    assert!((ratio / 8.0 - 1.0).abs() < h2, "volume ratio {ratio}");
+}
+
+#[test]
+fn incompatible_growth_in_two_stages_matches_one_stage_within_the_discretisation_error() {
+    let text = |stages: usize| {
+        format!(
+            "[mesh]\ncells = [8, 8, 8]\n[growth]\ntheta = \"1 + 0.3*r\"\n\
+             [boundary]\nsymmetry = [\"x_min\", \"y_min\", \"z_min\"]\n[solver]\nload_steps = 2\n\
+             [stages]\ncount = {stages}\n[output]\nvtk = false\n\
+             probes = [[0.5, 0.0, 0.0], [0.75, 0.0, 0.0], [1.0, 0.0, 0.0], [0.5, 0.5, 0.0]]\n"
+        )
+    };
+    let error = |s: &immergrow::runner::Summary| {
+        s.probes
+            .iter()
+            .map(|p| {
+                let (d, r) = (p.displacement.unwrap(), p.reference_displacement.unwrap());
+                ((d[0] - r[0]).powi(2) + (d[1] - r[1]).powi(2) + (d[2] - r[2]).powi(2)).sqrt()
+            })
+            .fold(0.0, f64::max)
+    };
+    let (one, two) = (staged(&text(1)), staged(&text(2)));
+    let (e1, e2) = (error(&one), error(&two));
+    eprintln!("largest probe error against the radial reference: 1 stage {e1:.3e}, 2 stages {e2:.3e}");
+    // Same order as the discretisation error (the state transfer adds O(h²) of its own).
+    assert!(e2 < 2.0 * e1, "1 stage {e1:e}, 2 stages {e2:e}");
+    assert_eq!(two.stages.len(), 2);
+    assert!(two.stages[0].mapping.is_some() && two.stages[1].mapping.is_none());
+}

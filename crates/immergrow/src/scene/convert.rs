@@ -98,6 +98,7 @@ pub(crate) fn scene(raw: &RawScene) -> Result<Scene, Problem> {
         solver: solver(raw.solver.as_ref()),
         output: output(raw.output.as_ref()),
         contact: contact(raw.contact.as_ref())?,
+        stages: stages(raw.stages.as_ref()),
         origin: Default::default(),
     })
 }
@@ -538,4 +539,13 @@ fn contact(raw: Option<&RawContact>) -> Result<Option<Contact>, Problem> {
         max_updates: raw.max_updates.unwrap_or(d.max_updates),
         obstacles,
     }))
+}
+
+fn stages(raw: Option<&RawStages>) -> super::Stages {
+    let d = super::Stages::default();
+    let Some(raw) = raw else { return d };
+    super::Stages {
+        count: raw.count.unwrap_or(d.count),
+        mass: raw.mass.unwrap_or(d.mass),
+    }
 }

@@ -74,6 +74,8 @@ pub struct Scene {
     /// `[contact]`: rigid obstacles. Default none (no contact is assembled).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub contact: Option<Contact>,
+    /// `[stages]`: grow, map the grown body back onto the grid, continue. Default one stage.
+    pub stages: Stages,
     #[serde(skip)]
     origin: Origin,
 }
@@ -91,6 +93,7 @@ impl PartialEq for Scene {
             && self.solver == other.solver
             && self.output == other.output
             && self.contact == other.contact
+            && self.stages == other.stages
     }
 }
 
@@ -648,6 +651,38 @@ impl Default for Solver {
             max_iterations: 25,
             linear: LinearMethod::Auto,
             line_search: LineSearchMethod::Auto,
+        }
+    }
+}
+
+/// The mass matrix of the geometry mapping's L² projection (`stages.mass`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ProjectionMass {
+    /// The consistent mass matrix (eq 11), solved by sparse Cholesky. Default.
+    #[default]
+    Consistent,
+    /// The row-sum lumped mass matrix: no solve, first order in h.
+    Lumped,
+}
+
+/// `[stages]`: staged growth without remeshing (MATH.md §7). Stage k of `count` reaches
+/// ϑ_k = 1 + (k/count)(ϑ − 1) of the `[growth]` total; between stages the grown body is
+/// mapped back onto the grid (L² projection of its level set) and the map to the original
+/// configuration is carried, so the next stage starts from the residual stresses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub struct Stages {
+    /// Number of stages, ≥ 1. Default 1 (no mapping).
+    pub count: usize,
+    /// Mass matrix of the projection. Default [`ProjectionMass::Consistent`].
+    pub mass: ProjectionMass,
+}
+
+impl Default for Stages {
+    fn default() -> Self {
+        Self {
+            count: 1,
+            mass: ProjectionMass::Consistent,
         }
     }
 }

@@ -4,7 +4,9 @@
 //! apply and builds the typed scene. (serde's internally tagged enums cannot be combined with
 //! `deny_unknown_fields` and a sibling key such as `levelset`, and would lose the key spans.)
 
-use super::{ContactMethod, Energy, GrowthLawKind, LevelSetMethod, LineSearchMethod, LinearMethod, SurfaceMethod};
+use super::{
+    ContactMethod, Energy, GrowthLawKind, LevelSetMethod, LineSearchMethod, LinearMethod, ProjectionMass, SurfaceMethod,
+};
 use serde::Deserialize;
 
 #[derive(Debug, Default, Deserialize)]
@@ -20,6 +22,7 @@ pub(crate) struct RawScene {
     pub solver: Option<RawSolver>,
     pub output: Option<RawOutput>,
     pub contact: Option<RawContact>,
+    pub stages: Option<RawStages>,
 }
 
 #[derive(Debug, Default, Deserialize)]
@@ -177,4 +180,11 @@ pub(crate) struct RawContact {
     pub tolerance: Option<f64>,
     pub max_updates: Option<usize>,
     pub obstacles: Option<Vec<RawShape>>,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawStages {
+    pub count: Option<usize>,
+    pub mass: Option<ProjectionMass>,
 }

@@ -46,7 +46,24 @@ pub(crate) fn values(scene: &Scene) -> Result<(), Problem> {
     stabilization(scene)?;
     solver(scene)?;
     output(scene)?;
-    contact(scene)
+    contact(scene)?;
+    stages(scene)
+}
+
+fn stages(scene: &Scene) -> Result<(), Problem> {
+    let s = &scene.stages;
+    if s.count == 0 {
+        return Err(Problem::invalid("stages.count", "at least 1 stage is needed").with_value(0usize));
+    }
+    if s.count > 1 && scene.boundary.surface.is_some() {
+        return Err(Problem::invalid(
+            "stages.count",
+            "staged growth with an embedded Dirichlet condition ([boundary.surface]) is not supported: \
+             its data g(X, t) refers to the original surface",
+        )
+        .with_value(s.count));
+    }
+    Ok(())
 }
 
 fn contact(scene: &Scene) -> Result<(), Problem> {
