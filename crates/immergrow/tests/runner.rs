@@ -258,9 +258,9 @@ fn compatible_growth_in_stages_stays_stress_free_and_exact() {
     assert_eq!(summary.stages.len(), 4);
     for p in &summary.probes {
         let d = p.displacement.expect("carried through the stages");
-        for k in 0..3 {
+        for (dk, xk) in d.iter().zip(p.point) {
             // The homogeneous state is exact in Q1: round-off of Newton and of the mapping.
-            assert!((d[k] - p.point[k]).abs() < 1e-9, "{p:?}");
+            assert!((dk - xk).abs() < 1e-9, "{p:?}");
         }
     }
     // Each mapping conserves the volume up to the projection error, O(h²) (h² = 0.024 here).
