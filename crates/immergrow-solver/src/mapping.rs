@@ -11,7 +11,7 @@
 //! - **L² projection** of the grown level set (eq 11, [`project_level_set`]): find f_new ∈ V_h
 //!   with ∫_Ω f_new v = ∫_Ω f̃ v for all v ∈ V_h over the whole grid, f̃(x) = f_old(X(x)) where x
 //!   has a pre-image and the outside value elsewhere; with the consistent mass matrix (sparse
-//!   Cholesky) or the row-sum lumped one (the fast option, first order in h);
+//!   Cholesky) or the row-sum lumped one (the fast option, with a larger error);
 //! - **state transfer** ([`ReferenceMap::transfer`]): the map from the current reference
 //!   configuration back to the original one, X₀(x), carried as a nodal vector field; the
 //!   accumulated deformation gradient is F_acc = (∇X₀)⁻¹, the growth is evaluated at X₀, so
@@ -214,6 +214,53 @@ impl<'a> DeformedMesh<'a> {
         None
     }
 
+    /// The map of deformed cell `i` and its Jacobian ∂φ/∂ξ at ξ.
+    fn map_at(&self, i: usize, xi: [f64; 3]) -> ([f64; 3], Matrix3<f64>) {
+        let basis = self.space.basis();
+        let nl = basis.n_local();
+        let y = &self.positions[i * nl..(i + 1) * nl];
+        let mut values = vec![0.0; nl];
+        let mut grads = vec![[0.0; 3]; nl];
+        basis.values_and_gradients(xi, &mut values, &mut grads);
+        let mut phi = [0.0; 3];
+        let mut jac = Matrix3::zeros();
+        for a in 0..nl {
+            for r in 0..3 {
+                phi[r] += values[a] * y[a][r];
+                for c in 0..3 {
+                    jac[(r, c)] += y[a][r] * grads[a][c];
+                }
+            }
+        }
+        (phi, jac)
+    }
+
+    /// The first-order continuation of the map of cell `i` to x: projected Newton for the
+    /// point ξ_c of the unit cell whose image is nearest to x, then one linear step
+    /// ξ = ξ_c − (∂φ/∂ξ)⁻¹ (φ(ξ_c) − x) with the Jacobian there (the polynomial map itself is
+    /// not continued: extrapolated, a squashed cell's map can fold).
+    fn continue_map(&self, i: usize, x: [f64; 3]) -> Option<[f64; 3]> {
+        let mut xi = [0.5; 3];
+        for _ in 0..NEWTON_STEPS {
+            let (phi, jac) = self.map_at(i, xi);
+            let step = jac
+                .lu()
+                .solve(&nalgebra::Vector3::new(phi[0] - x[0], phi[1] - x[1], phi[2] - x[2]))?;
+            let next: [f64; 3] = std::array::from_fn(|k| (xi[k] - step[k]).clamp(0.0, 1.0));
+            let moved = (0..3).map(|k| (next[k] - xi[k]).abs()).fold(0.0, f64::max);
+            xi = next;
+            if moved < 1e-12 {
+                break;
+            }
+        }
+        let (phi, jac) = self.map_at(i, xi);
+        let step = jac
+            .lu()
+            .solve(&nalgebra::Vector3::new(phi[0] - x[0], phi[1] - x[1], phi[2] - x[2]))?;
+        let out: [f64; 3] = std::array::from_fn(|k| xi[k] - step[k]);
+        out.iter().all(|v| v.is_finite()).then_some(out)
+    }
+
     fn preimage_from(&self, i: usize, xi: [f64; 3], covered: bool) -> Preimage {
         let cell = self.cells[i];
         Preimage {
@@ -240,9 +287,9 @@ impl<'a> DeformedMesh<'a> {
         None
     }
 
-    /// As [`DeformedMesh::preimage`], and for an uncovered point the continuation of the map
-    /// of the nearest deformed cell (smallest distance of ξ from the unit cell, at most `reach`
-    /// cells); `None` beyond.
+    /// As [`DeformedMesh::preimage`], and for an uncovered point the first-order continuation
+    /// of the map of the nearest deformed cell (smallest distance of ξ from the unit cell, at
+    /// most `reach` cells; see `continue_map`); `None` beyond.
     pub fn preimage_extended(&self, x: [f64; 3], reach: f64) -> Option<Preimage> {
         if let Some(p) = self.preimage(x) {
             return Some(p);
@@ -250,7 +297,7 @@ impl<'a> DeformedMesh<'a> {
         let h = self.space.grid().cell_size().iter().cloned().fold(0.0, f64::max);
         let mut best: Option<(f64, usize, [f64; 3])> = None;
         for i in self.candidates(x, reach * h * 1.5) {
-            if let Some(xi) = self.invert(i as usize, x) {
+            if let Some(xi) = self.continue_map(i as usize, x) {
                 let outside = xi.iter().map(|&v| (-v).max(v - 1.0).max(0.0)).fold(0.0, f64::max);
                 if outside <= reach && best.is_none_or(|(d, _, _)| outside < d) {
                     best = Some((outside, i as usize, xi));
@@ -267,7 +314,8 @@ pub enum MassMatrix {
     /// The consistent mass matrix M_ij = ∫ N_i N_j, solved by sparse Cholesky (eq 11).
     #[default]
     Consistent,
-    /// The row-sum lumped diagonal ∫ N_i: no solve, first-order accurate.
+    /// The row-sum lumped diagonal ∫ N_i: no solve; measured second order for a smooth
+    /// level set, with a 4–5 times larger error than the consistent projection.
     Lumped,
 }
 

@@ -139,7 +139,7 @@ fn compatible_growth_maps_the_ball_onto_the_grown_ball_at_second_order() {
 }
 
 #[test]
-fn lumped_projection_is_first_order_and_cheaper() {
+fn lumped_projection_is_less_accurate_than_the_consistent_one() {
     let (space, dofs, u) = deformed_ball(8, 1, |x| x);
     let mesh = DeformedMesh::new(&space, &dofs, &u).unwrap();
     let old = DiscreteLevelSet::interpolate(space.clone(), &Sphere::new([0.0; 3], 0.5).unwrap());
@@ -151,9 +151,9 @@ fn lumped_projection_is_first_order_and_cheaper() {
     };
     let consistent = project_level_set(&mesh, &|x| old.value(x), &options(MassMatrix::Consistent)).unwrap();
     let lumped = project_level_set(&mesh, &|x| old.value(x), &options(MassMatrix::Lumped)).unwrap();
-    // Both give a body; the lumped one smooths more (error O(h²) in the coefficients of a
-    // linear-in-x field, but O(h) at the kink of |x|): it must differ, and stay within h of
-    // the exact radius on the x axis.
+    // Both give the body; row-sum lumping adds a smoothing error O(h² |∇²f|) (|∇²f| ~ 1/r for
+    // the distance to a sphere): it must stay within h of the exact radius on the x axis,
+    // and the consistent projection (exact here on the axis) within 1 %.
     let radius = |ls: &DiscreteLevelSet<3>| {
         let (mut lo, mut hi) = (0.5, 1.2);
         for _ in 0..60 {

@@ -301,3 +301,42 @@ fn incompatible_growth_in_two_stages_matches_one_stage_within_the_discretisation
     assert_eq!(two.stages.len(), 2);
     assert!(two.stages[0].mapping.is_some() && two.stages[1].mapping.is_none());
 }
+
+#[test]
+fn an_image_body_grows_in_stages_against_an_obstacle() {
+    use immergrow::geometry::image::{write_nifti, VoxelImage};
+    // A voxelised ellipsoid resting on z = 0 (24³ voxels of 0.05), gray 1 inside, 0 outside.
+    let dir = std::env::temp_dir().join(format!("immergrow-runner-image-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut data = Vec::new();
+    for k in 0..24 {
+        for j in 0..24 {
+            for i in 0..24 {
+                let x = [i, j, k].map(|v| (v as f64 + 0.5) * 0.05);
+                let r = ((x[0] - 0.6) / 0.35).powi(2) + ((x[1] - 0.6) / 0.3).powi(2) + (x[2] / 0.3).powi(2);
+                data.push(if r < 1.0 { 1.0f32 } else { 0.0 });
+            }
+        }
+    }
+    let image = VoxelImage::new([24; 3], [0.05; 3], [0.025; 3], data).unwrap();
+    write_nifti(&dir.join("body.nii.gz"), &image).unwrap();
+    // The body starts stage 2 pressed against the plane (it touches it in stage 1).
+    let scene_text = "[mesh]\nmax = [1.2, 1.2, 1.2]\ncells = [8, 8, 8]\n\
+        [geometry]\nshape = \"image\"\npath = \"body.nii.gz\"\nthreshold = 0.5\nlevelset = \"average\"\n\
+        [growth]\ntheta = \"1.3\"\n[boundary]\nfixed = [\"z_min\"]\n[solver]\nload_steps = 2\n\
+        [stages]\ncount = 2\n[contact]\npenalty = 100\n\
+        [[contact.obstacles]]\nshape = \"plane\"\npoint = [0, 0, 0.33]\nnormal = [0, 0, -1]\n\
+        [output]\nvtk = true\n";
+    std::fs::write(dir.join("scene.toml"), scene_text).unwrap();
+    let scene = Scene::from_path(&dir.join("scene.toml")).unwrap();
+    let summary = run(&scene, &dir.join("out"), &mut |_| {}).unwrap();
+    assert_eq!(summary.stages.len(), 2);
+    let first = summary.steps.iter().rposition(|s| s.stage == 1).unwrap();
+    assert!(summary.steps[first].contact.as_ref().unwrap().active_points > 0, "in contact at the mapping");
+    let last = summary.steps.last().unwrap().contact.as_ref().unwrap();
+    assert!(last.active_points > 0 && last.force[2] < 0.0);
+    // The stage-2 steps are in the .pvd series after those of stage 1.
+    let pvd = std::fs::read_to_string(dir.join("out/steps.pvd")).unwrap();
+    assert!(pvd.contains(&format!("cells_{:04}.vtu", summary.steps.len())));
+    std::fs::remove_dir_all(&dir).ok();
+}

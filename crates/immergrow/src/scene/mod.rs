@@ -662,7 +662,7 @@ pub enum ProjectionMass {
     /// The consistent mass matrix (eq 11), solved by sparse Cholesky. Default.
     #[default]
     Consistent,
-    /// The row-sum lumped mass matrix: no solve, first order in h.
+    /// The row-sum lumped mass matrix: no solve, a 4–5 times larger error.
     Lumped,
 }
 
