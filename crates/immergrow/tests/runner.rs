@@ -332,7 +332,10 @@ fn an_image_body_grows_in_stages_against_an_obstacle() {
     let summary = run(&scene, &dir.join("out"), &mut |_| {}).unwrap();
     assert_eq!(summary.stages.len(), 2);
     let first = summary.steps.iter().rposition(|s| s.stage == 1).unwrap();
-    assert!(summary.steps[first].contact.as_ref().unwrap().active_points > 0, "in contact at the mapping");
+    assert!(
+        summary.steps[first].contact.as_ref().unwrap().active_points > 0,
+        "in contact at the mapping"
+    );
     let last = summary.steps.last().unwrap().contact.as_ref().unwrap();
     assert!(last.active_points > 0 && last.force[2] < 0.0);
     // The stage-2 steps are in the .pvd series after those of stage 1.
