@@ -4,7 +4,7 @@
 //! Inside cells share one reference tensor Gauss rule (nothing is stored per cell);
 //! outside cells have no rule; only cut cells pay for cut quadrature, and only their rules
 //! are stored, as structures of arrays indexed by the cut cell's rank. Points are stored in
-//! the cell's *local* coordinates ξ ∈ [0,1]^D (what a finite element needs); weights are
+//! the cell's *local* coordinates ξ ∈ \[0,1\]^D (what a finite element needs); weights are
 //! physical (length^D for volumes, length^(D−1) for surfaces); normals are physical unit
 //! vectors pointing out of the body.
 

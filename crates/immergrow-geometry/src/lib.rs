@@ -26,6 +26,8 @@
 //! assert!(kinds.iter().any(|k| *k == CellKind::Cut));
 //! ```
 
+#![deny(missing_docs)]
+
 pub mod analytic;
 pub mod cell_rules;
 pub mod classify;

@@ -42,6 +42,7 @@
 //! # Ok::<(), immergrow_material::MaterialError>(())
 //! ```
 
+#![deny(missing_docs)]
 #![warn(missing_docs)]
 
 pub mod error;

@@ -28,6 +28,8 @@
 //! assert!((arc.measure() - std::f64::consts::FRAC_PI_2).abs() < 1e-10);
 //! ```
 
+#![deny(missing_docs)]
+
 pub mod bernstein;
 pub mod cut;
 pub mod error;

@@ -103,7 +103,7 @@ pub struct Problem<'a, H, L> {
     /// Node-rank couplings of the constant form (for the ordering).
     couplings: Vec<(usize, usize)>,
     dirichlet: Option<EmbeddedDirichlet<'a>>,
-    surface_load: Option<&'a dyn SurfaceLoad>,
+    surface_loads: Vec<&'a dyn SurfaceLoad>,
     /// The map back to the original configuration (staged growth), if any.
     reference: Option<&'a ReferenceMap>,
     /// Global index of the first surface point of each active cell (prefix sums; one more
@@ -121,7 +121,7 @@ impl<H, L> std::fmt::Debug for Problem<'_, H, L> {
             .field("alpha", &self.alpha)
             .field("constant_form", &self.constant.is_some())
             .field("dirichlet", &self.dirichlet)
-            .field("surface_load", &self.surface_load.is_some())
+            .field("surface_loads", &self.surface_loads.len())
             .field("nnz", &self.pattern.nnz())
             .finish_non_exhaustive()
     }
@@ -218,7 +218,7 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
             constant_entries: Vec::new(),
             couplings: Vec::new(),
             dirichlet: None,
-            surface_load: None,
+            surface_loads: Vec::new(),
             reference: None,
             surface_offsets,
             initial_state: GrowthState::default(),
@@ -289,15 +289,16 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
         Ok(self)
     }
 
-    /// Adds a traction on the embedded surface (contact, follower pressure, ...). The rules
-    /// need surface rules. The load's couplings stay within cells, so the pattern is kept.
+    /// Adds a traction on the embedded surface (contact, follower pressure, ...); several loads
+    /// add up. The rules need surface rules. The loads' couplings stay within cells, so the
+    /// pattern is kept.
     pub fn with_surface_load(mut self, load: &'a dyn SurfaceLoad) -> Result<Self, SolverError> {
         if !self.rules.has_surface() {
             return Err(SolverError::Inconsistent(
                 "a surface load needs surface rules (RuleOptions::surface)".into(),
             ));
         }
-        self.surface_load = Some(load);
+        self.surface_loads.push(load);
         Ok(self)
     }
 
@@ -445,7 +446,7 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
     /// Whether the tangent is symmetric (false with Nitsche's method).
     pub fn is_symmetric(&self) -> bool {
         !matches!(self.dirichlet, Some(d) if d.method == DirichletMethod::Nitsche)
-            && self.surface_load.is_none_or(|load| load.is_symmetric())
+            && self.surface_loads.iter().all(|load| load.is_symmetric())
     }
 
     /// Assembles residual (and tangent when `with_tangent`) at the dof vector `u` and load
@@ -706,18 +707,20 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
                 );
             }
         }
-        if let Some(load) = self.surface_load {
+        if !self.surface_loads.is_empty() {
             for q in 0..self.rules.surface(cell).len() {
                 let point = self.surface_point(cell, self.surface_offsets[active] + q, q, &ue, &mut shape);
-                if let Some(traction) = load.traction(&point, t)? {
-                    add_surface_traction(
-                        point.weight,
-                        &traction,
-                        &shape,
-                        with_tangent,
-                        &mut residual,
-                        &mut matrix,
-                    );
+                for load in &self.surface_loads {
+                    if let Some(traction) = load.traction(&point, t)? {
+                        add_surface_traction(
+                            point.weight,
+                            &traction,
+                            &shape,
+                            with_tangent,
+                            &mut residual,
+                            &mut matrix,
+                        );
+                    }
                 }
             }
         }

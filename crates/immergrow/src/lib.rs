@@ -18,6 +18,8 @@
 //! assert!(f_h.value([0.0; 3]) > 0.0);
 //! ```
 
+#![deny(missing_docs)]
+
 pub mod benchmarks;
 pub mod logging;
 pub mod runner;
