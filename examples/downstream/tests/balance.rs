@@ -5,6 +5,7 @@
 use scaffold_growth::{setup, simulate, Config};
 
 #[test]
+#[allow(clippy::needless_range_loop)] // k indexes three force vectors alike
 fn the_base_reaction_balances_the_applied_loads() {
     for organ in [false, true] {
         let config = Config {
