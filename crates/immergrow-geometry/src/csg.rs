@@ -285,3 +285,36 @@ mod tests {
         assert!(RigidTransform::new(s, [[2.0, 0.0], [0.0, 1.0]], [0.0; 2]).is_err());
     }
 }
+
+impl<const D: usize> std::fmt::Debug for Union<D> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Union").field("parts", &self.parts.len()).finish()
+    }
+}
+
+impl<const D: usize> std::fmt::Debug for Intersection<D> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Intersection").field("parts", &self.parts.len()).finish()
+    }
+}
+
+impl<const D: usize> std::fmt::Debug for Complement<D> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Complement").finish_non_exhaustive()
+    }
+}
+
+impl<const D: usize> std::fmt::Debug for Difference<D> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Difference").finish_non_exhaustive()
+    }
+}
+
+impl<L, const D: usize> std::fmt::Debug for RigidTransform<L, D> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("RigidTransform")
+            .field("rotation", &self.rotation)
+            .field("translation", &self.translation)
+            .finish_non_exhaustive()
+    }
+}
