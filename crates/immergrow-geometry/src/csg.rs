@@ -294,7 +294,9 @@ impl<const D: usize> std::fmt::Debug for Union<D> {
 
 impl<const D: usize> std::fmt::Debug for Intersection<D> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Intersection").field("parts", &self.parts.len()).finish()
+        f.debug_struct("Intersection")
+            .field("parts", &self.parts.len())
+            .finish()
     }
 }
 

@@ -6,7 +6,14 @@
 //! - [`quadrature`]: Bernstein polynomials, Gauss rules and Saye's quadrature for
 //!   implicitly defined domains;
 //! - [`material`]: hyperelastic laws on the elastic part of F = Fₑ F_g, growth tensors
-//!   and growth evolution laws with consistent tangents.
+//!   and growth evolution laws with consistent tangents;
+//! - [`contact`]: rigid obstacles and the penalty / augmented-Lagrangian contact law;
+//! - [`solver`]: assembly, stabilisation, surface loads, contact, Newton, linear solvers and
+//!   the geometry mapping of staged growth;
+//! - [`io`]: VTK output;
+//!
+//! and holds the scene files ([`scene`]), the runner of `immergrow run` ([`runner`]) and the
+//! growing-sphere reference solution ([`benchmarks`]). A guide for users is `docs/guide.md`.
 //!
 //! ```
 //! use immergrow::geometry::{DiscreteLevelSet, LevelSet, Sphere};
@@ -27,6 +34,7 @@ pub mod scene;
 
 pub use immergrow_contact as contact;
 pub use immergrow_geometry as geometry;
+pub use immergrow_io as io;
 pub use immergrow_material as material;
 pub use immergrow_mesh as mesh;
 pub use immergrow_quadrature as quadrature;

@@ -634,8 +634,10 @@ fn run_with<H: Hyperelastic + Sync + Send + Clone + 'static>(
         let mut dofs = DofMap::new(&space, &rules, &symmetry)?;
         dofs.fix_faces(&space, &fixed)?;
         let growth = scene.growth.clone();
-        // Stage k runs the load parameter of the whole growth from (k − 1)/N to k/N.
-        let (t0, span) = ((stage - 1) as f64 / stages as f64, 1.0 / stages as f64);
+        // Stage k runs the load parameter of the whole growth from its start to its end
+        // ((k − 1)/N to k/N, or the scene's targets).
+        let t0 = scene.stages.end_of(stage - 1);
+        let span = scene.stages.end_of(stage) - t0;
         let material = GrowthMaterial::new(
             elastic.clone(),
             PrescribedGrowth::new(move |x, t| growth.theta_at(x, t0 + span * t)),
@@ -836,7 +838,7 @@ fn run_with<H: Hyperelastic + Sync + Send + Clone + 'static>(
         let deformed_volume: f64 = fields.iter().map(|c| c.deformed_volume).sum();
         let mut stage_summary = StageSummary {
             stage,
-            theta_fraction: stage as f64 / stages as f64,
+            theta_fraction: scene.stages.end_of(stage),
             volume: Volumes {
                 reference: rules.total_volume(),
                 deformed: deformed_volume,

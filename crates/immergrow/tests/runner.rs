@@ -343,3 +343,16 @@ fn an_image_body_grows_in_stages_against_an_obstacle() {
     assert!(pvd.contains(&format!("cells_{:04}.vtu", summary.steps.len())));
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn stages_may_end_at_given_growth_targets() {
+    let summary = staged(
+        "[mesh]\ncells = [6, 6, 6]\n[geometry]\nradius = 0.5\n[growth]\ntheta = \"2\"\n\
+         [boundary]\nsymmetry = [\"x_min\", \"y_min\", \"z_min\"]\n[solver]\nload_steps = 1\n\
+         [stages]\ntargets = [0.2, 0.7, 1.0]\n[output]\nvtk = false\nprobes = [[0.25, 0.25, 0.0]]\n",
+    );
+    let fractions: Vec<f64> = summary.stages.iter().map(|s| s.theta_fraction).collect();
+    assert_eq!(fractions, [0.2, 0.7, 1.0]);
+    let d = summary.probes[0].displacement.unwrap();
+    assert!((d[0] - 0.25).abs() < 1e-9 && (d[1] - 0.25).abs() < 1e-9, "{d:?}");
+}

@@ -729,3 +729,22 @@ fn contact_scenes_parse_round_trip_and_name_their_errors() {
     ));
     expect(&e, SceneErrorKind::InvalidValue, "quadrature.method", 2, "surface rule");
 }
+
+#[test]
+fn stage_keys_are_checked() {
+    let scene = parse(&format!(
+        "[stages]\ntargets = [0.5, 1.0]\nmass = \"lumped\"\n{SYMMETRY}"
+    ));
+    assert_eq!(scene.stages.count, 2);
+    assert_eq!(scene.stages.end_of(1), 0.5);
+    let again = Scene::from_toml_str(&scene.to_toml_string().unwrap(), "again.toml").unwrap();
+    assert_eq!(again, scene);
+    let e = error(&format!("[stages]\ncount = 0\n{SYMMETRY}"));
+    expect(&e, SceneErrorKind::InvalidValue, "stages.count", 2, "at least 1");
+    let e = error(&format!("[stages]\ntargets = [0.5, 0.4, 1.0]\n{SYMMETRY}"));
+    expect(&e, SceneErrorKind::InvalidValue, "stages.targets", 2, "increase");
+    let e = error(&format!("[stages]\ntargets = [0.5, 0.9]\n{SYMMETRY}"));
+    expect(&e, SceneErrorKind::InvalidValue, "stages.targets", 2, "end at 1");
+    let e = error(&format!("[stages]\ncount = 3\ntargets = [0.5, 1.0]\n{SYMMETRY}"));
+    expect(&e, SceneErrorKind::InvalidValue, "stages.count", 2, "disagrees");
+}

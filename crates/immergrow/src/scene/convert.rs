@@ -544,8 +544,13 @@ fn contact(raw: Option<&RawContact>) -> Result<Option<Contact>, Problem> {
 fn stages(raw: Option<&RawStages>) -> super::Stages {
     let d = super::Stages::default();
     let Some(raw) = raw else { return d };
+    let count = match (&raw.targets, raw.count) {
+        (Some(t), None) => t.len(),
+        (_, c) => c.unwrap_or(d.count),
+    };
     super::Stages {
-        count: raw.count.unwrap_or(d.count),
+        count,
+        targets: raw.targets.clone(),
         mass: raw.mass.unwrap_or(d.mass),
     }
 }

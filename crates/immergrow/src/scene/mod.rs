@@ -670,18 +670,36 @@ pub enum ProjectionMass {
 /// ϑ_k = 1 + (k/count)(ϑ − 1) of the `[growth]` total; between stages the grown body is
 /// mapped back onto the grid (L² projection of its level set) and the map to the original
 /// configuration is carried, so the next stage starts from the residual stresses.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Stages {
     /// Number of stages, ≥ 1. Default 1 (no mapping).
     pub count: usize,
+    /// The fraction of the total growth reached at the end of each stage, increasing in
+    /// (0, 1] and ending at 1, instead of the equal fractions k/count (then `count` is its
+    /// length). Default none.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub targets: Option<Vec<f64>>,
     /// Mass matrix of the projection. Default [`ProjectionMass::Consistent`].
     pub mass: ProjectionMass,
+}
+
+impl Stages {
+    /// The load parameter of the whole growth at the end of stage k = 1..=count (and 0 for
+    /// k = 0).
+    pub fn end_of(&self, k: usize) -> f64 {
+        match (&self.targets, k) {
+            (_, 0) => 0.0,
+            (Some(t), k) => t[k - 1],
+            (None, k) => k as f64 / self.count as f64,
+        }
+    }
 }
 
 impl Default for Stages {
     fn default() -> Self {
         Self {
             count: 1,
+            targets: None,
             mass: ProjectionMass::Consistent,
         }
     }

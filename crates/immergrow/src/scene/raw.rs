@@ -186,5 +186,6 @@ pub(crate) struct RawContact {
 #[serde(deny_unknown_fields)]
 pub(crate) struct RawStages {
     pub count: Option<usize>,
+    pub targets: Option<Vec<f64>>,
     pub mass: Option<ProjectionMass>,
 }

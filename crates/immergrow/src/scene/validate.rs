@@ -55,6 +55,26 @@ fn stages(scene: &Scene) -> Result<(), Problem> {
     if s.count == 0 {
         return Err(Problem::invalid("stages.count", "at least 1 stage is needed").with_value(0usize));
     }
+    if let Some(t) = &s.targets {
+        if t.len() != s.count {
+            return Err(Problem::invalid(
+                "stages.count",
+                format!(
+                    "`count` = {} disagrees with the {} `targets`; give one of them",
+                    s.count,
+                    t.len()
+                ),
+            )
+            .with_value(s.count));
+        }
+        let increasing = t.windows(2).all(|w| w[0] < w[1]);
+        if t.is_empty() || !increasing || t[0] <= 0.0 || t.last() != Some(&1.0) || t.iter().any(|v| !v.is_finite()) {
+            return Err(Problem::invalid(
+                "stages.targets",
+                "the targets must increase strictly in (0, 1] and end at 1 (fractions of the total growth)",
+            ));
+        }
+    }
     if s.count > 1 && scene.boundary.surface.is_some() {
         return Err(Problem::invalid(
             "stages.count",
