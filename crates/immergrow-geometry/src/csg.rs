@@ -228,6 +228,41 @@ impl<L: LevelSet<D>, const D: usize> LevelSet<D> for RigidTransform<L, D> {
     }
 }
 
+impl<const D: usize> std::fmt::Debug for Union<D> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Union").field("parts", &self.parts.len()).finish()
+    }
+}
+
+impl<const D: usize> std::fmt::Debug for Intersection<D> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Intersection")
+            .field("parts", &self.parts.len())
+            .finish()
+    }
+}
+
+impl<const D: usize> std::fmt::Debug for Complement<D> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Complement").finish_non_exhaustive()
+    }
+}
+
+impl<const D: usize> std::fmt::Debug for Difference<D> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Difference").finish_non_exhaustive()
+    }
+}
+
+impl<L, const D: usize> std::fmt::Debug for RigidTransform<L, D> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("RigidTransform")
+            .field("rotation", &self.rotation)
+            .field("translation", &self.translation)
+            .finish_non_exhaustive()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -283,40 +318,5 @@ mod tests {
         let s = Sphere::new([0.0; 2], 1.0).unwrap();
         assert!(RigidTransform::new(s.clone(), [[1.0, 0.0], [0.0, -1.0]], [0.0; 2]).is_err());
         assert!(RigidTransform::new(s, [[2.0, 0.0], [0.0, 1.0]], [0.0; 2]).is_err());
-    }
-}
-
-impl<const D: usize> std::fmt::Debug for Union<D> {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Union").field("parts", &self.parts.len()).finish()
-    }
-}
-
-impl<const D: usize> std::fmt::Debug for Intersection<D> {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Intersection")
-            .field("parts", &self.parts.len())
-            .finish()
-    }
-}
-
-impl<const D: usize> std::fmt::Debug for Complement<D> {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Complement").finish_non_exhaustive()
-    }
-}
-
-impl<const D: usize> std::fmt::Debug for Difference<D> {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Difference").finish_non_exhaustive()
-    }
-}
-
-impl<L, const D: usize> std::fmt::Debug for RigidTransform<L, D> {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("RigidTransform")
-            .field("rotation", &self.rotation)
-            .field("translation", &self.translation)
-            .finish_non_exhaustive()
     }
 }
