@@ -150,6 +150,7 @@ impl Obstacle for SphereObstacle {
 /// d is a distance only when f is one (every analytic shape of the geometry crate is, and CSG
 /// of them is exact away from edges); for another f the gap is measured in f's units, so
 /// scale the penalty accordingly.
+#[derive(Clone)]
 pub struct LevelSetObstacle<L> {
     level_set: L,
     step: Option<f64>,
