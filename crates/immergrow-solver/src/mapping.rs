@@ -25,6 +25,8 @@ use immergrow_mesh::LagrangeSpace;
 use nalgebra::Matrix3;
 use rayon::prelude::*;
 
+/// Local nodes of a cell at most (Q2: 27).
+const MAX_LOCAL_NODES: usize = 27;
 /// Newton iterations of a cell-map inversion.
 const NEWTON_STEPS: usize = 30;
 /// A pre-image with local coordinates within this distance of the unit cell counts as inside.
@@ -71,9 +73,15 @@ impl<'a> DeformedMesh<'a> {
                 dofs.n_dofs()
             )));
         }
+        let nl = space.basis().n_local();
+        if nl > MAX_LOCAL_NODES {
+            return Err(SolverError::InvalidParameter {
+                name: "degree",
+                reason: format!("the mapping supports Q1 and Q2 cells, not {nl} nodes per cell"),
+            });
+        }
         let nodal = dofs.nodal_displacements(u);
         let cells = dofs.active_cells().to_vec();
-        let nl = space.basis().n_local();
         let mut positions = Vec::with_capacity(cells.len() * nl);
         let mut nodes = vec![0usize; nl];
         let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
@@ -179,25 +187,10 @@ impl<'a> DeformedMesh<'a> {
     /// Newton on the map of deformed cell `i`: ξ with φ(ξ) = x, from the cell centre; `None`
     /// when it does not converge.
     fn invert(&self, i: usize, x: [f64; 3]) -> Option<[f64; 3]> {
-        let basis = self.space.basis();
-        let nl = basis.n_local();
-        let y = &self.positions[i * nl..(i + 1) * nl];
-        let mut values = vec![0.0; nl];
-        let mut grads = vec![[0.0; 3]; nl];
         let scale = self.space.grid().cell_size().iter().cloned().fold(0.0, f64::max);
         let mut xi = [0.5; 3];
         for _ in 0..NEWTON_STEPS {
-            basis.values_and_gradients(xi, &mut values, &mut grads);
-            let mut phi = [0.0; 3];
-            let mut jac = Matrix3::zeros();
-            for a in 0..nl {
-                for r in 0..3 {
-                    phi[r] += values[a] * y[a][r];
-                    for c in 0..3 {
-                        jac[(r, c)] += y[a][r] * grads[a][c];
-                    }
-                }
-            }
+            let (phi, jac) = self.map_at(i, xi);
             let res = sub(phi, x);
             let norm = (res[0] * res[0] + res[1] * res[1] + res[2] * res[2]).sqrt();
             if norm <= 1e-13 * scale {
@@ -214,14 +207,15 @@ impl<'a> DeformedMesh<'a> {
         None
     }
 
-    /// The map of deformed cell `i` and its Jacobian ∂φ/∂ξ at ξ.
+    /// The map of deformed cell `i` and its Jacobian ∂φ/∂ξ at ξ (no allocation: at most
+    /// [`MAX_LOCAL_NODES`] local nodes).
     fn map_at(&self, i: usize, xi: [f64; 3]) -> ([f64; 3], Matrix3<f64>) {
         let basis = self.space.basis();
         let nl = basis.n_local();
         let y = &self.positions[i * nl..(i + 1) * nl];
-        let mut values = vec![0.0; nl];
-        let mut grads = vec![[0.0; 3]; nl];
-        basis.values_and_gradients(xi, &mut values, &mut grads);
+        let mut values = [0.0; MAX_LOCAL_NODES];
+        let mut grads = [[0.0; 3]; MAX_LOCAL_NODES];
+        basis.values_and_gradients(xi, &mut values[..nl], &mut grads[..nl]);
         let mut phi = [0.0; 3];
         let mut jac = Matrix3::zeros();
         for a in 0..nl {
