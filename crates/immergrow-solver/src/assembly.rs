@@ -29,6 +29,7 @@
 //! the value array of the cached [`SparsityPattern`], so results are bitwise independent of
 //! the thread count, and peak memory holds one chunk of element matrices.
 
+use crate::dilatation::{projected_gradient, Dilatation, PointTerms, ProjectionBasis};
 use crate::mapping::{Accumulated, ReferenceMap};
 use crate::pattern::SparsityPattern;
 use crate::surface_load::{SurfaceLoad, SurfacePoint};
@@ -37,7 +38,7 @@ use faer::sparse::SparseColMatRef;
 use immergrow_geometry::CellRules;
 use immergrow_material::{GrowthLaw, GrowthMaterial, GrowthState, Hyperelastic, MaterialPointResponse, Tensor4};
 use immergrow_mesh::LagrangeSpace;
-use nalgebra::Matrix3;
+use nalgebra::{Matrix3, Matrix4, Vector4};
 use rayon::prelude::*;
 
 /// Cells per parallel chunk of element computations.
@@ -111,6 +112,8 @@ pub struct Problem<'a, H, L> {
     surface_offsets: Vec<usize>,
     /// The growth state every point starts each evaluation from (no history is stored).
     initial_state: GrowthState,
+    /// Pointwise or projected J (see [`crate::dilatation`]).
+    dilatation: Dilatation,
     pattern: SparsityPattern,
 }
 
@@ -122,6 +125,7 @@ impl<H, L> std::fmt::Debug for Problem<'_, H, L> {
             .field("constant_form", &self.constant.is_some())
             .field("dirichlet", &self.dirichlet)
             .field("surface_loads", &self.surface_loads.len())
+            .field("dilatation", &self.dilatation)
             .field("nnz", &self.pattern.nnz())
             .finish_non_exhaustive()
     }
@@ -143,6 +147,109 @@ struct Element {
     residual: Vec<f64>,
     /// Row-major (3 n_local)², present when the tangent was requested.
     matrix: Vec<f64>,
+}
+
+/// One quadrature point of a projected-dilatation cell (see [`crate::dilatation`]).
+struct ProjectedPoint {
+    /// Weight in physical volume.
+    w: f64,
+    /// Physical shape gradients.
+    grads: Vec<[f64; 3]>,
+    /// Projection basis N(X).
+    n: Vector4<f64>,
+    /// The material response at F̄.
+    response: MaterialPointResponse,
+    terms: PointTerms,
+}
+
+/// A cell of the projected-dilatation element: its points, M⁻¹, and the coefficients of J̄
+/// and of the projected pressure π in the basis.
+struct ProjectedCell {
+    points: Vec<ProjectedPoint>,
+    basis: ProjectionBasis,
+    inverse_mass: Matrix4<f64>,
+    /// Coefficients of J̄.
+    dilatation: Vector4<f64>,
+    /// Coefficients of π.
+    pressure: Vector4<f64>,
+}
+
+impl ProjectedCell {
+    /// π at a point with basis values `n`.
+    fn pressure_at(&self, n: &Vector4<f64>) -> f64 {
+        n.dot(&self.pressure)
+    }
+
+    /// P_eff at point `q` (its Cauchy stress is P_eff Fᵀ / J).
+    fn effective_stress(&self, q: usize) -> Matrix3<f64> {
+        let p = &self.points[q];
+        p.terms.effective_stress(self.pressure_at(&p.n))
+    }
+
+    /// Adds residual and (with `with_tangent`) the tangent of the module docs of
+    /// [`crate::dilatation`] to the element arrays.
+    fn add_to(&self, with_tangent: bool, residual: &mut [f64], matrix: &mut [f64]) {
+        for (q, p) in self.points.iter().enumerate() {
+            let tangent = with_tangent.then(|| p.terms.effective_tangent(self.pressure_at(&p.n)));
+            add_volume_point(
+                p.w,
+                &p.grads,
+                &self.effective_stress(q),
+                tangent.as_ref(),
+                residual,
+                matrix,
+            );
+        }
+        if !with_tangent || self.points.is_empty() {
+            return;
+        }
+        let m = residual.len();
+        // Bᵀ y for a flattened 3×3 y: (Bᵀ y)_{3a+i} = Σ_J y_{iJ} ∂_J N_a.
+        let b_t = |grads: &[[f64; 3]], y: &[f64], out: &mut [f64]| {
+            for (a, ga) in grads.iter().enumerate() {
+                for i in 0..3 {
+                    out[3 * a + i] = y[3 * i] * ga[0] + y[3 * i + 1] * ga[1] + y[3 * i + 2] * ga[2];
+                }
+            }
+        };
+        let mut g = vec![[0.0; 4]; m]; // G transposed: g[dof][k]
+        let mut l = vec![[0.0; 4]; m];
+        let mut h = Matrix4::zeros();
+        let mut buf = vec![0.0; m];
+        for p in &self.points {
+            let y = p.terms.cof * p.terms.jac;
+            b_t(&p.grads, y.as_slice(), &mut buf);
+            let mn = self.inverse_mass * p.n;
+            for (gr, bv) in g.iter_mut().zip(&buf) {
+                for (gk, nk) in gr.iter_mut().zip(p.n.iter()) {
+                    *gk += p.w * nk * bv;
+                }
+            }
+            b_t(&p.grads, p.terms.g_fj.as_slice(), &mut buf);
+            for (lr, bv) in l.iter_mut().zip(&buf) {
+                for (lk, mk) in lr.iter_mut().zip(mn.iter()) {
+                    *lk += p.w * bv * mk;
+                }
+            }
+            h += p.n * p.n.transpose() * (p.w * p.terms.g_jj);
+        }
+        let s = self.inverse_mass * h * self.inverse_mass;
+        for r in 0..m {
+            // (Gᵀ S)_r
+            let mut gs = [0.0; 4];
+            for (k, gsk) in gs.iter_mut().enumerate() {
+                *gsk = (0..4).map(|j| g[r][j] * s[(j, k)]).sum();
+            }
+            let row = &mut matrix[r * m..(r + 1) * m];
+            for c in 0..m {
+                let mut v = 0.0;
+                for k in 0..4 {
+                    v += l[r][k] * g[c][k] + g[r][k] * l[c][k] + gs[k] * g[c][k];
+                }
+                row[c] += v;
+            }
+        }
+    }
 }
 
 /// Shape function values and physical gradients at one point of a cell.
@@ -222,8 +329,22 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
             reference: None,
             surface_offsets,
             initial_state: GrowthState::default(),
+            dilatation: Dilatation::Pointwise,
             pattern,
         })
+    }
+
+    /// Uses the projected-dilatation element (J replaced by its L² projection onto
+    /// P_{k−1} per cell, [`crate::dilatation`]) or the standard pointwise one (the default).
+    /// The finite cell's fictitious part, when present, stays pointwise.
+    pub fn with_dilatation(mut self, dilatation: Dilatation) -> Self {
+        self.dilatation = dilatation;
+        self
+    }
+
+    /// The treatment of J (see [`Problem::with_dilatation`]).
+    pub fn dilatation(&self) -> Dilatation {
+        self.dilatation
     }
 
     /// Adds the finite cell α-method: the fictitious part of the cut cells with weight α
@@ -612,6 +733,92 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
         Ok(resp)
     }
 
+    /// The projected-dilatation data of a cell from its volume rule (two passes: J̄, then
+    /// the material at F̄); the tangent terms only `with_tangent`.
+    fn projected_cell(
+        &self,
+        cell: usize,
+        ue: &[[f64; 3]],
+        originals: Option<&[[f64; 3]]>,
+        t: f64,
+        dt: f64,
+        with_tangent: bool,
+    ) -> Result<ProjectedCell, SolverError> {
+        let nl = self.space.basis().n_local();
+        let grid = self.space.grid();
+        let rule = self.rules.volume(cell);
+        let nq = rule.weights.len();
+        let mut shape = Shape {
+            values: vec![0.0; nl],
+            grads: vec![[0.0; 3]; nl],
+        };
+        let mut xs = Vec::with_capacity(nq);
+        let mut ws = Vec::with_capacity(nq);
+        let mut first = Vec::with_capacity(nq);
+        for (q, &w_ref) in rule.weights.iter().enumerate() {
+            let xi = [rule.points[3 * q], rule.points[3 * q + 1], rule.points[3 * q + 2]];
+            self.shape(xi, &mut shape);
+            let f = Self::deformation_gradient(ue, &shape.grads);
+            let j = f.determinant();
+            if j.is_nan() || j <= 0.0 {
+                return Err(SolverError::Material {
+                    cell,
+                    source: immergrow_material::MaterialError::NonPositiveJacobian { name: "J", value: j },
+                });
+            }
+            let acc = self.accumulated(cell, originals, &shape)?;
+            xs.push(grid.to_physical(cell, xi));
+            ws.push(rule.scale * w_ref);
+            first.push((shape.grads.clone(), f, j, acc));
+        }
+        let degree = self.space.degree().saturating_sub(1).min(1);
+        let basis = ProjectionBasis::new(degree, &xs, &ws, grid.cell_size());
+        let inverse_mass = basis.inverse_mass(&xs, &ws).unwrap_or_else(Matrix4::zeros);
+        let mut moment = Vector4::zeros();
+        for (q, x) in xs.iter().enumerate() {
+            moment += basis.values(*x) * (ws[q] * first[q].2);
+        }
+        let coefficients = inverse_mass * moment;
+        let mut points = Vec::with_capacity(nq);
+        let mut pressure_moment = Vector4::zeros();
+        for (q, (grads, f, j, acc)) in first.into_iter().enumerate() {
+            let n = basis.values(xs[q]);
+            let j_bar = n.dot(&coefficients);
+            if j_bar.is_nan() || j_bar <= 0.0 {
+                return Err(SolverError::Material {
+                    cell,
+                    source: immergrow_material::MaterialError::NonPositiveJacobian {
+                        name: "J_bar",
+                        value: j_bar,
+                    },
+                });
+            }
+            let f_bar = projected_gradient(&f, j, j_bar);
+            let response = self.point(cell, &f_bar, xs[q], acc.as_ref(), t, dt)?;
+            let terms = PointTerms::new(
+                &f,
+                j_bar,
+                &response.first_piola_kirchhoff,
+                with_tangent.then_some(&response.first_elasticity),
+            );
+            pressure_moment += n * (ws[q] * terms.g_j);
+            points.push(ProjectedPoint {
+                w: ws[q],
+                grads,
+                n,
+                response,
+                terms,
+            });
+        }
+        Ok(ProjectedCell {
+            points,
+            basis,
+            inverse_mass,
+            dilatation: coefficients,
+            pressure: inverse_mass * pressure_moment,
+        })
+    }
+
     fn element(
         &self,
         cell: usize,
@@ -632,7 +839,12 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
         };
         let grid = self.space.grid();
         let originals = self.cell_originals(cell);
-        let mut volume_part = |points: &[f64], weights: &[f64], scale: f64| -> Result<(), SolverError> {
+        let mut volume_part = |points: &[f64],
+                               weights: &[f64],
+                               scale: f64,
+                               residual: &mut [f64],
+                               matrix: &mut [f64]|
+         -> Result<(), SolverError> {
             for (q, &w_ref) in weights.iter().enumerate() {
                 let xi = [points[3 * q], points[3 * q + 1], points[3 * q + 2]];
                 let w = scale * w_ref;
@@ -645,17 +857,29 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
                     &shape.grads,
                     &resp.first_piola_kirchhoff,
                     with_tangent.then_some(&resp.first_elasticity),
-                    &mut residual,
-                    &mut matrix,
+                    residual,
+                    matrix,
                 );
             }
             Ok(())
         };
         let rule = self.rules.volume(cell);
-        volume_part(rule.points, rule.weights, rule.scale)?;
+        match self.dilatation {
+            Dilatation::Pointwise => volume_part(rule.points, rule.weights, rule.scale, &mut residual, &mut matrix)?,
+            Dilatation::Projected => {
+                let projected = self.projected_cell(cell, &ue, originals.as_deref(), t, dt, with_tangent)?;
+                projected.add_to(with_tangent, &mut residual, &mut matrix);
+            }
+        }
         if let Some(alpha) = self.alpha {
             let fict = self.rules.fictitious_volume(cell);
-            volume_part(fict.points, fict.weights, alpha * fict.scale)?;
+            volume_part(
+                fict.points,
+                fict.weights,
+                alpha * fict.scale,
+                &mut residual,
+                &mut matrix,
+            )?;
         }
         if let Some(condition) = self.dirichlet {
             let surface = self.rules.surface(cell);
@@ -754,16 +978,29 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
                     growth_jacobian: 0.0,
                     elastic_jacobian: 0.0,
                 };
+                let projected = match self.dilatation {
+                    Dilatation::Projected => {
+                        Some(self.projected_cell(cell, &ue, originals.as_deref(), t, 0.0, false)?)
+                    }
+                    Dilatation::Pointwise => None,
+                };
                 for (q, &w_ref) in rule.weights.iter().enumerate() {
                     let xi = [rule.points[3 * q], rule.points[3 * q + 1], rule.points[3 * q + 2]];
                     let w = rule.scale * w_ref;
                     self.shape(xi, &mut shape);
                     let f = Self::deformation_gradient(&ue, &shape.grads);
                     let acc = self.accumulated(cell, originals.as_deref(), &shape)?;
-                    let resp = self.point(cell, &f, grid.to_physical(cell, xi), acc.as_ref(), t, 0.0)?;
                     let j = f.determinant();
                     let j_total = j * acc.map_or(1.0, |a| a.jacobian);
-                    let sigma = resp.first_piola_kirchhoff * f.transpose() / j;
+                    let (resp, p) = match &projected {
+                        Some(pc) => (pc.points[q].response, pc.effective_stress(q)),
+                        None => {
+                            let resp = self.point(cell, &f, grid.to_physical(cell, xi), acc.as_ref(), t, 0.0)?;
+                            let p = resp.first_piola_kirchhoff;
+                            (resp, p)
+                        }
+                    };
+                    let sigma = p * f.transpose() / j;
                     let s = sigma - Matrix3::identity() * (sigma.trace() / 3.0);
                     out.volume += w;
                     out.deformed_volume += w * j;
@@ -817,8 +1054,23 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
         let f = Self::deformation_gradient(&ue, &shape.grads);
         let originals = self.cell_originals(cell);
         let acc = self.accumulated(cell, originals.as_deref(), &shape)?;
-        let resp = self.point(cell, &f, x, acc.as_ref(), t, 0.0)?;
-        let sigma = resp.first_piola_kirchhoff * f.transpose() / f.determinant();
+        let (resp, p) = match self.dilatation {
+            Dilatation::Pointwise => {
+                let resp = self.point(cell, &f, x, acc.as_ref(), t, 0.0)?;
+                let p = resp.first_piola_kirchhoff;
+                (resp, p)
+            }
+            Dilatation::Projected => {
+                let pc = self.projected_cell(cell, &ue, originals.as_deref(), t, 0.0, false)?;
+                let n = pc.basis.values(x);
+                let (j, j_bar) = (f.determinant(), n.dot(&pc.dilatation));
+                let resp = self.point(cell, &projected_gradient(&f, j, j_bar), x, acc.as_ref(), t, 0.0)?;
+                let terms = PointTerms::new(&f, j_bar, &resp.first_piola_kirchhoff, None);
+                let p = terms.effective_stress(pc.pressure_at(&n));
+                (resp, p)
+            }
+        };
+        let sigma = p * f.transpose() / f.determinant();
         let mut cauchy_stress = [[0.0; 3]; 3];
         for (r, row) in cauchy_stress.iter_mut().enumerate() {
             for (c, v) in row.iter_mut().enumerate() {

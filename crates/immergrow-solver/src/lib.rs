@@ -52,6 +52,7 @@
 pub mod assembly;
 pub mod condition;
 pub mod contact;
+pub mod dilatation;
 pub mod dofs;
 pub mod error;
 pub mod linear;
@@ -64,6 +65,7 @@ pub mod surface_load;
 
 pub use assembly::{Assembled, CellFields, ConstantForm, DirichletMethod, EmbeddedDirichlet, ProbeValues, Problem};
 pub use contact::{ContactPointState, ContactReport, ContactTerm};
+pub use dilatation::Dilatation;
 pub use dofs::DofMap;
 pub use error::SolverError;
 pub use linear::{

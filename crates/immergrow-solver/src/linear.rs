@@ -42,6 +42,9 @@ pub enum Factorisation {
     Lu,
     /// Preconditioned conjugate gradients.
     Cg,
+    /// Conjugate gradients preconditioned with the Cholesky factor of an earlier tangent
+    /// (see [`AutoSolver::reuse_factor`]).
+    ReusedCholesky,
 }
 
 impl Factorisation {
@@ -52,6 +55,7 @@ impl Factorisation {
             Factorisation::Lblt => "lblt",
             Factorisation::Lu => "lu",
             Factorisation::Cg => "cg",
+            Factorisation::ReusedCholesky => "reused_cholesky",
         }
     }
 }
@@ -164,6 +168,8 @@ pub struct CholeskySolver {
     ordering: Ordering,
     symbolic: Option<SymbolicCholesky<usize>>,
     values: Vec<f64>,
+    /// Whether `values` hold the LLᵀ factor of the last system factored.
+    factored: bool,
 }
 
 impl CholeskySolver {
@@ -173,6 +179,7 @@ impl CholeskySolver {
             ordering,
             symbolic: None,
             values: Vec::new(),
+            factored: false,
         }
     }
 
@@ -246,8 +253,10 @@ impl CholeskySolver {
             Default::default(),
         );
         let Ok(llt) = factor else {
+            self.factored = false;
             return Ok(None);
         };
+        self.factored = true;
         let mut solve_buffer = MemBuffer::new(symbolic.solve_in_place_scratch::<f64>(1, par));
         let apply = |m: MatMut<'_, f64>| {
             LltRef::<'_, usize, f64>::solve_in_place_with_conj(
@@ -267,6 +276,86 @@ impl CholeskySolver {
 }
 
 impl CholeskySolver {
+    /// Solves `k x = b` by conjugate gradients preconditioned with the factor kept from the
+    /// last successful [`LinearSolver::solve`] (of an earlier, nearby K), to the true residual
+    /// ‖b − K x‖ ≤ `tolerance` ‖b‖ within `max_iterations`. `Ok(None)` when there is no
+    /// factor, CG meets a direction of non-positive curvature (K not SPD) or does not reach
+    /// the tolerance: the caller factors K instead.
+    pub fn solve_with_kept_factor(
+        &mut self,
+        k: SparseColMatRef<'_, usize, f64>,
+        b: &[f64],
+        max_iterations: usize,
+        tolerance: f64,
+    ) -> Result<Option<LinearSolution>, SolverError> {
+        check_sizes(k, b)?;
+        let stale = self.symbolic.as_ref().is_none_or(|s| s.nrows() != k.nrows());
+        if !self.factored || stale {
+            return Ok(None);
+        }
+        let symbolic = self.symbolic.as_ref().expect("checked above");
+        let par = faer::get_global_parallelism();
+        let llt = LltRef::<'_, usize, f64>::new(symbolic, &self.values);
+        let mut solve_buffer = MemBuffer::new(symbolic.solve_in_place_scratch::<f64>(1, par));
+        let mut precondition = |v: &mut [f64]| {
+            let n = v.len();
+            llt.solve_in_place_with_conj(
+                Conj::No,
+                MatMut::from_column_major_slice_mut(v, n, 1),
+                par,
+                MemStack::new(&mut solve_buffer),
+            );
+        };
+        let target = tolerance * norm(b);
+        let mut x = vec![0.0; b.len()];
+        let mut r = b.to_vec();
+        if norm(&r) <= target {
+            return Ok(Some(LinearSolution {
+                x,
+                method: Factorisation::ReusedCholesky,
+                iterations: 0,
+            }));
+        }
+        let mut z = r.clone();
+        precondition(&mut z);
+        let mut p = z.clone();
+        let mut rz = dot(&r, &z);
+        for iteration in 1..=max_iterations {
+            let kp = matvec(k, &p);
+            let curvature = dot(&p, &kp);
+            if curvature.is_nan() || curvature <= 0.0 || !rz.is_finite() {
+                return Ok(None);
+            }
+            let alpha = rz / curvature;
+            for ((xi, ri), (pi, kpi)) in x.iter_mut().zip(r.iter_mut()).zip(p.iter().zip(&kp)) {
+                *xi += alpha * pi;
+                *ri -= alpha * kpi;
+            }
+            if norm(&r) <= target {
+                // Confirm on the true residual (the recursive one drifts).
+                let kx = matvec(k, &x);
+                let true_residual: Vec<f64> = b.iter().zip(&kx).map(|(bi, ki)| bi - ki).collect();
+                if norm(&true_residual) <= target {
+                    return Ok(Some(LinearSolution {
+                        x,
+                        method: Factorisation::ReusedCholesky,
+                        iterations: iteration,
+                    }));
+                }
+                r = true_residual;
+            }
+            z.copy_from_slice(&r);
+            precondition(&mut z);
+            let rz_next = dot(&r, &z);
+            let beta = rz_next / rz;
+            rz = rz_next;
+            for (pi, zi) in p.iter_mut().zip(&z) {
+                *pi = zi + beta * *pi;
+            }
+        }
+        Ok(None)
+    }
+
     /// Factors K = P L B Lᵀ Pᵀ (symmetric indefinite, the same symbolic factor) and solves;
     /// `Ok(None)` when the solution is not finite (singular K).
     pub fn solve_indefinite(
@@ -280,6 +369,7 @@ impl CholeskySolver {
         let n = k.nrows();
         let par = faer::get_global_parallelism();
         self.values.resize(symbolic.len_val(), 0.0);
+        self.factored = false;
         let mut subdiag = vec![0.0; n];
         let mut forward = vec![0usize; n];
         let mut inverse = vec![0usize; n];
@@ -326,6 +416,7 @@ impl LinearSolver for CholeskySolver {
     }
     fn reset(&mut self) {
         self.symbolic = None;
+        self.factored = false;
     }
 }
 
@@ -490,9 +581,21 @@ pub struct AutoSolver {
     cg: CgSolver,
     /// Bytes the Cholesky factor may use before CG is chosen instead.
     pub memory_budget: usize,
+    /// Keep the Cholesky factor between calls and first try CG preconditioned with it (at
+    /// most [`REUSE_ITERATIONS`] iterations to [`REUSE_TOLERANCE`]); factor only when that
+    /// fails. Newton's tangents change little from one iteration to the next, so the kept
+    /// factor is an almost exact preconditioner and most solves skip the factorisation.
+    pub reuse_factor: bool,
     choice: Option<Factorisation>,
     cholesky_failures: usize,
 }
+
+/// Most CG iterations with a kept factor before [`AutoSolver`] factors afresh.
+pub const REUSE_ITERATIONS: usize = 12;
+
+/// Relative true residual ‖b − K x‖/‖b‖ that CG with a kept factor must reach: far below
+/// what Newton needs for its quadratic convergence (an inexact Newton forcing term).
+pub const REUSE_TOLERANCE: f64 = 1e-12;
 
 /// Consecutive Cholesky failures after which [`AutoSolver`] stays with LU.
 pub const MAX_CHOLESKY_FAILURES: usize = 3;
@@ -506,6 +609,7 @@ impl AutoSolver {
             lu: LuSolver::default(),
             cg: CgSolver::default(),
             memory_budget: 8 << 30,
+            reuse_factor: false,
             choice: None,
             cholesky_failures: 0,
         }
@@ -544,6 +648,16 @@ impl LinearSolver for AutoSolver {
             } else {
                 Factorisation::Cholesky
             });
+        }
+        if self.reuse_factor && self.choice == Some(Factorisation::Cholesky) {
+            if let Some(x) = self
+                .cholesky
+                .solve_with_kept_factor(k, b, REUSE_ITERATIONS, REUSE_TOLERANCE)?
+            {
+                log::debug!("CG with the kept Cholesky factor: {} iterations", x.iterations);
+                return Ok(x);
+            }
+            log::debug!("CG with the kept Cholesky factor did not converge: factoring");
         }
         match self.choice {
             Some(Factorisation::Cholesky) => match self.cholesky.try_solve(k, b)? {

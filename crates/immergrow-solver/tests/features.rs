@@ -13,8 +13,8 @@ use immergrow_solver::linear::matvec;
 use immergrow_solver::ordering::{nested_dissection, nested_dissection_with};
 use immergrow_solver::stabilization::GhostPenalty;
 use immergrow_solver::{
-    solve, CgSolver, CholeskySolver, DirichletMethod, DofMap, EmbeddedDirichlet, LinearSolver, LuSolver, NewtonOptions,
-    Ordering, Problem,
+    solve, solve_from, AutoSolver, CgSolver, CholeskySolver, DirichletMethod, DofMap, EmbeddedDirichlet, Factorisation,
+    LinearSolver, LuSolver, NewtonOptions, Ordering, Problem,
 };
 
 const SYMMETRY: [&str; 3] = ["x_min", "y_min", "z_min"];
@@ -324,4 +324,78 @@ fn fixed_faces_clamp_every_component_and_the_solution_respects_them() {
         .steps
         .iter()
         .all(|s| *s.residuals.last().unwrap() <= 1e-10 * s.residuals[0]));
+}
+
+#[test]
+fn newton_with_a_kept_factor_skips_factorisations_and_keeps_the_solution() {
+    let s = setup(6, 2, false, false);
+    let mat = material(10.0, 1.0, |x| 1.0 + 0.3 * radial(x));
+    let ghost = GhostPenalty::new(&s.space, &s.dofs, &s.rules, 0.1, 1.0).unwrap();
+    let problem = Problem::new(&s.space, &s.rules, &s.dofs, &mat)
+        .unwrap()
+        .with_constant_form(&ghost)
+        .unwrap();
+    let options = NewtonOptions {
+        load_steps: 2,
+        ..Default::default()
+    };
+    let ordering = || Ordering::Custom(nested_dissection_with(&s.space, &s.dofs, problem.extra_couplings()));
+    let mut plain = AutoSolver::new(ordering());
+    let reference = solve_from(&problem, vec![0.0; s.dofs.n_dofs()], &options, &mut plain).unwrap();
+    let mut kept = AutoSolver::new(ordering());
+    kept.reuse_factor = true;
+    let result = solve_from(&problem, vec![0.0; s.dofs.n_dofs()], &options, &mut kept).unwrap();
+    let used: Vec<Factorisation> = result.steps.iter().flat_map(|st| st.factorisations.clone()).collect();
+    let factored = used.iter().filter(|&&f| f == Factorisation::Cholesky).count();
+    assert!(
+        used.contains(&Factorisation::ReusedCholesky) && factored < used.len(),
+        "methods {used:?}"
+    );
+    // The linear solves meet 1e-12 relative residuals: Newton takes the same path and stops
+    // at the same tolerance (1e-10 relative), so the solutions agree to about that level.
+    for (a, b) in reference.steps.iter().zip(&result.steps) {
+        assert_eq!(
+            a.residuals.len(),
+            b.residuals.len(),
+            "{:?} vs {:?}",
+            a.residuals,
+            b.residuals
+        );
+    }
+    let diff = reference
+        .displacement
+        .iter()
+        .zip(&result.displacement)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    let size = reference.displacement.iter().map(|a| a.abs()).fold(0.0, f64::max);
+    assert!(diff <= 1e-9 * size, "max difference {diff:e} of {size:e}");
+}
+
+#[test]
+fn a_kept_factor_is_not_used_for_a_matrix_it_cannot_precondition() {
+    let s = setup(4, 1, false, false);
+    let mat = material(10.0, 1.0, |x| 1.0 + 0.3 * radial(x));
+    let problem = Problem::new(&s.space, &s.rules, &s.dofs, &mat).unwrap();
+    let u = vec![0.0; s.dofs.n_dofs()];
+    let values = problem.assemble(&u, 0.0, 0.0, true).unwrap().tangent.unwrap();
+    let k = problem.matrix(&values).unwrap();
+    let b: Vec<f64> = problem.residual(&u, 1.0, 1.0).unwrap().iter().map(|r| -r).collect();
+    let mut solver = CholeskySolver::new(Ordering::Amd);
+    assert!(
+        solver.solve_with_kept_factor(k, &b, 10, 1e-12).unwrap().is_none(),
+        "no factor yet"
+    );
+    let x = solver.solve(k, &b).unwrap().x;
+    // The same matrix: the kept factor is exact, one iteration.
+    let again = solver.solve_with_kept_factor(k, &b, 10, 1e-12).unwrap().unwrap();
+    assert_eq!(again.method, Factorisation::ReusedCholesky);
+    assert!(again.iterations <= 2, "{} iterations", again.iterations);
+    let diff = x.iter().zip(&again.x).map(|(a, c)| (a - c).abs()).fold(0.0, f64::max);
+    let size = x.iter().map(|a| a.abs()).fold(0.0, f64::max);
+    assert!(diff <= 1e-10 * size);
+    // −K is negative definite: CG meets negative curvature at once and declines.
+    let negated: Vec<f64> = values.iter().map(|v| -v).collect();
+    let minus_k = problem.matrix(&negated).unwrap();
+    assert!(solver.solve_with_kept_factor(minus_k, &b, 10, 1e-12).unwrap().is_none());
 }

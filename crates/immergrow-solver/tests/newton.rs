@@ -6,14 +6,20 @@ mod common;
 use common::{eighth_ball, material, radial};
 use immergrow::benchmarks::growing_sphere::GrowingSphere;
 use immergrow_material::EnergyConvention;
-use immergrow_solver::{solve, NewtonOptions, Problem};
+use immergrow_solver::{solve, Dilatation, NewtonOptions, Problem};
 
 const SYMMETRY: [&str; 3] = ["x_min", "y_min", "z_min"];
 
 fn patch(degree: usize) {
+    patch_with(degree, Dilatation::Pointwise);
+}
+
+fn patch_with(degree: usize, dilatation: Dilatation) {
     let setup = eighth_ball(4, degree, 1.25, &SYMMETRY);
     let mat = material(10.0, 1.0, |_| 1.5);
-    let problem = Problem::new(&setup.space, &setup.rules, &setup.dofs, &mat).unwrap();
+    let problem = Problem::new(&setup.space, &setup.rules, &setup.dofs, &mat)
+        .unwrap()
+        .with_dilatation(dilatation);
     let options = NewtonOptions {
         load_steps: 2,
         ..Default::default()
@@ -42,6 +48,14 @@ fn constant_growth_reproduces_scaling_q1() {
 #[test]
 fn constant_growth_reproduces_scaling_q2() {
     patch(2);
+}
+
+/// J is constant, so its projection is exact and F̄ = F: the projected element must pass the
+/// same patch test.
+#[test]
+fn constant_growth_reproduces_scaling_with_projected_dilatation() {
+    patch_with(1, Dilatation::Projected);
+    patch_with(2, Dilatation::Projected);
 }
 
 fn benchmark(n: usize) -> (immergrow_solver::NewtonResult, common::Setup) {

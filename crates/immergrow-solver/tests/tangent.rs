@@ -3,12 +3,18 @@
 mod common;
 
 use common::{eighth_ball, material, radial};
-use immergrow_solver::Problem;
+use immergrow_solver::{Dilatation, Problem};
 
 fn check(degree: usize) {
+    check_with(degree, Dilatation::Pointwise);
+}
+
+fn check_with(degree: usize, dilatation: Dilatation) {
     let setup = eighth_ball(2, degree, 1.25, &[]);
     let mat = material(10.0, 1.0, |x| 1.0 + 0.3 * radial(x));
-    let problem = Problem::new(&setup.space, &setup.rules, &setup.dofs, &mat).unwrap();
+    let problem = Problem::new(&setup.space, &setup.rules, &setup.dofs, &mat)
+        .unwrap()
+        .with_dilatation(dilatation);
     let n = setup.dofs.n_dofs();
     // Deterministic pseudo-random u of size 1e-2.
     let mut state = 0x2545_f491_4f6c_dd1du64;
@@ -22,8 +28,18 @@ fn check(degree: usize) {
         .collect();
     let (t, dt) = (0.7, 0.7);
     let rel = common::relative_tangent_error(&problem, &u, t, dt);
-    eprintln!("Q{degree}: relative tangent error {rel:e}");
-    assert!(rel <= 1e-6, "Q{degree}: relative tangent error {rel:e}");
+    eprintln!("Q{degree} {dilatation:?}: relative tangent error {rel:e}");
+    assert!(rel <= 1e-6, "Q{degree} {dilatation:?}: relative tangent error {rel:e}");
+}
+
+#[test]
+fn projected_dilatation_tangent_matches_finite_differences_q1() {
+    check_with(1, Dilatation::Projected);
+}
+
+#[test]
+fn projected_dilatation_tangent_matches_finite_differences_q2() {
+    check_with(2, Dilatation::Projected);
 }
 
 #[test]

@@ -315,7 +315,11 @@ fn linear_solver(
         ))
     };
     match scene.solver.linear {
-        LinearMethod::Auto if symmetric => Box::new(AutoSolver::new(nd())),
+        LinearMethod::Auto if symmetric => {
+            let mut auto = AutoSolver::new(nd());
+            auto.reuse_factor = scene.solver.reuse_factor;
+            Box::new(auto)
+        }
         LinearMethod::Auto | LinearMethod::Lu => Box::new(LuSolver::default()),
         LinearMethod::Cholesky => Box::new(CholeskySolver::new(nd())),
         LinearMethod::Cg => Box::new(CgSolver::default()),
@@ -658,7 +662,8 @@ fn run_with<H: Hyperelastic + Sync + Send + Clone + 'static>(
             let e = c.displacement.clone();
             move |x: [f64; 3], t: f64| [e[0].eval(x, t), e[1].eval(x, t), e[2].eval(x, t)]
         });
-        let mut problem = Problem::new(&space, &rules, &dofs, &material)?;
+        let mut problem =
+            Problem::new(&space, &rules, &dofs, &material)?.with_dilatation(scene.mesh.dilatation.solver());
         if stage > 1 {
             problem = problem.with_reference_map(&map)?;
         }

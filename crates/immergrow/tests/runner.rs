@@ -5,6 +5,10 @@ use immergrow::runner::run;
 use immergrow::scene::Scene;
 
 fn scene(n: usize, degree: usize, vtk: bool) -> Scene {
+    scene_with(n, degree, vtk, "pointwise", 10.0)
+}
+
+fn scene_with(n: usize, degree: usize, vtk: bool, dilatation: &str, lambda: f64) -> Scene {
     let text = format!(
         r#"
 [mesh]
@@ -12,6 +16,10 @@ min = [0.0, 0.0, 0.0]
 max = [1.25, 1.25, 1.25]
 cells = [{n}, {n}, {n}]
 degree = {degree}
+dilatation = "{dilatation}"
+[material]
+lambda = {lambda:?}
+mu = 1.0
 [geometry]
 shape = "sphere"
 radius = 1.0
@@ -49,6 +57,44 @@ fn l2_error_converges_at_the_optimal_rates_with_the_nodal_level_set() {
     assert!(q1 > 1.8, "Q1 rate {q1}");
     let q2 = (l2(4, 2) / l2(8, 2)).log2();
     assert!(q2 > 2.7, "Q2 rate {q2}");
+}
+
+fn relative_l2(n: usize, degree: usize, dilatation: &str, lambda: f64) -> f64 {
+    let dir = std::env::temp_dir().join(format!(
+        "immergrow-runner-dilatation-{n}-{degree}-{dilatation}-{lambda}-{}",
+        std::process::id()
+    ));
+    let summary = run(&scene_with(n, degree, false, dilatation, lambda), &dir, &mut |_| {}).unwrap();
+    std::fs::remove_dir_all(&dir).ok();
+    summary.errors.expect("the reference applies").l2_relative
+}
+
+#[test]
+fn projected_dilatation_converges_optimally_and_does_not_lock() {
+    // Theory: the projected element keeps the O(h^{p+1}) L² rate, and its error constant does
+    // not grow with λ/μ (the pointwise element's grows like λ/μ: it locks). Measured here
+    // (energy per reference volume): rates 1.94 (Q1) and 3.40 (Q2) from n = 4 to 8; relative
+    // errors at λ/μ = 1000 are 1.10 (Q1, n = 8) and 1.10 (Q2, n = 4) times those at λ/μ = 10,
+    // and the pointwise Q1 error at λ/μ = 1000 is 41 times the projected one.
+    let q1 = (relative_l2(4, 1, "projected", 10.0) / relative_l2(8, 1, "projected", 10.0)).log2();
+    assert!(q1 > 1.8, "projected Q1 rate {q1}");
+    let q2_coarse = relative_l2(4, 2, "projected", 10.0);
+    let q2 = (q2_coarse / relative_l2(8, 2, "projected", 10.0)).log2();
+    assert!(q2 > 2.7, "projected Q2 rate {q2}");
+    for (degree, n, at_10) in [(1, 8, relative_l2(8, 1, "projected", 10.0)), (2, 4, q2_coarse)] {
+        let at_1000 = relative_l2(n, degree, "projected", 1000.0);
+        eprintln!("Q{degree} n = {n}: projected relative error {at_10:e} (λ/μ = 10), {at_1000:e} (1000)");
+        assert!(
+            at_1000 < 2.0 * at_10,
+            "Q{degree} n = {n}: relative error {at_1000:e} at λ/μ = 1000 against {at_10:e} at 10"
+        );
+    }
+    // The pointwise element on the same Q1 grid locks: its error at λ/μ = 1000 exceeds the
+    // projected one by more than a factor of 10.
+    let locked = relative_l2(8, 1, "pointwise", 1000.0);
+    let free = relative_l2(8, 1, "projected", 1000.0);
+    eprintln!("rates Q1 {q1:.2}, Q2 {q2:.2}; Q1 n = 8 at λ/μ = 1000: pointwise {locked:e}, projected {free:e}");
+    assert!(locked > 10.0 * free, "pointwise {locked:e} against projected {free:e}");
 }
 
 #[test]

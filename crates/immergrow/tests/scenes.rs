@@ -228,6 +228,14 @@ fn wrong_types_name_the_key_and_the_value() {
         2,
         "unknown variant `cube`",
     );
+    let e = error("[mesh]\ndilatation = \"mean\"\n");
+    expect(
+        &e,
+        SceneErrorKind::WrongType,
+        "mesh.dilatation",
+        2,
+        "unknown variant `mean`",
+    );
     let e = error("[output]\nprobes = [[1, 0, 0], [0.5, 0.5]]\n");
     expect(&e, SceneErrorKind::WrongType, "output.probes[1]", 2, "length 2");
     let e = error("geometry = 5\n");

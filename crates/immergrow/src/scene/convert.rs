@@ -150,6 +150,7 @@ fn mesh(raw: Option<&RawMesh>) -> Mesh {
         max: raw.max.unwrap_or(d.max),
         cells: raw.cells.unwrap_or(d.cells),
         degree: raw.degree.unwrap_or(d.degree),
+        dilatation: raw.dilatation.unwrap_or(d.dilatation),
     }
 }
 
@@ -488,6 +489,7 @@ fn solver(raw: Option<&RawSolver>) -> Solver {
         max_iterations: raw.max_iterations.unwrap_or(d.max_iterations),
         linear: raw.linear.unwrap_or(d.linear),
         line_search: raw.line_search.unwrap_or(d.line_search),
+        reuse_factor: raw.reuse_factor.unwrap_or(d.reuse_factor),
     }
 }
 

@@ -128,6 +128,32 @@ pub struct Mesh {
     /// Lagrange degree of the displacement (and of the discrete level set): 1 (Q1) or 2
     /// (Q2). Default 1.
     pub degree: usize,
+    /// How J = det F enters the energy: `pointwise` (the standard displacement element,
+    /// default) or `projected` (J projected onto P_{k−1} per cell: the mean dilatation for
+    /// Q1, Q2/P1 for Q2; for λ/μ ≳ 10, see docs/solver.md).
+    pub dilatation: DilatationMethod,
+}
+
+/// `[mesh] dilatation`: the treatment of the volume ratio J (see
+/// [`immergrow_solver::dilatation`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DilatationMethod {
+    /// J at every quadrature point. Default.
+    #[default]
+    Pointwise,
+    /// J replaced by its L² projection onto P_{k−1} over each cell's part of the body.
+    Projected,
+}
+
+impl DilatationMethod {
+    /// The solver's setting.
+    pub fn solver(self) -> immergrow_solver::Dilatation {
+        match self {
+            DilatationMethod::Pointwise => immergrow_solver::Dilatation::Pointwise,
+            DilatationMethod::Projected => immergrow_solver::Dilatation::Projected,
+        }
+    }
 }
 
 impl Default for Mesh {
@@ -137,6 +163,7 @@ impl Default for Mesh {
             max: [1.25; 3],
             cells: [8; 3],
             degree: 1,
+            dilatation: DilatationMethod::Pointwise,
         }
     }
 }
@@ -627,6 +654,10 @@ pub struct Solver {
     pub linear: LinearMethod,
     /// Newton's line search. Default [`LineSearchMethod::Auto`].
     pub line_search: LineSearchMethod,
+    /// With `linear = "auto"` on a symmetric problem: keep the Cholesky factor and solve the
+    /// next Newton systems by CG preconditioned with it, factoring only when that fails
+    /// ([`immergrow_solver::AutoSolver::reuse_factor`]). Default false.
+    pub reuse_factor: bool,
 }
 
 /// Newton's line search (`solver.line_search`).
@@ -651,6 +682,7 @@ impl Default for Solver {
             max_iterations: 25,
             linear: LinearMethod::Auto,
             line_search: LineSearchMethod::Auto,
+            reuse_factor: false,
         }
     }
 }

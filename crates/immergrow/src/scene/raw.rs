@@ -5,7 +5,8 @@
 //! `deny_unknown_fields` and a sibling key such as `levelset`, and would lose the key spans.)
 
 use super::{
-    ContactMethod, Energy, GrowthLawKind, LevelSetMethod, LineSearchMethod, LinearMethod, ProjectionMass, SurfaceMethod,
+    ContactMethod, DilatationMethod, Energy, GrowthLawKind, LevelSetMethod, LineSearchMethod, LinearMethod,
+    ProjectionMass, SurfaceMethod,
 };
 use serde::Deserialize;
 
@@ -32,6 +33,7 @@ pub(crate) struct RawMesh {
     pub max: Option<[f64; 3]>,
     pub cells: Option<[usize; 3]>,
     pub degree: Option<usize>,
+    pub dilatation: Option<DilatationMethod>,
 }
 
 /// `[geometry]` and every entry of its `parts`: the selector `shape`, the keys of all
@@ -162,6 +164,7 @@ pub(crate) struct RawSolver {
     pub max_iterations: Option<usize>,
     pub linear: Option<LinearMethod>,
     pub line_search: Option<LineSearchMethod>,
+    pub reuse_factor: Option<bool>,
 }
 
 #[derive(Debug, Default, Deserialize)]
