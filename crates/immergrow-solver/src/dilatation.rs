@@ -26,7 +26,7 @@
 //!
 //! g_F = (J̄/J)^{1/3} [P̄ − ⅓ (P̄ : F) F⁻ᵀ],  g_j = ⅓ (P̄ : F̄)/J̄ (the pressure of F̄),
 //!
-//! R = Σ_q w_q Bᵀ_q P_eff,q,  P_eff = g_F + π J F⁻ᵀ,  π = Π_{k−1}[g_j] (projected pressure),
+//! R = Σ_q w_q Bᵀ_q P_eff,q,  P_eff = g_F + π J F⁻ᵀ,  π = Π_{k−1}(g_j) (projected pressure),
 //!
 //! B_q the map from nodal displacements to F_q. The Cauchy stress of P_eff is
 //! (J̄/J) dev σ(F̄) + π I.
@@ -34,7 +34,7 @@
 //! **Tangent.** K = Σ_q w_q Bᵀ_q [g_FF + π J (c⊗c − T)] B_q + L G + Gᵀ Lᵀ + Gᵀ S G, with
 //! T_{iJkL} = F⁻¹_{Jk} F⁻¹_{Li}, G = Σ_q w_q N_q (J c)ᵀ B_q (the derivative of
 //! Σ w N J), L = Σ_q w_q Bᵀ_q g_Fj ⊗ M⁻¹N_q and S = M⁻¹ (Σ_q w_q g_jj N_q N_qᵀ) M⁻¹; the
-//! point derivatives g_FF, g_Fj, g_jj are in [`PointTerms`]. The last three terms couple all
+//! point derivatives g_FF, g_Fj, g_jj are computed per point (`PointTerms`). The last three terms couple all
 //! dofs of a cell, which the element matrix does anyway: the sparsity pattern is unchanged.
 //!
 //! **Tiny cuts.** The projection is an orthogonal projector in the weighted inner product of
