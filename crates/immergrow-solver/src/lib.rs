@@ -69,7 +69,8 @@ pub use dilatation::Dilatation;
 pub use dofs::DofMap;
 pub use error::SolverError;
 pub use linear::{
-    solve_direct, AutoSolver, CgSolver, CholeskySolver, Factorisation, LinearSolution, LinearSolver, LuSolver, Ordering,
+    solve_direct, AutoSolver, CgSolver, CholeskySolver, FactorPrecision, Factorisation, LinearSolution, LinearSolver,
+    LuSolver, Ordering,
 };
 pub use newton::{
     default_linear_solver, solve, solve_augmented, solve_from, solve_observed, Augmentation, LineSearch, NewtonOptions,

@@ -45,6 +45,9 @@ pub enum Factorisation {
     /// Conjugate gradients preconditioned with the Cholesky factor of an earlier tangent
     /// (see [`AutoSolver::reuse_factor`]).
     ReusedCholesky,
+    /// Conjugate gradients preconditioned with a single-precision Cholesky factor of K
+    /// (see [`FactorPrecision::Single`]).
+    SingleCholesky,
 }
 
 impl Factorisation {
@@ -56,6 +59,7 @@ impl Factorisation {
             Factorisation::Lu => "lu",
             Factorisation::Cg => "cg",
             Factorisation::ReusedCholesky => "reused_cholesky",
+            Factorisation::SingleCholesky => "single_cholesky",
         }
     }
 }
@@ -153,6 +157,79 @@ fn refined(
     Some((x, steps))
 }
 
+/// Conjugate gradients for `k x = b` from x = 0 with the preconditioner `precondition` (in
+/// place, z ← M⁻¹ z), stopped on the true residual ‖b − K x‖ ≤ `tolerance` ‖b‖. `None` on
+/// non-positive curvature or without convergence in `max_iterations`; otherwise x and the
+/// iterations.
+fn preconditioned_cg(
+    k: SparseColMatRef<'_, usize, f64>,
+    b: &[f64],
+    max_iterations: usize,
+    tolerance: f64,
+    mut precondition: impl FnMut(&mut [f64]),
+) -> Option<(Vec<f64>, usize)> {
+    let target = tolerance * norm(b);
+    let mut x = vec![0.0; b.len()];
+    let mut r = b.to_vec();
+    if norm(&r) <= target {
+        return Some((x, 0));
+    }
+    let mut z = r.clone();
+    precondition(&mut z);
+    let mut p = z.clone();
+    let mut rz = dot(&r, &z);
+    for iteration in 1..=max_iterations {
+        let kp = matvec(k, &p);
+        let curvature = dot(&p, &kp);
+        if curvature.is_nan() || curvature <= 0.0 || !rz.is_finite() {
+            return None;
+        }
+        let alpha = rz / curvature;
+        for ((xi, ri), (pi, kpi)) in x.iter_mut().zip(r.iter_mut()).zip(p.iter().zip(&kp)) {
+            *xi += alpha * pi;
+            *ri -= alpha * kpi;
+        }
+        if norm(&r) <= target {
+            // Confirm on the true residual (the recursive one drifts).
+            let kx = matvec(k, &x);
+            let true_residual: Vec<f64> = b.iter().zip(&kx).map(|(bi, ki)| bi - ki).collect();
+            if norm(&true_residual) <= target {
+                return Some((x, iteration));
+            }
+            r = true_residual;
+        }
+        z.copy_from_slice(&r);
+        precondition(&mut z);
+        let rz_next = dot(&r, &z);
+        let beta = rz_next / rz;
+        rz = rz_next;
+        for (pi, zi) in p.iter_mut().zip(&z) {
+            *pi = zi + beta * *pi;
+        }
+    }
+    None
+}
+
+/// Which Cholesky factor a [`CholeskySolver`] holds from its last factorisation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum KeptFactor {
+    None,
+    Double,
+    Single,
+}
+
+/// The precision of the Cholesky factor (`[solver] factor_precision`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum FactorPrecision {
+    /// f64 values; the solve is refined iteratively. Default.
+    #[default]
+    Double,
+    /// f32 values (half the memory of the factor, faster to compute), used as the
+    /// preconditioner of CG in f64 to the same 1e-12 relative residual; falls back to f64
+    /// when CG does not converge in [`SINGLE_ITERATIONS`].
+    Single,
+}
+
 /// The fill-reducing ordering of a [`CholeskySolver`].
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum Ordering {
@@ -168,8 +245,12 @@ pub struct CholeskySolver {
     ordering: Ordering,
     symbolic: Option<SymbolicCholesky<usize>>,
     values: Vec<f64>,
-    /// Whether `values` hold the LLᵀ factor of the last system factored.
-    factored: bool,
+    /// The f32 factor values (with [`FactorPrecision::Single`]).
+    single: Vec<f32>,
+    /// Which factor the last factorisation left.
+    kept: KeptFactor,
+    /// The precision of new factors.
+    pub precision: FactorPrecision,
 }
 
 impl CholeskySolver {
@@ -179,7 +260,9 @@ impl CholeskySolver {
             ordering,
             symbolic: None,
             values: Vec::new(),
-            factored: false,
+            single: Vec::new(),
+            kept: KeptFactor::None,
+            precision: FactorPrecision::Double,
         }
     }
 
@@ -237,6 +320,13 @@ impl CholeskySolver {
         b: &[f64],
     ) -> Result<Option<LinearSolution>, SolverError> {
         check_sizes(k, b)?;
+        if self.precision == FactorPrecision::Single {
+            if let Some(x) = self.try_solve_single(k, b)? {
+                return Ok(Some(x));
+            }
+            log::debug!("single-precision Cholesky did not serve: factoring in double precision");
+            self.single = Vec::new();
+        }
         self.symbolic(k)?;
         let symbolic = self.symbolic.as_ref().expect("computed above");
         let par = faer::get_global_parallelism();
@@ -253,10 +343,10 @@ impl CholeskySolver {
             Default::default(),
         );
         let Ok(llt) = factor else {
-            self.factored = false;
+            self.kept = KeptFactor::None;
             return Ok(None);
         };
-        self.factored = true;
+        self.kept = KeptFactor::Double;
         let mut solve_buffer = MemBuffer::new(symbolic.solve_in_place_scratch::<f64>(1, par));
         let apply = |m: MatMut<'_, f64>| {
             LltRef::<'_, usize, f64>::solve_in_place_with_conj(
@@ -277,10 +367,11 @@ impl CholeskySolver {
 
 impl CholeskySolver {
     /// Solves `k x = b` by conjugate gradients preconditioned with the factor kept from the
-    /// last successful [`LinearSolver::solve`] (of an earlier, nearby K), to the true residual
-    /// ‖b − K x‖ ≤ `tolerance` ‖b‖ within `max_iterations`. `Ok(None)` when there is no
-    /// factor, CG meets a direction of non-positive curvature (K not SPD) or does not reach
-    /// the tolerance: the caller factors K instead.
+    /// last successful [`LinearSolver::solve`] (of an earlier, nearby K, or of K itself in
+    /// single precision), to the true residual ‖b − K x‖ ≤ `tolerance` ‖b‖ within
+    /// `max_iterations`. `Ok(None)` when there is no factor, CG meets a direction of
+    /// non-positive curvature (K not SPD) or does not reach the tolerance: the caller factors
+    /// K instead.
     pub fn solve_with_kept_factor(
         &mut self,
         k: SparseColMatRef<'_, usize, f64>,
@@ -290,70 +381,107 @@ impl CholeskySolver {
     ) -> Result<Option<LinearSolution>, SolverError> {
         check_sizes(k, b)?;
         let stale = self.symbolic.as_ref().is_none_or(|s| s.nrows() != k.nrows());
-        if !self.factored || stale {
+        if self.kept == KeptFactor::None || stale {
             return Ok(None);
         }
         let symbolic = self.symbolic.as_ref().expect("checked above");
         let par = faer::get_global_parallelism();
-        let llt = LltRef::<'_, usize, f64>::new(symbolic, &self.values);
-        let mut solve_buffer = MemBuffer::new(symbolic.solve_in_place_scratch::<f64>(1, par));
-        let mut precondition = |v: &mut [f64]| {
-            let n = v.len();
-            llt.solve_in_place_with_conj(
-                Conj::No,
-                MatMut::from_column_major_slice_mut(v, n, 1),
-                par,
-                MemStack::new(&mut solve_buffer),
-            );
+        let x = match self.kept {
+            KeptFactor::Double => {
+                let llt = LltRef::<'_, usize, f64>::new(symbolic, &self.values);
+                let mut buffer = MemBuffer::new(symbolic.solve_in_place_scratch::<f64>(1, par));
+                preconditioned_cg(k, b, max_iterations, tolerance, |v: &mut [f64]| {
+                    let n = v.len();
+                    llt.solve_in_place_with_conj(
+                        Conj::No,
+                        MatMut::from_column_major_slice_mut(v, n, 1),
+                        par,
+                        MemStack::new(&mut buffer),
+                    );
+                })
+            }
+            KeptFactor::Single => {
+                let llt = LltRef::<'_, usize, f32>::new(symbolic, &self.single);
+                let mut buffer = MemBuffer::new(symbolic.solve_in_place_scratch::<f32>(1, par));
+                let mut v32 = vec![0.0f32; b.len()];
+                preconditioned_cg(k, b, max_iterations, tolerance, |v: &mut [f64]| {
+                    // Scaled to unit size, so that f32 neither overflows nor underflows.
+                    let size = v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+                    if size == 0.0 || !size.is_finite() {
+                        return;
+                    }
+                    for (a, x) in v32.iter_mut().zip(v.iter()) {
+                        *a = (x / size) as f32;
+                    }
+                    let n = v32.len();
+                    llt.solve_in_place_with_conj(
+                        Conj::No,
+                        MatMut::from_column_major_slice_mut(&mut v32, n, 1),
+                        par,
+                        MemStack::new(&mut buffer),
+                    );
+                    for (x, a) in v.iter_mut().zip(&v32) {
+                        *x = f64::from(*a) * size;
+                    }
+                })
+            }
+            KeptFactor::None => None,
         };
-        let target = tolerance * norm(b);
-        let mut x = vec![0.0; b.len()];
-        let mut r = b.to_vec();
-        if norm(&r) <= target {
-            return Ok(Some(LinearSolution {
-                x,
-                method: Factorisation::ReusedCholesky,
-                iterations: 0,
-            }));
+        Ok(x.map(|(x, iterations)| LinearSolution {
+            x,
+            method: Factorisation::ReusedCholesky,
+            iterations,
+        }))
+    }
+
+    /// Factors K in single precision (f32 values: half the factor's memory) and solves by CG
+    /// in double precision preconditioned with it; `Ok(None)` when the f32 factorisation fails
+    /// or CG does not reach [`REUSE_TOLERANCE`] in [`SINGLE_ITERATIONS`] (K too ill-conditioned
+    /// for f32): the caller factors in double precision.
+    fn try_solve_single(
+        &mut self,
+        k: SparseColMatRef<'_, usize, f64>,
+        b: &[f64],
+    ) -> Result<Option<LinearSolution>, SolverError> {
+        self.symbolic(k)?;
+        let symbolic = self.symbolic.as_ref().expect("computed above");
+        let par = faer::get_global_parallelism();
+        // Values scaled by the largest entry, so that f32 holds them whatever the units; the
+        // factor is then of K / size, a scaling CG absorbs.
+        let size = k.val().iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        if !(size.is_finite() && size > 0.0) {
+            return Ok(None);
         }
-        let mut z = r.clone();
-        precondition(&mut z);
-        let mut p = z.clone();
-        let mut rz = dot(&r, &z);
-        for iteration in 1..=max_iterations {
-            let kp = matvec(k, &p);
-            let curvature = dot(&p, &kp);
-            if curvature.is_nan() || curvature <= 0.0 || !rz.is_finite() {
-                return Ok(None);
-            }
-            let alpha = rz / curvature;
-            for ((xi, ri), (pi, kpi)) in x.iter_mut().zip(r.iter_mut()).zip(p.iter().zip(&kp)) {
-                *xi += alpha * pi;
-                *ri -= alpha * kpi;
-            }
-            if norm(&r) <= target {
-                // Confirm on the true residual (the recursive one drifts).
-                let kx = matvec(k, &x);
-                let true_residual: Vec<f64> = b.iter().zip(&kx).map(|(bi, ki)| bi - ki).collect();
-                if norm(&true_residual) <= target {
-                    return Ok(Some(LinearSolution {
-                        x,
-                        method: Factorisation::ReusedCholesky,
-                        iterations: iteration,
-                    }));
-                }
-                r = true_residual;
-            }
-            z.copy_from_slice(&r);
-            precondition(&mut z);
-            let rz_next = dot(&r, &z);
-            let beta = rz_next / rz;
-            rz = rz_next;
-            for (pi, zi) in p.iter_mut().zip(&z) {
-                *pi = zi + beta * *pi;
-            }
+        let values32: Vec<f32> = k.val().iter().map(|v| (v / size) as f32).collect();
+        let k32 = SparseColMatRef::new(k.symbolic(), &values32);
+        // A double factor left by an earlier fallback is dropped before the single one is
+        // allocated, so that the two are never held at once.
+        self.values = Vec::new();
+        self.kept = KeptFactor::None;
+        self.single.resize(symbolic.len_val(), 0.0);
+        let mut buffer = MemBuffer::try_new(symbolic.factorize_numeric_llt_scratch::<f32>(par, Default::default()))
+            .map_err(|_| SolverError::LinearSolver("out of memory for the Cholesky workspace".into()))?;
+        let factor = symbolic.factorize_numeric_llt::<f32>(
+            &mut self.single,
+            k32,
+            Side::Lower,
+            Default::default(),
+            par,
+            MemStack::new(&mut buffer),
+            Default::default(),
+        );
+        let failed = factor.is_err();
+        drop(values32);
+        if failed {
+            self.kept = KeptFactor::None;
+            return Ok(None);
         }
-        Ok(None)
+        self.kept = KeptFactor::Single;
+        let solution = self.solve_with_kept_factor(k, b, SINGLE_ITERATIONS, REUSE_TOLERANCE)?;
+        Ok(solution.map(|s| LinearSolution {
+            method: Factorisation::SingleCholesky,
+            ..s
+        }))
     }
 
     /// Factors K = P L B Lᵀ Pᵀ (symmetric indefinite, the same symbolic factor) and solves;
@@ -369,7 +497,7 @@ impl CholeskySolver {
         let n = k.nrows();
         let par = faer::get_global_parallelism();
         self.values.resize(symbolic.len_val(), 0.0);
-        self.factored = false;
+        self.kept = KeptFactor::None;
         let mut subdiag = vec![0.0; n];
         let mut forward = vec![0usize; n];
         let mut inverse = vec![0usize; n];
@@ -416,7 +544,7 @@ impl LinearSolver for CholeskySolver {
     }
     fn reset(&mut self) {
         self.symbolic = None;
-        self.factored = false;
+        self.kept = KeptFactor::None;
     }
 }
 
@@ -597,6 +725,10 @@ pub const REUSE_ITERATIONS: usize = 12;
 /// what Newton needs for its quadratic convergence (an inexact Newton forcing term).
 pub const REUSE_TOLERANCE: f64 = 1e-12;
 
+/// Most CG iterations preconditioned with a fresh single-precision factor before the
+/// system is factored in double precision.
+pub const SINGLE_ITERATIONS: usize = 30;
+
 /// Consecutive Cholesky failures after which [`AutoSolver`] stays with LU.
 pub const MAX_CHOLESKY_FAILURES: usize = 3;
 
@@ -613,6 +745,12 @@ impl AutoSolver {
             choice: None,
             cholesky_failures: 0,
         }
+    }
+
+    /// Sets the precision of the Cholesky factor ([`FactorPrecision`]).
+    pub fn with_factor_precision(mut self, precision: FactorPrecision) -> Self {
+        self.cholesky.precision = precision;
+        self
     }
 
     /// The method chosen so far (`None` before the first solve).

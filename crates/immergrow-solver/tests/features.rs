@@ -13,8 +13,8 @@ use immergrow_solver::linear::matvec;
 use immergrow_solver::ordering::{nested_dissection, nested_dissection_with};
 use immergrow_solver::stabilization::GhostPenalty;
 use immergrow_solver::{
-    solve, solve_from, AutoSolver, CgSolver, CholeskySolver, DirichletMethod, DofMap, EmbeddedDirichlet, Factorisation,
-    LinearSolver, LuSolver, NewtonOptions, Ordering, Problem,
+    solve, solve_from, AutoSolver, CgSolver, CholeskySolver, DirichletMethod, DofMap, EmbeddedDirichlet,
+    FactorPrecision, Factorisation, LinearSolver, LuSolver, NewtonOptions, Ordering, Problem,
 };
 
 const SYMMETRY: [&str; 3] = ["x_min", "y_min", "z_min"];
@@ -398,4 +398,53 @@ fn a_kept_factor_is_not_used_for_a_matrix_it_cannot_precondition() {
     let negated: Vec<f64> = values.iter().map(|v| -v).collect();
     let minus_k = problem.matrix(&negated).unwrap();
     assert!(solver.solve_with_kept_factor(minus_k, &b, 10, 1e-12).unwrap().is_none());
+}
+
+#[test]
+fn a_single_precision_factor_preconditions_cg_to_the_double_precision_solution() {
+    let s = setup(6, 2, false, false);
+    let mat = material(10.0, 1.0, |x| 1.0 + 0.3 * radial(x));
+    let ghost = GhostPenalty::new(&s.space, &s.dofs, &s.rules, 0.1, 1.0).unwrap();
+    let problem = Problem::new(&s.space, &s.rules, &s.dofs, &mat)
+        .unwrap()
+        .with_constant_form(&ghost)
+        .unwrap();
+    let u = vec![0.0; s.dofs.n_dofs()];
+    let values = problem.assemble(&u, 0.0, 0.0, true).unwrap().tangent.unwrap();
+    let k = problem.matrix(&values).unwrap();
+    let b: Vec<f64> = problem.residual(&u, 1.0, 1.0).unwrap().iter().map(|r| -r).collect();
+    let exact = CholeskySolver::new(Ordering::Amd).solve(k, &b).unwrap().x;
+    let mut single = CholeskySolver::new(Ordering::Amd);
+    single.precision = FactorPrecision::Single;
+    let x = single.solve(k, &b).unwrap();
+    assert_eq!(x.method, Factorisation::SingleCholesky);
+    let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+    let r: Vec<f64> = matvec(k, &x.x).iter().zip(&b).map(|(a, c)| a - c).collect();
+    // CG stops at ‖r‖ ≤ 1e-12 ‖b‖ (REUSE_TOLERANCE); κ(K) ≈ 1e5 turns that into ~1e-7.
+    assert!(norm(&r) <= 1e-12 * norm(&b), "residual {:e}", norm(&r) / norm(&b));
+    let diff: Vec<f64> = x.x.iter().zip(&exact).map(|(a, c)| a - c).collect();
+    assert!(norm(&diff) <= 1e-7 * norm(&exact), "{:e}", norm(&diff) / norm(&exact));
+    // f32 carries ~7 digits, so CG needs a few iterations rather than one.
+    assert!(x.iterations > 1 && x.iterations <= 30, "{} iterations", x.iterations);
+    // Newton with it takes the same path as with the double factor.
+    let options = NewtonOptions {
+        load_steps: 2,
+        ..Default::default()
+    };
+    let ordering = || Ordering::Custom(nested_dissection_with(&s.space, &s.dofs, problem.extra_couplings()));
+    let reference = solve_from(&problem, u.clone(), &options, &mut AutoSolver::new(ordering())).unwrap();
+    let mut auto = AutoSolver::new(ordering()).with_factor_precision(FactorPrecision::Single);
+    auto.reuse_factor = true;
+    let result = solve_from(&problem, u, &options, &mut auto).unwrap();
+    for (a, b) in reference.steps.iter().zip(&result.steps) {
+        assert_eq!(
+            a.residuals.len(),
+            b.residuals.len(),
+            "{:?} vs {:?}",
+            a.residuals,
+            b.residuals
+        );
+    }
+    let used: Vec<Factorisation> = result.steps.iter().flat_map(|st| st.factorisations.clone()).collect();
+    assert!(used.contains(&Factorisation::SingleCholesky), "methods {used:?}");
 }

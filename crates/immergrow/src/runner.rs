@@ -316,12 +316,16 @@ fn linear_solver(
     };
     match scene.solver.linear {
         LinearMethod::Auto if symmetric => {
-            let mut auto = AutoSolver::new(nd());
+            let mut auto = AutoSolver::new(nd()).with_factor_precision(scene.solver.factor_precision.solver());
             auto.reuse_factor = scene.solver.reuse_factor;
             Box::new(auto)
         }
         LinearMethod::Auto | LinearMethod::Lu => Box::new(LuSolver::default()),
-        LinearMethod::Cholesky => Box::new(CholeskySolver::new(nd())),
+        LinearMethod::Cholesky => {
+            let mut cholesky = CholeskySolver::new(nd());
+            cholesky.precision = scene.solver.factor_precision.solver();
+            Box::new(cholesky)
+        }
         LinearMethod::Cg => Box::new(CgSolver::default()),
     }
 }

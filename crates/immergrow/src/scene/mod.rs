@@ -658,6 +658,31 @@ pub struct Solver {
     /// next Newton systems by CG preconditioned with it, factoring only when that fails
     /// ([`immergrow_solver::AutoSolver::reuse_factor`]). Default false.
     pub reuse_factor: bool,
+    /// With `linear = "auto"` or `"cholesky"`: `double` (default) or `single`, an f32
+    /// factor (half the memory) that preconditions CG in f64 to the same 1e-12 residual
+    /// ([`immergrow_solver::FactorPrecision`]).
+    pub factor_precision: FactorPrecisionMethod,
+}
+
+/// `[solver] factor_precision`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FactorPrecisionMethod {
+    /// f64 factor. Default.
+    #[default]
+    Double,
+    /// f32 factor as the preconditioner of CG in f64.
+    Single,
+}
+
+impl FactorPrecisionMethod {
+    /// The solver's setting.
+    pub fn solver(self) -> immergrow_solver::FactorPrecision {
+        match self {
+            FactorPrecisionMethod::Double => immergrow_solver::FactorPrecision::Double,
+            FactorPrecisionMethod::Single => immergrow_solver::FactorPrecision::Single,
+        }
+    }
 }
 
 /// Newton's line search (`solver.line_search`).
@@ -683,6 +708,7 @@ impl Default for Solver {
             linear: LinearMethod::Auto,
             line_search: LineSearchMethod::Auto,
             reuse_factor: false,
+            factor_precision: FactorPrecisionMethod::Double,
         }
     }
 }

@@ -5,8 +5,8 @@
 //! `deny_unknown_fields` and a sibling key such as `levelset`, and would lose the key spans.)
 
 use super::{
-    ContactMethod, DilatationMethod, Energy, GrowthLawKind, LevelSetMethod, LineSearchMethod, LinearMethod,
-    ProjectionMass, SurfaceMethod,
+    ContactMethod, DilatationMethod, Energy, FactorPrecisionMethod, GrowthLawKind, LevelSetMethod, LineSearchMethod,
+    LinearMethod, ProjectionMass, SurfaceMethod,
 };
 use serde::Deserialize;
 
@@ -165,6 +165,7 @@ pub(crate) struct RawSolver {
     pub linear: Option<LinearMethod>,
     pub line_search: Option<LineSearchMethod>,
     pub reuse_factor: Option<bool>,
+    pub factor_precision: Option<FactorPrecisionMethod>,
 }
 
 #[derive(Debug, Default, Deserialize)]
