@@ -447,4 +447,17 @@ fn a_single_precision_factor_preconditions_cg_to_the_double_precision_solution()
     }
     let used: Vec<Factorisation> = result.steps.iter().flat_map(|st| st.factorisations.clone()).collect();
     assert!(used.contains(&Factorisation::SingleCholesky), "methods {used:?}");
+    // −K is not SPD: the f32 factorisation fails, the f64 one too, and the solver says so,
+    // as it does in double precision.
+    let negated: Vec<f64> = values.iter().map(|v| -v).collect();
+    let minus_k = problem.matrix(&negated).unwrap();
+    let mut single = CholeskySolver::new(Ordering::Amd);
+    single.precision = FactorPrecision::Single;
+    assert!(single.solve(minus_k, &b).is_err());
+    // The automatic solver then takes LBLᵀ in f64 and still solves −K x = b.
+    let mut auto = AutoSolver::new(Ordering::Amd).with_factor_precision(FactorPrecision::Single);
+    let y = auto.solve(minus_k, &b).unwrap();
+    assert_eq!(y.method, Factorisation::Lblt);
+    let diff: Vec<f64> = y.x.iter().zip(&exact).map(|(a, c)| a + c).collect();
+    assert!(norm(&diff) <= 1e-7 * norm(&exact), "{:e}", norm(&diff) / norm(&exact));
 }
