@@ -29,6 +29,8 @@
 //! the value array of the cached [`SparsityPattern`], so results are bitwise independent of
 //! the thread count, and peak memory holds one chunk of element matrices.
 
+mod predictor;
+
 use crate::dilatation::{projected_gradient, Dilatation, PointTerms, ProjectionBasis};
 use crate::mapping::{Accumulated, ReferenceMap};
 use crate::pattern::SparsityPattern;
@@ -369,22 +371,39 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
     /// Adds a constant linear form (the ghost penalty) and extends the pattern by its
     /// couplings.
     pub fn with_constant_form(mut self, form: &'a dyn ConstantForm) -> Result<Self, SolverError> {
+        // Couplings first (consecutive repeats skipped as they come), then the entries summed
+        // per pattern position: the form's entries repeat for every face that shares a dof
+        // pair, and a list of them all would outweigh the tangent itself.
         let mut couplings = Vec::new();
-        let mut entries = Vec::new();
-        form.for_each_entry(&mut |r, c, v| {
-            couplings.push((r / 3, c / 3));
-            entries.push((r, c, v));
+        form.for_each_entry(&mut |r, c, _| {
+            let pair = (r / 3, c / 3);
+            if couplings.last() != Some(&pair) {
+                couplings.push(pair);
+            }
         });
         couplings.sort_unstable();
         couplings.dedup();
         self.pattern = SparsityPattern::new(self.space, self.dofs, couplings.iter().copied())?;
-        let mut positioned = Vec::with_capacity(entries.len());
-        for (r, c, v) in entries {
-            let pos = self.pattern.position(r, c).ok_or_else(|| {
-                SolverError::Inconsistent(format!("constant-form entry ({r}, {c}) outside the pattern"))
-            })?;
-            positioned.push((pos, v));
+        let mut summed = vec![0.0; self.pattern.nnz()];
+        let mut outside = None;
+        form.for_each_entry(&mut |r, c, v| match self.pattern.position(r, c) {
+            Some(pos) => summed[pos] += v,
+            None => {
+                outside.get_or_insert((r, c));
+            }
+        });
+        if let Some((r, c)) = outside {
+            return Err(SolverError::Inconsistent(format!(
+                "constant-form entry ({r}, {c}) outside the pattern"
+            )));
         }
+        let positioned: Vec<(usize, f64)> = summed
+            .iter()
+            .enumerate()
+            .filter(|(_, v)| **v != 0.0)
+            .map(|(pos, v)| (pos, *v))
+            .collect();
+        drop(summed);
         self.constant = Some(form);
         self.constant_entries = positioned;
         couplings.retain(|(a, b)| a != b);

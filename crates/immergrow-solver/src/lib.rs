@@ -74,7 +74,7 @@ pub use linear::{
 };
 pub use newton::{
     default_linear_solver, solve, solve_augmented, solve_from, solve_observed, Augmentation, LineSearch, NewtonOptions,
-    NewtonResult, StepRecord,
+    NewtonResult, Predictor, StepRecord,
 };
 pub use pattern::SparsityPattern;
 pub use surface_load::{SurfaceLoad, SurfacePoint, SurfaceTraction};

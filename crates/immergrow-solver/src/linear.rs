@@ -157,10 +157,15 @@ fn refined(
     Some((x, steps))
 }
 
+/// The iteration from which [`preconditioned_cg`] extrapolates its mean contraction.
+const RATE_CHECK_FROM: usize = 3;
+
 /// Conjugate gradients for `k x = b` from x = 0 with the preconditioner `precondition` (in
 /// place, z ← M⁻¹ z), stopped on the true residual ‖b − K x‖ ≤ `tolerance` ‖b‖. `None` on
-/// non-positive curvature or without convergence in `max_iterations`; otherwise x and the
-/// iterations.
+/// non-positive curvature, without convergence in `max_iterations`, or as soon as (from
+/// iteration [`RATE_CHECK_FROM`]) the mean contraction ρ = (‖rᵢ‖/‖b‖)^{1/i} so far gives
+/// ρ^max_iterations > `tolerance` (the kept factor is too far from K to pay); otherwise x and
+/// the iterations.
 fn preconditioned_cg(
     k: SparseColMatRef<'_, usize, f64>,
     b: &[f64],
@@ -168,10 +173,11 @@ fn preconditioned_cg(
     tolerance: f64,
     mut precondition: impl FnMut(&mut [f64]),
 ) -> Option<(Vec<f64>, usize)> {
-    let target = tolerance * norm(b);
+    let start = norm(b);
+    let target = tolerance * start;
     let mut x = vec![0.0; b.len()];
     let mut r = b.to_vec();
-    if norm(&r) <= target {
+    if start <= target {
         return Some((x, 0));
     }
     let mut z = r.clone();
@@ -189,7 +195,8 @@ fn preconditioned_cg(
             *xi += alpha * pi;
             *ri -= alpha * kpi;
         }
-        if norm(&r) <= target {
+        let residual = norm(&r);
+        if residual <= target {
             // Confirm on the true residual (the recursive one drifts).
             let kx = matvec(k, &x);
             let true_residual: Vec<f64> = b.iter().zip(&kx).map(|(bi, ki)| bi - ki).collect();
@@ -197,6 +204,13 @@ fn preconditioned_cg(
                 return Some((x, iteration));
             }
             r = true_residual;
+        } else if iteration >= RATE_CHECK_FROM {
+            // The mean contraction so far, extrapolated: give up early (the caller factors
+            // afresh) when it would not reach the target within `max_iterations`.
+            let contraction = (residual / start).powf(1.0 / iteration as f64);
+            if contraction >= 1.0 || start * contraction.powi(max_iterations as i32) > target {
+                return None;
+            }
         }
         z.copy_from_slice(&r);
         precondition(&mut z);
@@ -208,6 +222,16 @@ fn preconditioned_cg(
         }
     }
     None
+}
+
+/// What a single-precision factorisation gave.
+enum SingleOutcome {
+    /// Solved to [`REUSE_TOLERANCE`].
+    Solved(LinearSolution),
+    /// The f32 factorisation met a non-positive pivot: K is taken as not SPD.
+    NotPositive,
+    /// The factor exists but CG did not converge with it (K too ill-conditioned for f32).
+    Slow,
 }
 
 /// Which Cholesky factor a [`CholeskySolver`] holds from its last factorisation.
@@ -321,11 +345,21 @@ impl CholeskySolver {
     ) -> Result<Option<LinearSolution>, SolverError> {
         check_sizes(k, b)?;
         if self.precision == FactorPrecision::Single {
-            if let Some(x) = self.try_solve_single(k, b)? {
-                return Ok(Some(x));
+            match self.try_solve_single(k, b)? {
+                SingleOutcome::Solved(x) => return Ok(Some(x)),
+                SingleOutcome::NotPositive => {
+                    // A non-positive pivot in f32 of K/max|K| is, but for a K within f32
+                    // round-off of singular, a non-positive pivot in f64 too: LBLᵀ rather
+                    // than a second failed factorisation.
+                    log::debug!("single-precision Cholesky met a non-positive pivot: K taken as not SPD");
+                    self.single = Vec::new();
+                    return Ok(None);
+                }
+                SingleOutcome::Slow => {
+                    log::debug!("single-precision Cholesky did not serve: factoring in double precision");
+                    self.single = Vec::new();
+                }
             }
-            log::debug!("single-precision Cholesky did not serve: factoring in double precision");
-            self.single = Vec::new();
         }
         self.symbolic(k)?;
         let symbolic = self.symbolic.as_ref().expect("computed above");
@@ -435,14 +469,16 @@ impl CholeskySolver {
     }
 
     /// Factors K in single precision (f32 values: half the factor's memory) and solves by CG
-    /// in double precision preconditioned with it; `Ok(None)` when the f32 factorisation fails
-    /// or CG does not reach [`REUSE_TOLERANCE`] in [`SINGLE_ITERATIONS`] (K too ill-conditioned
-    /// for f32): the caller factors in double precision.
+    /// in double precision preconditioned with it. [`SingleOutcome::NotPositive`] when the f32
+    /// factorisation meets a non-positive pivot (the caller treats K as not SPD),
+    /// [`SingleOutcome::Slow`] when CG does not reach [`REUSE_TOLERANCE`] in
+    /// [`SINGLE_ITERATIONS`] (K too ill-conditioned for f32: the caller factors in double
+    /// precision).
     fn try_solve_single(
         &mut self,
         k: SparseColMatRef<'_, usize, f64>,
         b: &[f64],
-    ) -> Result<Option<LinearSolution>, SolverError> {
+    ) -> Result<SingleOutcome, SolverError> {
         self.symbolic(k)?;
         let symbolic = self.symbolic.as_ref().expect("computed above");
         let par = faer::get_global_parallelism();
@@ -450,7 +486,7 @@ impl CholeskySolver {
         // factor is then of K / size, a scaling CG absorbs.
         let size = k.val().iter().fold(0.0f64, |m, x| m.max(x.abs()));
         if !(size.is_finite() && size > 0.0) {
-            return Ok(None);
+            return Ok(SingleOutcome::Slow);
         }
         let values32: Vec<f32> = k.val().iter().map(|v| (v / size) as f32).collect();
         let k32 = SparseColMatRef::new(k.symbolic(), &values32);
@@ -474,14 +510,17 @@ impl CholeskySolver {
         drop(values32);
         if failed {
             self.kept = KeptFactor::None;
-            return Ok(None);
+            return Ok(SingleOutcome::NotPositive);
         }
         self.kept = KeptFactor::Single;
         let solution = self.solve_with_kept_factor(k, b, SINGLE_ITERATIONS, REUSE_TOLERANCE)?;
-        Ok(solution.map(|s| LinearSolution {
-            method: Factorisation::SingleCholesky,
-            ..s
-        }))
+        Ok(match solution {
+            Some(s) => SingleOutcome::Solved(LinearSolution {
+                method: Factorisation::SingleCholesky,
+                ..s
+            }),
+            None => SingleOutcome::Slow,
+        })
     }
 
     /// Factors K = P L B Lᵀ Pᵀ (symmetric indefinite, the same symbolic factor) and solves;

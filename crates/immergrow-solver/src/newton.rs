@@ -19,8 +19,10 @@
 //! increased again beyond the nominal 1/steps. Every iteration is logged (`log::debug!`).
 //!
 //! Predictor: with [`NewtonOptions::extrapolate`], a step after the first starts from
-//! u_n + (Δt_{n+1}/Δt_n)(u_n − u_{n−1}) (when that attempt fails, Newton is retried from u_n
-//! before cutting back).
+//! u_n + (Δt_{n+1}/Δt_n)(u_n − u_{n−1}); with [`Predictor::Growth`] the first step starts
+//! from u₀ + Δt₁ u_p/t_p, u_p the growth predictor (the best fit of ∇u to F_g − I at
+//! t_p = 1/steps, [`Problem::growth_predictor`]). When a predicted attempt fails, Newton is
+//! retried from u_n before cutting back.
 
 use crate::linear::{AutoSolver, Factorisation, LinearSolver, LuSolver, Ordering};
 use crate::{Problem, SolverError};
@@ -47,6 +49,22 @@ pub struct NewtonOptions {
     pub extrapolate: bool,
     /// The line search: on ‖R‖ (default) or on the energy along the Newton direction.
     pub line_search: LineSearch,
+    /// The first iterate of the first step: u₀ (default) or u₀ plus the growth predictor.
+    pub predictor: Predictor,
+}
+
+/// How the first load step's Newton iteration starts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Predictor {
+    /// From the initial guess u₀. Default.
+    #[default]
+    None,
+    /// From u₀ + (t₁/t_p) u_p, u_p the growth predictor at t_p = 1/load_steps
+    /// ([`Problem::growth_predictor`]: the displacement whose gradient best fits F_g − I),
+    /// so that Newton starts near the grown state, where the tangent is positive definite;
+    /// after a cut-back of the first step, and when Newton fails from the predicted state,
+    /// from u₀.
+    Growth,
 }
 
 /// How Newton's update u + s Δu is damped.
@@ -73,6 +91,7 @@ impl Default for NewtonOptions {
             line_search_steps: 4,
             extrapolate: true,
             line_search: LineSearch::Residual,
+            predictor: Predictor::None,
         }
     }
 }
@@ -192,6 +211,9 @@ fn newton_step<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
         let clock = std::time::Instant::now();
         let solution = linear.solve(k, &minus_r)?;
         record.solve_seconds += clock.elapsed().as_secs_f64();
+        // The tangent's values are not needed past the solve: freed before the line search
+        // assembles the next tangent, so that two are never held at once.
+        drop(values);
         let clock = std::time::Instant::now();
         record.factorisations.push(solution.method);
         let du = solution.x;
@@ -465,6 +487,13 @@ fn load_stepping<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
     let mut cutbacks = 0;
     let mut previous: Option<(Vec<f64>, f64)> = None;
     let mut just_cut = false;
+    // The predictor's rate du/dt (for the first step only).
+    let rate = match options.predictor {
+        Predictor::None => None,
+        Predictor::Growth => problem
+            .growth_predictor(nominal, linear)?
+            .map(|up| up.into_iter().map(|v| v / nominal).collect::<Vec<f64>>()),
+    };
     while k < options.load_steps {
         let target_nominal = (k + 1) as f64 / options.load_steps as f64;
         let t_next = if t + increment >= target_nominal - 1e-14 {
@@ -475,16 +504,18 @@ fn load_stepping<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
         let dt = t_next - t;
         // Linear extrapolation from the last two converged states (none for the first step
         // and right after a cut-back).
-        let mut trial = match (&previous, options.extrapolate) {
-            (Some((u_prev, dt_prev)), true) if !just_cut => {
+        // The growth predictor for the first step (not after a cut-back).
+        let (mut trial, predicted) = match (&previous, options.extrapolate, &rate) {
+            (Some((u_prev, dt_prev)), true, _) if !just_cut => {
                 let f = dt / dt_prev;
-                u.iter().zip(u_prev).map(|(a, b)| a + f * (a - b)).collect()
+                (u.iter().zip(u_prev).map(|(a, b)| a + f * (a - b)).collect(), true)
             }
-            _ => u.clone(),
+            (None, _, Some(rate)) if !just_cut => (u.iter().zip(rate).map(|(a, v)| a + dt * v).collect(), true),
+            _ => (u.clone(), false),
         };
         let mut outcome = newton_step(problem, linear, &mut trial, t_next, dt, options)?;
-        if matches!(outcome, Attempt::Failed) && previous.is_some() && options.extrapolate && !just_cut {
-            log::debug!("Newton from the extrapolated state failed: retrying from the last state");
+        if matches!(outcome, Attempt::Failed) && predicted {
+            log::debug!("Newton from the predicted state failed: retrying from the last state");
             trial = u.clone();
             outcome = newton_step(problem, linear, &mut trial, t_next, dt, options)?;
         }

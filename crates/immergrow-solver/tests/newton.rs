@@ -6,7 +6,8 @@ mod common;
 use common::{eighth_ball, material, radial};
 use immergrow::benchmarks::growing_sphere::GrowingSphere;
 use immergrow_material::EnergyConvention;
-use immergrow_solver::{solve, Dilatation, NewtonOptions, Problem};
+use immergrow_solver::stabilization::GhostPenalty;
+use immergrow_solver::{default_linear_solver, solve, Dilatation, Factorisation, NewtonOptions, Predictor, Problem};
 
 const SYMMETRY: [&str; 3] = ["x_min", "y_min", "z_min"];
 
@@ -136,6 +137,88 @@ fn extrapolation_predictor_saves_iterations_and_keeps_the_solution() {
     );
     // Both converged to 1e-12 relative residual: the solutions agree to far below the
     // displacement scale (|u| ~ 0.2).
+    let diff = plain
+        .displacement
+        .iter()
+        .zip(&predicted.displacement)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    assert!(diff < 1e-9, "solutions differ by {diff:e}");
+}
+
+/// For constant growth the stress-free state u = (ϑ − 1) X is compatible, so the growth
+/// predictor (the small-strain solution about it) is that state exactly, and Newton has
+/// nothing left to do.
+#[test]
+fn growth_predictor_is_exact_for_constant_growth() {
+    for degree in [1, 2] {
+        let setup = eighth_ball(4, degree, 1.25, &SYMMETRY);
+        let mat = material(10.0, 1.0, |_| 1.5);
+        // Stabilised as in use: without it, Q2 nodes whose support barely meets the body are
+        // determined only to the (huge) condition number times round-off.
+        let ghost = GhostPenalty::new(&setup.space, &setup.dofs, &setup.rules, 0.1, 1.0).unwrap();
+        let problem = Problem::new(&setup.space, &setup.rules, &setup.dofs, &mat)
+            .unwrap()
+            .with_constant_form(&ghost)
+            .unwrap();
+        let mut linear = default_linear_solver(&problem);
+        let up = problem.growth_predictor(1.0, linear.as_mut()).unwrap().unwrap();
+        let u = setup.dofs.nodal_displacements(&up);
+        let mut max_err = 0.0_f64;
+        for &node in setup.dofs.active_nodes() {
+            let x = setup.space.node_coords(node);
+            for c in 0..3 {
+                max_err = max_err.max((u[node][c] - 0.5 * x[c]).abs());
+            }
+        }
+        // One linear solve of a stabilised system (condition number ≲ 1e6): round-off far
+        // below 1e-8.
+        assert!(max_err < 1e-8, "Q{degree}: predictor off by {max_err:e}");
+        let options = NewtonOptions {
+            predictor: Predictor::Growth,
+            ..Default::default()
+        };
+        let result = solve(&problem, &options).unwrap();
+        assert!(
+            result.steps[0].iterations() <= 1,
+            "Q{degree}: {:?}",
+            result.steps[0].residuals
+        );
+    }
+}
+
+/// Graded growth: from u = 0 the compressed body's tangent is indefinite (LBLᵀ); from the
+/// predictor every tangent is positive definite (Cholesky), Newton needs fewer iterations
+/// and reaches the same solution.
+#[test]
+fn growth_predictor_avoids_indefinite_tangents_and_keeps_the_solution() {
+    let setup = eighth_ball(4, 1, 1.25, &SYMMETRY);
+    let mat = material(10.0, 1.0, |x| 1.0 + 0.3 * radial(x));
+    let problem = Problem::new(&setup.space, &setup.rules, &setup.dofs, &mat).unwrap();
+    let run = |predictor| {
+        let options = NewtonOptions {
+            relative_tolerance: 1e-12,
+            absolute_tolerance: 1e-14,
+            predictor,
+            ..Default::default()
+        };
+        solve(&problem, &options).unwrap()
+    };
+    let plain = run(Predictor::None);
+    let predicted = run(Predictor::Growth);
+    eprintln!(
+        "from 0: {:?} {:?}\nfrom the predictor: {:?} {:?}",
+        plain.steps[0].residuals,
+        plain.steps[0].factorisations,
+        predicted.steps[0].residuals,
+        predicted.steps[0].factorisations
+    );
+    assert_eq!(plain.steps[0].factorisations[0], Factorisation::Lblt);
+    assert!(predicted.steps[0]
+        .factorisations
+        .iter()
+        .all(|f| *f == Factorisation::Cholesky));
+    assert!(predicted.steps[0].iterations() < plain.steps[0].iterations());
     let diff = plain
         .displacement
         .iter()

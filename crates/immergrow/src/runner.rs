@@ -594,6 +594,7 @@ fn run_with<H: Hyperelastic + Sync + Send + Clone + 'static>(
             (LineSearchMethod::Residual, _) | (LineSearchMethod::Auto, false) => LineSearch::Residual,
             (LineSearchMethod::Energy, _) | (LineSearchMethod::Auto, true) => LineSearch::Energy,
         },
+        predictor: scene.solver.predictor.solver(scene.contact.is_some()),
         ..Default::default()
     };
     let mut output = Output {

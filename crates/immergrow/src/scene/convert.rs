@@ -491,6 +491,7 @@ fn solver(raw: Option<&RawSolver>) -> Solver {
         line_search: raw.line_search.unwrap_or(d.line_search),
         reuse_factor: raw.reuse_factor.unwrap_or(d.reuse_factor),
         factor_precision: raw.factor_precision.unwrap_or(d.factor_precision),
+        predictor: raw.predictor.unwrap_or(d.predictor),
     }
 }
 

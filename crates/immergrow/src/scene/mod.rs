@@ -662,6 +662,34 @@ pub struct Solver {
     /// factor (half the memory) that preconditions CG in f64 to the same 1e-12 residual
     /// ([`immergrow_solver::FactorPrecision`]).
     pub factor_precision: FactorPrecisionMethod,
+    /// The first Newton iterate: `auto` (default: `growth` without `[contact]`, `none` with
+    /// it), `none` (u = 0) or `growth` (the small-strain solution about the stress-free grown
+    /// state; [`immergrow_solver::Predictor`]).
+    pub predictor: PredictorMethod,
+}
+
+/// `[solver] predictor`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PredictorMethod {
+    /// `growth` for a scene without `[contact]`, `none` with it (the predicted body may
+    /// start deep inside an obstacle). Default.
+    #[default]
+    Auto,
+    /// Newton starts from u = 0.
+    None,
+    /// Newton starts from the growth predictor.
+    Growth,
+}
+
+impl PredictorMethod {
+    /// The solver's setting for a scene with (`contact`) or without contact.
+    pub fn solver(self, contact: bool) -> immergrow_solver::Predictor {
+        match (self, contact) {
+            (PredictorMethod::None, _) | (PredictorMethod::Auto, true) => immergrow_solver::Predictor::None,
+            (PredictorMethod::Growth, _) | (PredictorMethod::Auto, false) => immergrow_solver::Predictor::Growth,
+        }
+    }
 }
 
 /// `[solver] factor_precision`.
@@ -709,6 +737,7 @@ impl Default for Solver {
             line_search: LineSearchMethod::Auto,
             reuse_factor: false,
             factor_precision: FactorPrecisionMethod::Double,
+            predictor: PredictorMethod::Auto,
         }
     }
 }

@@ -6,7 +6,7 @@
 
 use super::{
     ContactMethod, DilatationMethod, Energy, FactorPrecisionMethod, GrowthLawKind, LevelSetMethod, LineSearchMethod,
-    LinearMethod, ProjectionMass, SurfaceMethod,
+    LinearMethod, PredictorMethod, ProjectionMass, SurfaceMethod,
 };
 use serde::Deserialize;
 
@@ -166,6 +166,7 @@ pub(crate) struct RawSolver {
     pub line_search: Option<LineSearchMethod>,
     pub reuse_factor: Option<bool>,
     pub factor_precision: Option<FactorPrecisionMethod>,
+    pub predictor: Option<PredictorMethod>,
 }
 
 #[derive(Debug, Default, Deserialize)]

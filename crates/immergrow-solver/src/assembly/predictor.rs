@@ -1,0 +1,167 @@
+//! The growth predictor: a first iterate near the grown state.
+//!
+//! At u = 0 a body that grows by F_g is held at its reference shape: Fₑ = F_g⁻¹, a
+//! compression whose geometric stiffness (of the order of the stress, λ ln Jₑ) exceeds the
+//! shear stiffness μ. The tangent there is indefinite, Newton needs the symmetric indefinite
+//! factorisation (several times the cost of Cholesky) and extra iterations to leave that
+//! region. The predictor instead starts from the linearisation about the stress-free grown
+//! state F = F_g (where P = 0): P(I + ∇u) ≈ A_g : (I + ∇u − F_g), A_g = ∂P/∂F at F_g, so
+//!
+//! find u ∈ V_h (the problem's constraints):
+//!     ∫_Ω ∇v : A_g : ∇u dV + g(u, v) + β μ₀/h ∫_Γ_D u·v dA
+//!     = ∫_Ω ∇v : A_g : (F_g(X, t) − I) dV + β μ₀/h ∫_Γ_D g_D·v dA   for all v,
+//!
+//! with the problem's ghost penalty g, the finite cell's fictitious part with its factor α,
+//! and an embedded Dirichlet condition by penalty whatever its method (μ₀ = A₀₁₀₁ at F = I,
+//! the small-strain shear modulus). For constant isotropic growth ϑ with symmetry planes it
+//! gives u = (ϑ − 1) X, the exact solution; for a graded ϑ(X) it is the small-strain
+//! solution of the grown body, which leaves Newton only the finite-strain correction, with
+//! positive definite tangents close to this system's matrix (so that a kept factor of it
+//! preconditions them). The pointwise A_g is used whatever the problem's dilatation, so for
+//! nearly incompressible materials the predictor is locked (too stiff) but still a start.
+
+use super::{Problem, Shape};
+use crate::linear::LinearSolver;
+use crate::SolverError;
+use immergrow_material::{GrowthLaw, Hyperelastic};
+use nalgebra::Matrix3;
+use rayon::prelude::*;
+
+/// The element system of the predictor: dofs, right-hand side and row-major matrix.
+struct PredictorElement {
+    dofs: Vec<usize>,
+    rhs: Vec<f64>,
+    matrix: Vec<f64>,
+}
+
+impl<H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'_, H, L> {
+    /// The growth predictor at load parameter `t` (see the module documentation of
+    /// `assembly::predictor`), solved with `linear`; `None` for a problem with a reference map
+    /// (a later stage of staged growth, which starts from the mapped state instead).
+    pub fn growth_predictor(&self, t: f64, linear: &mut dyn LinearSolver) -> Result<Option<Vec<f64>>, SolverError> {
+        if self.reference.is_some() {
+            return Ok(None);
+        }
+        let n = self.dofs.n_dofs();
+        let mut rhs = vec![0.0; n];
+        let mut values = vec![0.0; self.pattern.nnz()];
+        for chunk in self.dofs.active_cells().chunks(super::CHUNK_CELLS) {
+            let elements: Vec<PredictorElement> = chunk
+                .par_iter()
+                .map(|&cell| self.predictor_element(cell, t))
+                .collect::<Result<_, _>>()?;
+            for e in &elements {
+                let m = e.dofs.len();
+                for (r, &dr) in e.dofs.iter().enumerate() {
+                    if self.dofs.is_constrained(dr) {
+                        continue;
+                    }
+                    rhs[dr] += e.rhs[r];
+                    for (c, &dc) in e.dofs.iter().enumerate() {
+                        if self.dofs.is_constrained(dc) {
+                            continue;
+                        }
+                        let pos = self.pattern.position(dr, dc).ok_or_else(|| {
+                            SolverError::Inconsistent(format!("entry ({dr}, {dc}) outside the pattern"))
+                        })?;
+                        values[pos] += e.matrix[r * m + c];
+                    }
+                }
+            }
+        }
+        for &(pos, v) in &self.constant_entries {
+            values[pos] += v;
+        }
+        for d in (0..n).filter(|&d| self.dofs.is_constrained(d)) {
+            let pos = self.pattern.position(d, d).expect("diagonal is in the pattern");
+            values[pos] = 1.0;
+        }
+        let k = self.matrix(&values)?;
+        let solution = linear.solve(k, &rhs)?;
+        log::debug!(
+            "growth predictor at t = {t}: {} ({} refinement/CG its)",
+            solution.method.name(),
+            solution.iterations
+        );
+        Ok(Some(solution.x))
+    }
+
+    fn predictor_element(&self, cell: usize, t: f64) -> Result<PredictorElement, SolverError> {
+        let nl = self.space.basis().n_local();
+        let m = 3 * nl;
+        let mut dofs = Vec::with_capacity(m);
+        for node in self.space.cell_nodes_vec(cell) {
+            let rank = self.dofs.node_rank(node);
+            if rank == crate::dofs::INACTIVE {
+                return Err(SolverError::Inconsistent(format!(
+                    "node {node} of active cell {cell} has no rank"
+                )));
+            }
+            dofs.extend([3 * rank, 3 * rank + 1, 3 * rank + 2]);
+        }
+        let mut rhs = vec![0.0; m];
+        let mut matrix = vec![0.0; m * m];
+        let mut shape = Shape {
+            values: vec![0.0; nl],
+            grads: vec![[0.0; 3]; nl],
+        };
+        let grid = self.space.grid();
+        let identity = Matrix3::identity();
+        let mut volume = |points: &[f64], weights: &[f64], scale: f64, rhs: &mut [f64], matrix: &mut [f64]| {
+            for (q, &w_ref) in weights.iter().enumerate() {
+                let xi = [points[3 * q], points[3 * q + 1], points[3 * q + 2]];
+                let x = grid.to_physical(cell, xi);
+                self.shape(xi, &mut shape);
+                let growth = self.point(cell, &identity, x, None, t, t)?.state.growth_tensor.tensor();
+                let grown = self.point(cell, &growth, x, None, t, t)?;
+                let a = &grown.first_elasticity;
+                let target = growth - identity;
+                let mut stress = Matrix3::zeros();
+                for i in 0..3 {
+                    for j in 0..3 {
+                        for k in 0..3 {
+                            for l in 0..3 {
+                                stress[(i, j)] += a[(3 * i + j, 3 * k + l)] * target[(k, l)];
+                            }
+                        }
+                    }
+                }
+                super::add_volume_point(scale * w_ref, &shape.grads, &stress, Some(a), rhs, matrix);
+            }
+            Ok::<(), SolverError>(())
+        };
+        let rule = self.rules.volume(cell);
+        volume(rule.points, rule.weights, rule.scale, &mut rhs, &mut matrix)?;
+        if let Some(alpha) = self.alpha {
+            let fict = self.rules.fictitious_volume(cell);
+            volume(fict.points, fict.weights, alpha * fict.scale, &mut rhs, &mut matrix)?;
+        }
+        if let Some(condition) = self.dirichlet {
+            let surface = self.rules.surface(cell);
+            let h_min = grid.cell_size().iter().cloned().fold(f64::INFINITY, f64::min);
+            for (q, &w) in surface.weights.iter().enumerate() {
+                let xi = [
+                    surface.points[3 * q],
+                    surface.points[3 * q + 1],
+                    surface.points[3 * q + 2],
+                ];
+                let x = grid.to_physical(cell, xi);
+                self.shape(xi, &mut shape);
+                let mu0 = self.point(cell, &identity, x, None, 0.0, 0.0)?.first_elasticity[(1, 1)];
+                let beta = condition.penalty * mu0 / h_min;
+                let g = (condition.displacement)(x, t);
+                for (a, na) in shape.values.iter().enumerate() {
+                    for i in 0..3 {
+                        rhs[3 * a + i] += w * beta * na * g[i];
+                    }
+                    for (b, nb) in shape.values.iter().enumerate() {
+                        for i in 0..3 {
+                            matrix[(3 * a + i) * m + 3 * b + i] += w * beta * na * nb;
+                        }
+                    }
+                }
+            }
+        }
+        Ok(PredictorElement { dofs, rhs, matrix })
+    }
+}
