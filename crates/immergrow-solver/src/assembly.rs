@@ -404,6 +404,11 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
             .map(|(pos, v)| (pos, *v))
             .collect();
         drop(summed);
+        log::debug!(
+            "constant form: {} pattern positions of {}",
+            positioned.len(),
+            self.pattern.nnz()
+        );
         self.constant = Some(form);
         self.constant_entries = positioned;
         couplings.retain(|(a, b)| a != b);

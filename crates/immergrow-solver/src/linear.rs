@@ -495,6 +495,13 @@ impl CholeskySolver {
         self.values = Vec::new();
         self.kept = KeptFactor::None;
         self.single.resize(symbolic.len_val(), 0.0);
+        log::debug!(
+            "f32 LLT scratch {} bytes, solve scratch {} bytes",
+            symbolic
+                .factorize_numeric_llt_scratch::<f32>(par, Default::default())
+                .size_bytes(),
+            symbolic.solve_in_place_scratch::<f32>(1, par).size_bytes()
+        );
         let mut buffer = MemBuffer::try_new(symbolic.factorize_numeric_llt_scratch::<f32>(par, Default::default()))
             .map_err(|_| SolverError::LinearSolver("out of memory for the Cholesky workspace".into()))?;
         let factor = symbolic.factorize_numeric_llt::<f32>(
@@ -818,7 +825,14 @@ impl LinearSolver for AutoSolver {
     }
     fn solve(&mut self, k: SparseColMatRef<'_, usize, f64>, b: &[f64]) -> Result<LinearSolution, SolverError> {
         if self.choice.is_none() {
-            let bytes = self.cholesky.factor_nnz(k)? * std::mem::size_of::<f64>();
+            let factor_nnz = self.cholesky.factor_nnz(k)?;
+            log::debug!(
+                "{} unknowns, {} stored entries of K, {} of the Cholesky factor L",
+                k.nrows(),
+                k.compute_nnz(),
+                factor_nnz
+            );
+            let bytes = factor_nnz * std::mem::size_of::<f64>();
             self.choice = Some(if bytes > self.memory_budget {
                 log::info!("Cholesky factor would need {bytes} bytes: using CG");
                 Factorisation::Cg
