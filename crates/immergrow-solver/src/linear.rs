@@ -48,6 +48,8 @@ pub enum Factorisation {
     /// Conjugate gradients preconditioned with a single-precision Cholesky factor of K
     /// (see [`FactorPrecision::Single`]).
     SingleCholesky,
+    /// A solver outside this crate (PETSc, through immergrow-petsc).
+    External,
 }
 
 impl Factorisation {
@@ -60,6 +62,7 @@ impl Factorisation {
             Factorisation::Cg => "cg",
             Factorisation::ReusedCholesky => "reused_cholesky",
             Factorisation::SingleCholesky => "single_cholesky",
+            Factorisation::External => "external",
         }
     }
 }

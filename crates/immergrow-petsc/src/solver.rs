@@ -1,0 +1,583 @@
+//! [`PetscSolver`]: PETSc's Krylov methods and preconditioners behind immergrow's
+//! [`LinearSolver`] trait.
+//!
+//! Every rank calls [`LinearSolver::solve`] with the same global K and b (immergrow's
+//! assembly is replicated). Each rank hands PETSc its own contiguous range of rows, cut at
+//! node boundaries (block size 3), and every rank receives the whole solution.
+//!
+//! Defaults: CG with GAMG. The near-null space holds the six rigid-body modes built from the
+//! node coordinates. Convergence is on the true (unpreconditioned) residual
+//! ‖b − K x‖₂ ≤ rtol ‖b‖₂.
+//!
+//! The preconditioner is kept across Newton iterations while the solve needs at most
+//! `reuse_factor` × (iterations right after a fresh setup) + 5 iterations. Past that, the
+//! next solve sets it up afresh; when a solve with the kept preconditioner does not converge,
+//! it is repeated with a fresh one. Options passed as [`PetscConfig::options`] go into PETSc's
+//! options database before `KSPSetFromOptions`, so they override the defaults.
+
+use crate::error::PetscError;
+use crate::ffi::{self, PetscInt};
+use crate::runtime::{check, clear_option, lock, runtime, set_option, world};
+use faer::sparse::SparseColMatRef;
+use immergrow_solver::{Factorisation, LinearSolution, LinearSolver, SolverError};
+use std::ffi::CString;
+
+/// The preconditioner (and with it the Krylov method).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Preconditioner {
+    /// CG + PETSc's smoothed-aggregation AMG with the rigid-body near-null space. Default.
+    #[default]
+    Gamg,
+    /// CG + hypre's BoomerAMG (no near-null space; systems-AMG options via `options`).
+    Hypre,
+    /// A direct solve: MUMPS Cholesky (`preonly`), for symmetric K.
+    Mumps,
+}
+
+impl Preconditioner {
+    /// Name as in the scene (`gamg`, `hypre`, `mumps`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Preconditioner::Gamg => "gamg",
+            Preconditioner::Hypre => "hypre",
+            Preconditioner::Mumps => "mumps",
+        }
+    }
+}
+
+/// Settings of a [`PetscSolver`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct PetscConfig {
+    /// Preconditioner and Krylov method.
+    pub preconditioner: Preconditioner,
+    /// Relative tolerance on the true residual. Default 1e-10.
+    pub rtol: f64,
+    /// Krylov iterations at most. Default 1000.
+    pub max_iterations: usize,
+    /// Reuse the preconditioner while iterations ≤ `reuse_factor` × fresh + 5 (0: set it up
+    /// for every solve). Default 2.
+    pub reuse_factor: f64,
+    /// PETSc options (names without the leading `-`), applied last.
+    pub options: Vec<(String, String)>,
+}
+
+impl Default for PetscConfig {
+    fn default() -> Self {
+        Self {
+            preconditioner: Preconditioner::Gamg,
+            rtol: 1e-10,
+            max_iterations: 1000,
+            reuse_factor: 2.0,
+            options: Vec::new(),
+        }
+    }
+}
+
+/// The PETSc objects of one matrix size, and the map from K's values to this rank's rows.
+struct State {
+    n: usize,
+    start: usize,
+    end: usize,
+    mat: ffi::Mat,
+    ksp: ffi::KSP,
+    b: ffi::Vec,
+    x: ffi::Vec,
+    scatter: ffi::VecScatter,
+    all: ffi::Vec,
+    /// CSR of the owned rows: local row pointers and global columns.
+    row_ptr: Vec<PetscInt>,
+    cols: Vec<PetscInt>,
+    /// Position in K's value array of every CSR entry.
+    positions: Vec<usize>,
+    values: Vec<f64>,
+    /// Iterations of the last solve after a fresh preconditioner setup.
+    fresh_iterations: Option<usize>,
+    reuse_next: bool,
+}
+
+/// PETSc as a [`LinearSolver`] (see the module documentation).
+pub struct PetscSolver {
+    config: PetscConfig,
+    /// Coordinates of the nodes, one per 3 dofs (for the rigid-body modes), if given.
+    coordinates: Option<Vec<[f64; 3]>>,
+    state: Option<State>,
+    /// Krylov iterations of every solve so far.
+    pub history: Vec<usize>,
+}
+
+// SAFETY: the raw PETSc handles are only used under the crate's global lock, so moving the
+// solver between threads cannot race.
+unsafe impl Send for PetscSolver {}
+
+impl std::fmt::Debug for PetscSolver {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("PetscSolver")
+            .field("config", &self.config)
+            .field("n", &self.state.as_ref().map(|s| s.n))
+            .finish_non_exhaustive()
+    }
+}
+
+fn petsc_int(value: usize, what: &str) -> Result<PetscInt, PetscError> {
+    PetscInt::try_from(value).map_err(|_| PetscError::Input(format!("{what} = {value} does not fit PetscInt")))
+}
+
+fn c_string(s: &str) -> CString {
+    CString::new(s).expect("literal without NUL")
+}
+
+impl PetscSolver {
+    /// A solver with `config`, initialising PETSc if needed. `coordinates`: the position of
+    /// every node (dofs 3i, 3i+1, 3i+2 belong to node i), for GAMG's rigid-body modes.
+    pub fn new(config: PetscConfig, coordinates: Option<Vec<[f64; 3]>>) -> Result<Self, PetscError> {
+        if !(config.rtol > 0.0 && config.rtol < 1.0) {
+            return Err(PetscError::Input(format!("rtol = {} must lie in (0, 1)", config.rtol)));
+        }
+        if config.max_iterations == 0 {
+            return Err(PetscError::Input("max_iterations must be at least 1".into()));
+        }
+        if !(config.reuse_factor >= 0.0 && config.reuse_factor.is_finite()) {
+            return Err(PetscError::Input(format!(
+                "reuse_factor = {} must be a non-negative number",
+                config.reuse_factor
+            )));
+        }
+        for (name, value) in &config.options {
+            if name.is_empty() || name.starts_with('-') || name.contains(char::is_whitespace) {
+                return Err(PetscError::Input(format!(
+                    "option name {name:?}: give it without the leading '-' and without spaces"
+                )));
+            }
+            if value.contains('\0') {
+                return Err(PetscError::Input(format!("option {name}: value contains NUL")));
+            }
+        }
+        runtime()?;
+        Ok(Self {
+            config,
+            coordinates,
+            state: None,
+            history: Vec::new(),
+        })
+    }
+
+    /// The rows `[start, end)` this rank owns of an n × n system: nodes split evenly.
+    pub fn owned_rows(n: usize, rank: usize, size: usize) -> (usize, usize) {
+        let nodes = n / 3;
+        let cut = |r: usize| 3 * (r * nodes / size);
+        (cut(rank), if rank + 1 == size { n } else { cut(rank + 1) })
+    }
+
+    fn setup(&self, k: SparseColMatRef<'_, usize, f64>) -> Result<State, PetscError> {
+        let n = k.nrows();
+        if n == 0 || n % 3 != 0 || k.ncols() != n {
+            return Err(PetscError::Input(format!(
+                "K is {} × {}: a square system of 3 dofs per node is expected",
+                k.nrows(),
+                k.ncols()
+            )));
+        }
+        let rt = runtime()?;
+        let (start, end) = Self::owned_rows(n, rt.rank, rt.size);
+        let n_petsc = petsc_int(n, "the number of unknowns")?;
+        let local = petsc_int(end - start, "the number of local rows")?;
+        // CSR of the owned rows, scanning the columns in order (so columns come sorted).
+        let col_ptr = k.col_ptr();
+        let row_idx = k.row_idx();
+        let mut counts = vec![0usize; end - start];
+        for &r in row_idx {
+            if r >= n {
+                return Err(PetscError::Input(format!("row index {r} ≥ n = {n}")));
+            }
+            if (start..end).contains(&r) {
+                counts[r - start] += 1;
+            }
+        }
+        let mut row_ptr = Vec::with_capacity(end - start + 1);
+        row_ptr.push(0usize);
+        for c in &counts {
+            row_ptr.push(row_ptr.last().copied().unwrap_or(0) + c);
+        }
+        let nnz = *row_ptr.last().unwrap_or(&0);
+        petsc_int(nnz, "the number of local entries")?;
+        let mut next: Vec<usize> = row_ptr[..end - start].to_vec();
+        let mut cols = vec![0 as PetscInt; nnz];
+        let mut positions = vec![0usize; nnz];
+        for j in 0..n {
+            for (pos, &r) in row_idx.iter().enumerate().take(col_ptr[j + 1]).skip(col_ptr[j]) {
+                if (start..end).contains(&r) {
+                    let slot = next[r - start];
+                    cols[slot] = j as PetscInt;
+                    positions[slot] = pos;
+                    next[r - start] += 1;
+                }
+            }
+        }
+        let row_ptr: Vec<PetscInt> = row_ptr.iter().map(|&p| p as PetscInt).collect();
+        let values: Vec<f64> = positions.iter().map(|&p| k.val()[p]).collect();
+        let comm = world();
+        let mut state = State {
+            n,
+            start,
+            end,
+            mat: std::ptr::null_mut(),
+            ksp: std::ptr::null_mut(),
+            b: std::ptr::null_mut(),
+            x: std::ptr::null_mut(),
+            scatter: std::ptr::null_mut(),
+            all: std::ptr::null_mut(),
+            row_ptr,
+            cols,
+            positions,
+            values,
+            fresh_iterations: None,
+            reuse_next: false,
+        };
+        // SAFETY: sizes and indices validated above; every handle is created before use and
+        // destroyed in `destroy` (also when a step fails), under the lock held by the caller.
+        let built = unsafe { self.create_objects(&mut state, comm, local, n_petsc) };
+        if let Err(e) = built {
+            Self::destroy(&mut state);
+            return Err(e);
+        }
+        Ok(state)
+    }
+
+    /// Creates matrix, vectors, scatter and KSP of `state`.
+    ///
+    /// # Safety
+    /// The caller holds the lock; sizes and indices of `state` are validated.
+    unsafe fn create_objects(
+        &self,
+        state: &mut State,
+        comm: ffi::MPI_Comm,
+        local: PetscInt,
+        n_petsc: PetscInt,
+    ) -> Result<(), PetscError> {
+        {
+            check(ffi::MatCreate(comm, &mut state.mat), "MatCreate")?;
+            check(
+                ffi::MatSetSizes(state.mat, local, local, n_petsc, n_petsc),
+                "MatSetSizes",
+            )?;
+            check(ffi::MatSetType(state.mat, c_string("aij").as_ptr()), "MatSetType")?;
+            check(ffi::MatSetBlockSize(state.mat, 3), "MatSetBlockSize")?;
+            // One of the two applies (sequential or MPI AIJ); each sets values and assembles.
+            check(
+                ffi::MatSeqAIJSetPreallocationCSR(
+                    state.mat,
+                    state.row_ptr.as_ptr(),
+                    state.cols.as_ptr(),
+                    state.values.as_ptr(),
+                ),
+                "MatSeqAIJSetPreallocationCSR",
+            )?;
+            check(
+                ffi::MatMPIAIJSetPreallocationCSR(
+                    state.mat,
+                    state.row_ptr.as_ptr(),
+                    state.cols.as_ptr(),
+                    state.values.as_ptr(),
+                ),
+                "MatMPIAIJSetPreallocationCSR",
+            )?;
+            check(ffi::VecCreateMPI(comm, local, n_petsc, &mut state.b), "VecCreateMPI")?;
+            check(ffi::VecCreateMPI(comm, local, n_petsc, &mut state.x), "VecCreateMPI")?;
+            check(
+                ffi::VecScatterCreateToAll(state.x, &mut state.scatter, &mut state.all),
+                "VecScatterCreateToAll",
+            )?;
+            if self.config.preconditioner == Preconditioner::Gamg {
+                if let Some(coordinates) = &self.coordinates {
+                    self.set_rigid_body_modes(state, coordinates)?;
+                }
+            }
+            check(ffi::KSPCreate(comm, &mut state.ksp), "KSPCreate")?;
+            check(ffi::KSPSetOperators(state.ksp, state.mat, state.mat), "KSPSetOperators")?;
+            let mut pc = std::ptr::null_mut();
+            check(ffi::KSPGetPC(state.ksp, &mut pc), "KSPGetPC")?;
+            match self.config.preconditioner {
+                Preconditioner::Gamg | Preconditioner::Hypre => {
+                    check(ffi::KSPSetType(state.ksp, c_string("cg").as_ptr()), "KSPSetType")?;
+                    check(
+                        ffi::PCSetType(pc, c_string(self.config.preconditioner.name()).as_ptr()),
+                        "PCSetType",
+                    )?;
+                    check(
+                        ffi::KSPSetNormType(state.ksp, ffi::KSP_NORM_UNPRECONDITIONED),
+                        "KSPSetNormType",
+                    )?;
+                }
+                Preconditioner::Mumps => {
+                    check(ffi::KSPSetType(state.ksp, c_string("preonly").as_ptr()), "KSPSetType")?;
+                    check(ffi::PCSetType(pc, c_string("cholesky").as_ptr()), "PCSetType")?;
+                    check(
+                        ffi::PCFactorSetMatSolverType(pc, c_string("mumps").as_ptr()),
+                        "PCFactorSetMatSolverType",
+                    )?;
+                }
+            }
+            check(
+                ffi::KSPSetTolerances(
+                    state.ksp,
+                    self.config.rtol,
+                    0.0,
+                    ffi::PETSC_DEFAULT_REAL,
+                    petsc_int(self.config.max_iterations, "max_iterations")?,
+                ),
+                "KSPSetTolerances",
+            )?;
+            // The options live in PETSc's global database: set for this KSP only, then cleared
+            // (whatever the outcome), so that they do not leak into other solvers.
+            let mut applied = Ok(());
+            for (name, value) in &self.config.options {
+                applied = set_option(name, value);
+                if applied.is_err() {
+                    break;
+                }
+            }
+            if applied.is_ok() {
+                applied = check(ffi::KSPSetFromOptions(state.ksp), "KSPSetFromOptions");
+            }
+            for (name, _) in &self.config.options {
+                clear_option(name);
+            }
+            applied
+        }
+    }
+
+    /// The six rigid-body modes of the owned nodes as GAMG's near-null space.
+    ///
+    /// # Safety
+    /// `state.mat` must be a valid matrix; the caller holds the lock.
+    unsafe fn set_rigid_body_modes(&self, state: &State, coordinates: &[[f64; 3]]) -> Result<(), PetscError> {
+        if coordinates.len() * 3 != state.n {
+            return Err(PetscError::Input(format!(
+                "{} node coordinates for {} unknowns",
+                coordinates.len(),
+                state.n
+            )));
+        }
+        let local = petsc_int(state.end - state.start, "the number of local rows")?;
+        let mut v: ffi::Vec = std::ptr::null_mut();
+        check(
+            ffi::VecCreateMPI(world(), local, petsc_int(state.n, "n")?, &mut v),
+            "VecCreateMPI",
+        )?;
+        let filled = (|| {
+            check(ffi::VecSetBlockSize(v, 3), "VecSetBlockSize")?;
+            let mut a: *mut f64 = std::ptr::null_mut();
+            check(ffi::VecGetArray(v, &mut a), "VecGetArray")?;
+            // SAFETY: PETSc's array of the `local` owned entries.
+            let slice = std::slice::from_raw_parts_mut(a, state.end - state.start);
+            for (i, value) in slice.iter_mut().enumerate() {
+                let dof = state.start + i;
+                *value = coordinates[dof / 3][dof % 3];
+            }
+            check(ffi::VecRestoreArray(v, &mut a), "VecRestoreArray")?;
+            let mut space: ffi::MatNullSpace = std::ptr::null_mut();
+            check(
+                ffi::MatNullSpaceCreateRigidBody(v, &mut space),
+                "MatNullSpaceCreateRigidBody",
+            )?;
+            let set = check(ffi::MatSetNearNullSpace(state.mat, space), "MatSetNearNullSpace");
+            check(ffi::MatNullSpaceDestroy(&mut space), "MatNullSpaceDestroy")?;
+            set
+        })();
+        check(ffi::VecDestroy(&mut v), "VecDestroy")?;
+        filled
+    }
+
+    /// Copies K's values for the owned rows into the PETSc matrix (same pattern).
+    ///
+    /// # Safety
+    /// The caller holds the lock; `state` was set up for K's pattern.
+    unsafe fn update_matrix(state: &mut State, k: SparseColMatRef<'_, usize, f64>) -> Result<(), PetscError> {
+        let val = k.val();
+        for (v, &p) in state.values.iter_mut().zip(&state.positions) {
+            *v = val[p];
+        }
+        for local_row in 0..state.end - state.start {
+            let (a, b) = (state.row_ptr[local_row] as usize, state.row_ptr[local_row + 1] as usize);
+            let row = (state.start + local_row) as PetscInt;
+            check(
+                ffi::MatSetValues(
+                    state.mat,
+                    1,
+                    &row,
+                    (b - a) as PetscInt,
+                    state.cols[a..b].as_ptr(),
+                    state.values[a..b].as_ptr(),
+                    ffi::INSERT_VALUES,
+                ),
+                "MatSetValues",
+            )?;
+        }
+        check(
+            ffi::MatAssemblyBegin(state.mat, ffi::MAT_FINAL_ASSEMBLY),
+            "MatAssemblyBegin",
+        )?;
+        check(
+            ffi::MatAssemblyEnd(state.mat, ffi::MAT_FINAL_ASSEMBLY),
+            "MatAssemblyEnd",
+        )
+    }
+
+    /// One KSP solve with the current matrix; (x on every rank, iterations, reason, residual).
+    ///
+    /// # Safety
+    /// The caller holds the lock; `state` is set up.
+    unsafe fn ksp_solve(state: &mut State, b: &[f64], reuse: bool) -> Result<(Vec<f64>, usize, i32, f64), PetscError> {
+        let mut a: *mut f64 = std::ptr::null_mut();
+        check(ffi::VecGetArray(state.b, &mut a), "VecGetArray")?;
+        // SAFETY: the owned part of b, `end − start` entries.
+        std::slice::from_raw_parts_mut(a, state.end - state.start).copy_from_slice(&b[state.start..state.end]);
+        check(ffi::VecRestoreArray(state.b, &mut a), "VecRestoreArray")?;
+        let flag = if reuse { ffi::PETSC_TRUE } else { ffi::PETSC_FALSE };
+        check(
+            ffi::KSPSetReusePreconditioner(state.ksp, flag),
+            "KSPSetReusePreconditioner",
+        )?;
+        check(ffi::KSPSolve(state.ksp, state.b, state.x), "KSPSolve")?;
+        let mut its: PetscInt = 0;
+        let mut reason = 0;
+        let mut residual = 0.0;
+        check(ffi::KSPGetIterationNumber(state.ksp, &mut its), "KSPGetIterationNumber")?;
+        check(
+            ffi::KSPGetConvergedReason(state.ksp, &mut reason),
+            "KSPGetConvergedReason",
+        )?;
+        check(ffi::KSPGetResidualNorm(state.ksp, &mut residual), "KSPGetResidualNorm")?;
+        check(
+            ffi::VecScatterBegin(
+                state.scatter,
+                state.x,
+                state.all,
+                ffi::INSERT_VALUES,
+                ffi::SCATTER_FORWARD,
+            ),
+            "VecScatterBegin",
+        )?;
+        check(
+            ffi::VecScatterEnd(
+                state.scatter,
+                state.x,
+                state.all,
+                ffi::INSERT_VALUES,
+                ffi::SCATTER_FORWARD,
+            ),
+            "VecScatterEnd",
+        )?;
+        let mut r: *const f64 = std::ptr::null();
+        check(ffi::VecGetArrayRead(state.all, &mut r), "VecGetArrayRead")?;
+        // SAFETY: the gathered vector holds all n entries on every rank.
+        let x = std::slice::from_raw_parts(r, state.n).to_vec();
+        check(ffi::VecRestoreArrayRead(state.all, &mut r), "VecRestoreArrayRead")?;
+        Ok((x, its.max(0) as usize, reason, residual))
+    }
+
+    /// Destroys the PETSc objects (skipped once PETSc is finalised).
+    fn destroy(state: &mut State) {
+        let mut finalized = ffi::PETSC_FALSE;
+        // SAFETY: handles created in `setup` (null ones are ignored by PETSc's destroyers).
+        unsafe {
+            if ffi::PetscFinalized(&mut finalized) != 0 || finalized == ffi::PETSC_TRUE {
+                return;
+            }
+            ffi::KSPDestroy(&mut state.ksp);
+            ffi::MatDestroy(&mut state.mat);
+            ffi::VecScatterDestroy(&mut state.scatter);
+            ffi::VecDestroy(&mut state.all);
+            ffi::VecDestroy(&mut state.b);
+            ffi::VecDestroy(&mut state.x);
+        }
+    }
+
+    fn solve_petsc(&mut self, k: SparseColMatRef<'_, usize, f64>, b: &[f64]) -> Result<LinearSolution, PetscError> {
+        if b.len() != k.nrows() {
+            return Err(PetscError::Input(format!(
+                "b has {} entries, K {} rows",
+                b.len(),
+                k.nrows()
+            )));
+        }
+        if !b.iter().all(|v| v.is_finite()) {
+            return Err(PetscError::Input("b has a non-finite entry".into()));
+        }
+        let _guard = lock();
+        let fits = self
+            .state
+            .as_ref()
+            .is_some_and(|s| s.n == k.nrows() && s.positions.iter().all(|&p| p < k.val().len()));
+        let fresh = if fits {
+            let state = self.state.as_mut().expect("checked");
+            // SAFETY: under the lock, same pattern.
+            unsafe { Self::update_matrix(state, k)? };
+            false
+        } else {
+            if let Some(mut old) = self.state.take() {
+                Self::destroy(&mut old);
+            }
+            self.state = Some(self.setup(k)?);
+            true
+        };
+        let state = self.state.as_mut().expect("set above");
+        let reuse = !fresh && state.reuse_next && self.config.reuse_factor > 0.0;
+        // SAFETY: under the lock.
+        let (mut x, mut iterations, mut reason, mut residual) = unsafe { Self::ksp_solve(state, b, reuse)? };
+        if reuse && reason < 0 {
+            log::debug!("PETSc: no convergence with the kept preconditioner (reason {reason}): setting it up afresh");
+            // SAFETY: as above.
+            (x, iterations, reason, residual) = unsafe { Self::ksp_solve(state, b, false)? };
+            state.fresh_iterations = Some(iterations);
+        } else if !reuse {
+            state.fresh_iterations = Some(iterations);
+        }
+        if reason < 0 {
+            return Err(PetscError::Diverged {
+                reason,
+                iterations,
+                residual,
+            });
+        }
+        let limit = state
+            .fresh_iterations
+            .map_or(usize::MAX, |f| (self.config.reuse_factor * f as f64) as usize + 5);
+        state.reuse_next = iterations <= limit;
+        log::debug!(
+            "PETSc {}: {iterations} iterations (reason {reason}, residual {residual:.3e}, preconditioner {})",
+            self.config.preconditioner.name(),
+            if reuse { "kept" } else { "set up" }
+        );
+        self.history.push(iterations);
+        Ok(LinearSolution {
+            x,
+            method: Factorisation::External,
+            iterations,
+        })
+    }
+}
+
+impl LinearSolver for PetscSolver {
+    fn name(&self) -> &'static str {
+        "petsc"
+    }
+    fn solve(&mut self, k: SparseColMatRef<'_, usize, f64>, b: &[f64]) -> Result<LinearSolution, SolverError> {
+        Ok(self.solve_petsc(k, b)?)
+    }
+    fn reset(&mut self) {
+        let _guard = lock();
+        if let Some(mut old) = self.state.take() {
+            Self::destroy(&mut old);
+        }
+    }
+}
+
+impl Drop for PetscSolver {
+    fn drop(&mut self) {
+        if let Some(mut old) = self.state.take() {
+            let _guard = lock();
+            Self::destroy(&mut old);
+        }
+    }
+}
