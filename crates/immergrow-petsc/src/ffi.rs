@@ -37,6 +37,8 @@ pub const INSERT_VALUES: c_int = 1;
 pub const SCATTER_FORWARD: c_int = 0;
 /// `MatAssemblyType::MAT_FINAL_ASSEMBLY`.
 pub const MAT_FINAL_ASSEMBLY: c_int = 0;
+/// `PCSide::PC_RIGHT`.
+pub const PC_RIGHT: c_int = 1;
 /// `KSPNormType::KSP_NORM_UNPRECONDITIONED`.
 pub const KSP_NORM_UNPRECONDITIONED: c_int = 2;
 
@@ -71,6 +73,7 @@ extern "C" {
 
     pub fn MPI_Comm_rank(comm: MPI_Comm, rank: *mut c_int) -> c_int;
     pub fn MPI_Comm_size(comm: MPI_Comm, size: *mut c_int) -> c_int;
+    pub fn MPI_Abort(comm: MPI_Comm, code: c_int) -> c_int;
 
     pub fn MatCreate(comm: MPI_Comm, mat: *mut Mat) -> PetscErrorCode;
     pub fn MatSetSizes(mat: Mat, m: PetscInt, n: PetscInt, big_m: PetscInt, big_n: PetscInt) -> PetscErrorCode;
@@ -130,6 +133,8 @@ extern "C" {
     ) -> PetscErrorCode;
     pub fn KSPSetNormType(ksp: KSP, kind: c_int) -> PetscErrorCode;
     pub fn KSPSetFromOptions(ksp: KSP) -> PetscErrorCode;
+    pub fn KSPSetOptionsPrefix(ksp: KSP, prefix: *const c_char) -> PetscErrorCode;
+    pub fn KSPSetPCSide(ksp: KSP, side: c_int) -> PetscErrorCode;
     pub fn KSPSetReusePreconditioner(ksp: KSP, flag: PetscBool) -> PetscErrorCode;
     pub fn KSPSolve(ksp: KSP, b: Vec, x: Vec) -> PetscErrorCode;
     pub fn KSPGetIterationNumber(ksp: KSP, its: *mut PetscInt) -> PetscErrorCode;

@@ -25,5 +25,5 @@ mod runtime;
 mod solver;
 
 pub use error::PetscError;
-pub use runtime::{runtime, Runtime};
+pub use runtime::{abort, runtime, Runtime};
 pub use solver::{PetscConfig, PetscSolver, Preconditioner};

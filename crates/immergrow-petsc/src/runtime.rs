@@ -182,6 +182,17 @@ pub fn runtime() -> Result<Runtime, PetscError> {
         .map_err(|message| PetscError::Input(format!("PETSc initialisation failed: {message}")))
 }
 
+/// Ends every process of the MPI job with `code` (for a failure that one rank cannot
+/// recover from alone: PETSc's errors are not collective, so the other ranks may wait in a
+/// collective call for ever, and so would `MPI_Finalize` at exit).
+pub fn abort(code: i32) -> ! {
+    // SAFETY: MPI_Abort on PETSc's world communicator; it does not return.
+    unsafe {
+        ffi::MPI_Abort(world(), code);
+    }
+    std::process::exit(code)
+}
+
 /// The world communicator (valid after [`runtime`]).
 pub(crate) fn world() -> ffi::MPI_Comm {
     // SAFETY: a plain read of PETSc's global, written once by PetscInitialize.

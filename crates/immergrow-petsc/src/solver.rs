@@ -93,6 +93,9 @@ struct State {
     /// Iterations of the last solve after a fresh preconditioner setup.
     fresh_iterations: Option<usize>,
     reuse_next: bool,
+    /// A PETSc call failed inside the solve: PETSc's objects may be half set up (and a
+    /// collective destroy could hang if another rank did not fail), so they are left alone.
+    poisoned: bool,
 }
 
 /// PETSc as a [`LinearSolver`] (see the module documentation).
@@ -101,9 +104,14 @@ pub struct PetscSolver {
     /// Coordinates of the nodes, one per 3 dofs (for the rigid-body modes), if given.
     coordinates: Option<Vec<[f64; 3]>>,
     state: Option<State>,
+    /// This solver's options prefix (`immergrowN_`).
+    prefix: String,
     /// Krylov iterations of every solve so far.
     pub history: Vec<usize>,
 }
+
+/// Numbers the solvers' options prefixes.
+static SOLVERS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
 
 // SAFETY: the raw PETSc handles are only used under the crate's global lock, so moving the
 // solver between threads cannot race.
@@ -153,12 +161,27 @@ impl PetscSolver {
             }
         }
         runtime()?;
+        let id = SOLVERS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         Ok(Self {
             config,
             coordinates,
             state: None,
+            prefix: format!("immergrow{id}_"),
             history: Vec::new(),
         })
+    }
+
+    /// Options set before the user's (which override them). GAMG's smoother stays Chebyshev
+    /// on Jacobi, but its interval reaches 1.5 × the estimated largest eigenvalue instead of
+    /// 1.1 ×. The default estimate is too tight for cut-cell tangents: on the benchmark's Q2
+    /// projected tangent the preconditioner comes out indefinite and CG stops. Symmetric SOR
+    /// (`mg_levels_ksp_type = richardson`, `mg_levels_pc_type = sor`) halves the iterations
+    /// there on one rank, but meets zero pivots on coarse levels on two.
+    fn default_options(&self) -> Vec<(String, String)> {
+        match self.config.preconditioner {
+            Preconditioner::Gamg => vec![("mg_levels_ksp_chebyshev_esteig".into(), "0,0.05,0,1.5".into())],
+            _ => Vec::new(),
+        }
     }
 
     /// The rows `[start, end)` this rank owns of an n × n system: nodes split evenly.
@@ -232,6 +255,7 @@ impl PetscSolver {
             values,
             fresh_iterations: None,
             reuse_next: false,
+            poisoned: false,
         };
         // SAFETY: sizes and indices validated above; every handle is created before use and
         // destroyed in `destroy` (also when a step fails), under the lock held by the caller.
@@ -309,7 +333,15 @@ impl PetscSolver {
                     )?;
                 }
                 Preconditioner::Mumps => {
-                    check(ffi::KSPSetType(state.ksp, c_string("preonly").as_ptr()), "KSPSetType")?;
+                    // GMRES around the factorisation: one iteration with a fresh factor, a few
+                    // with a kept one, and the true residual checked either way (K may be
+                    // indefinite: MUMPS factors LDLᵀ).
+                    check(ffi::KSPSetType(state.ksp, c_string("gmres").as_ptr()), "KSPSetType")?;
+                    check(
+                        ffi::KSPSetNormType(state.ksp, ffi::KSP_NORM_UNPRECONDITIONED),
+                        "KSPSetNormType",
+                    )?;
+                    check(ffi::KSPSetPCSide(state.ksp, ffi::PC_RIGHT), "KSPSetPCSide")?;
                     check(ffi::PCSetType(pc, c_string("cholesky").as_ptr()), "PCSetType")?;
                     check(
                         ffi::PCFactorSetMatSolverType(pc, c_string("mumps").as_ptr()),
@@ -327,22 +359,18 @@ impl PetscSolver {
                 ),
                 "KSPSetTolerances",
             )?;
-            // The options live in PETSc's global database: set for this KSP only, then cleared
-            // (whatever the outcome), so that they do not leak into other solvers.
-            let mut applied = Ok(());
-            for (name, value) in &self.config.options {
-                applied = set_option(name, value);
-                if applied.is_err() {
-                    break;
-                }
+            // The options live in PETSc's global database, under this solver's own prefix so
+            // that they reach only its KSP (and the level solvers GAMG creates at setup,
+            // which inherit the prefix); they are cleared when the solver is dropped.
+            let prefix = c_string(&self.prefix);
+            check(
+                ffi::KSPSetOptionsPrefix(state.ksp, prefix.as_ptr()),
+                "KSPSetOptionsPrefix",
+            )?;
+            for (name, value) in self.default_options().iter().chain(&self.config.options) {
+                set_option(&format!("{}{name}", self.prefix), value)?;
             }
-            if applied.is_ok() {
-                applied = check(ffi::KSPSetFromOptions(state.ksp), "KSPSetFromOptions");
-            }
-            for (name, _) in &self.config.options {
-                clear_option(name);
-            }
-            applied
+            check(ffi::KSPSetFromOptions(state.ksp), "KSPSetFromOptions")
         }
     }
 
@@ -479,6 +507,10 @@ impl PetscSolver {
     /// Destroys the PETSc objects (skipped once PETSc is finalised).
     fn destroy(state: &mut State) {
         let mut finalized = ffi::PETSC_FALSE;
+        if state.poisoned {
+            log::warn!("PETSc objects of a failed solve are not destroyed");
+            return;
+        }
         // SAFETY: handles created in `setup` (null ones are ignored by PETSc's destroyers).
         unsafe {
             if ffi::PetscFinalized(&mut finalized) != 0 || finalized == ffi::PETSC_TRUE {
@@ -524,11 +556,13 @@ impl PetscSolver {
         let state = self.state.as_mut().expect("set above");
         let reuse = !fresh && state.reuse_next && self.config.reuse_factor > 0.0;
         // SAFETY: under the lock.
-        let (mut x, mut iterations, mut reason, mut residual) = unsafe { Self::ksp_solve(state, b, reuse)? };
+        let solved = unsafe { Self::ksp_solve(state, b, reuse) };
+        let (mut x, mut iterations, mut reason, mut residual) = solved.inspect_err(|_| state.poisoned = true)?;
         if reuse && reason < 0 {
             log::debug!("PETSc: no convergence with the kept preconditioner (reason {reason}): setting it up afresh");
             // SAFETY: as above.
-            (x, iterations, reason, residual) = unsafe { Self::ksp_solve(state, b, false)? };
+            let solved = unsafe { Self::ksp_solve(state, b, false) };
+            (x, iterations, reason, residual) = solved.inspect_err(|_| state.poisoned = true)?;
             state.fresh_iterations = Some(iterations);
         } else if !reuse {
             state.fresh_iterations = Some(iterations);
@@ -575,9 +609,12 @@ impl LinearSolver for PetscSolver {
 
 impl Drop for PetscSolver {
     fn drop(&mut self) {
+        let _guard = lock();
         if let Some(mut old) = self.state.take() {
-            let _guard = lock();
             Self::destroy(&mut old);
+        }
+        for (name, _) in self.default_options().iter().chain(&self.config.options) {
+            clear_option(&format!("{}{name}", self.prefix));
         }
     }
 }

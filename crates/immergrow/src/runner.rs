@@ -308,13 +308,13 @@ fn linear_solver(
     dofs: &DofMap,
     couplings: &[(usize, usize)],
     symmetric: bool,
-) -> Box<dyn LinearSolver> {
+) -> Result<Box<dyn LinearSolver>, RunError> {
     let nd = || {
         Ordering::Custom(immergrow_solver::ordering::nested_dissection_with(
             space, dofs, couplings,
         ))
     };
-    match scene.solver.linear {
+    Ok(match scene.solver.linear {
         LinearMethod::Auto if symmetric => {
             let mut auto = AutoSolver::new(nd()).with_factor_precision(scene.solver.factor_precision.solver());
             auto.reuse_factor = scene.solver.reuse_factor;
@@ -327,7 +327,43 @@ fn linear_solver(
             Box::new(cholesky)
         }
         LinearMethod::Cg => Box::new(CgSolver::default()),
-    }
+        LinearMethod::Petsc => petsc_solver(scene, space, dofs)?,
+    })
+}
+
+/// The PETSc backend of `[solver.petsc]`, with the node coordinates for GAMG's rigid-body modes.
+#[cfg(feature = "petsc")]
+fn petsc_solver(scene: &Scene, space: &LagrangeSpace<3>, dofs: &DofMap) -> Result<Box<dyn LinearSolver>, RunError> {
+    use crate::scene::PetscPreconditioner;
+    use immergrow_petsc::{PetscConfig, PetscSolver, Preconditioner};
+    let p = &scene.petsc;
+    let config = PetscConfig {
+        preconditioner: match p.preconditioner {
+            PetscPreconditioner::Gamg => Preconditioner::Gamg,
+            PetscPreconditioner::Hypre => Preconditioner::Hypre,
+            PetscPreconditioner::Mumps => Preconditioner::Mumps,
+        },
+        rtol: p.rtol,
+        max_iterations: p.max_iterations,
+        reuse_factor: p.reuse_factor,
+        options: p.options.clone(),
+    };
+    let coordinates = dofs.active_nodes().iter().map(|&n| space.node_coords(n)).collect();
+    let solver = PetscSolver::new(config, Some(coordinates)).map_err(|e| RunError::Unsupported {
+        key: "solver.petsc",
+        reason: e.to_string(),
+    })?;
+    Ok(Box::new(solver))
+}
+
+#[cfg(not(feature = "petsc"))]
+fn petsc_solver(_: &Scene, _: &LagrangeSpace<3>, _: &DofMap) -> Result<Box<dyn LinearSolver>, RunError> {
+    Err(RunError::Unsupported {
+        key: "solver.linear",
+        reason: "\"petsc\" needs immergrow built with the `petsc` feature (cargo build --features petsc; \
+                 PETSc and MPI installed)"
+            .into(),
+    })
 }
 
 /// The radially symmetric reference, when the scene is the growing-sphere benchmark: a
@@ -719,7 +755,7 @@ fn run_with<H: Hyperelastic + Sync + Send + Clone + 'static>(
         if let Some(c) = contact.as_ref() {
             problem = problem.with_surface_load(c)?;
         }
-        let mut linear = linear_solver(scene, &space, &dofs, problem.extra_couplings(), problem.is_symmetric());
+        let mut linear = linear_solver(scene, &space, &dofs, problem.extra_couplings(), problem.is_symmetric())?;
         summary.dofs = dofs.n_dofs();
         summary.constrained_dofs = dofs.n_constrained();
         summary.cells = CellCounts {

@@ -310,7 +310,56 @@ fn run_command(scene: &Scene, out_dir: &Path) -> Result<(), Box<dyn Error>> {
 fn run(path: &Path, out: Option<&Path>) -> Result<(), Box<dyn Error>> {
     let scene = Scene::from_path(path)?;
     let out_dir = out.map_or_else(|| scene.output.dir.clone(), Path::to_path_buf);
-    run_command(&scene, &out_dir)
+    if let Some(rank) = secondary_rank(&scene)? {
+        return run_secondary(scene, rank);
+    }
+    let result = run_command(&scene, &out_dir);
+    abort_job_on_failure(&scene, &result);
+    result
+}
+
+/// Under `mpirun` with PETSc, a failure on rank 0 ends the whole job (the other ranks
+/// would otherwise wait in a collective call).
+#[cfg(feature = "petsc")]
+fn abort_job_on_failure(scene: &Scene, result: &Result<(), Box<dyn Error>>) {
+    if let Err(e) = result {
+        if scene.solver.linear == immergrow::scene::LinearMethod::Petsc
+            && immergrow_petsc::runtime().is_ok_and(|r| r.size > 1)
+        {
+            eprintln!("immergrow: {e}");
+            immergrow_petsc::abort(1);
+        }
+    }
+}
+
+#[cfg(not(feature = "petsc"))]
+fn abort_job_on_failure(_: &Scene, _: &Result<(), Box<dyn Error>>) {}
+
+/// This process's MPI rank when it is not rank 0 of a PETSc run under `mpirun`.
+#[cfg(feature = "petsc")]
+fn secondary_rank(scene: &Scene) -> Result<Option<usize>, Box<dyn Error>> {
+    if scene.solver.linear != immergrow::scene::LinearMethod::Petsc {
+        return Ok(None);
+    }
+    let runtime = immergrow_petsc::runtime()?;
+    Ok((runtime.rank > 0).then_some(runtime.rank))
+}
+
+#[cfg(not(feature = "petsc"))]
+fn secondary_rank(_: &Scene) -> Result<Option<usize>, Box<dyn Error>> {
+    Ok(None)
+}
+
+/// A rank other than 0 takes part in every solve (assembly is replicated) but writes and
+/// prints nothing: its output goes to a private temporary directory, removed afterwards.
+fn run_secondary(mut scene: Scene, rank: usize) -> Result<(), Box<dyn Error>> {
+    scene.output.vtk = false;
+    let dir = std::env::temp_dir().join(format!("immergrow-rank{rank}-{}", std::process::id()));
+    let result = immergrow::runner::run(&scene, &dir, &mut |_| {});
+    let _ = std::fs::remove_dir_all(&dir);
+    let result = result.map(|_| ()).map_err(Into::into);
+    abort_job_on_failure(&scene, &result);
+    result
 }
 
 fn main() -> ExitCode {

@@ -6,8 +6,8 @@ use super::expr::Expr;
 use super::locate::{child, element, Locator, Problem};
 use super::raw::*;
 use super::{
-    Boundary, Contact, Geometry, Growth, GrowthKind, LevelSetMethod, Material, MaterialModel, Mesh, Output, Quadrature,
-    Scene, Shape, Solver, Stabilization, SurfaceCondition, DEFAULT_THETA,
+    Boundary, Contact, Geometry, Growth, GrowthKind, LevelSetMethod, Material, MaterialModel, Mesh, Output,
+    PetscSettings, Quadrature, Scene, Shape, Solver, Stabilization, SurfaceCondition, DEFAULT_THETA,
 };
 use immergrow_mesh::BoxFace;
 use std::path::PathBuf;
@@ -96,6 +96,7 @@ pub(crate) fn scene(raw: &RawScene) -> Result<Scene, Problem> {
         boundary: boundary(raw.boundary.as_ref())?,
         stabilization: stabilization(raw.stabilization.as_ref())?,
         solver: solver(raw.solver.as_ref()),
+        petsc: petsc(raw.solver.as_ref().and_then(|s| s.petsc.as_ref())),
         output: output(raw.output.as_ref()),
         contact: contact(raw.contact.as_ref())?,
         stages: stages(raw.stages.as_ref()),
@@ -478,6 +479,22 @@ fn stabilization(raw: Option<&RawStabilization>) -> Result<Stabilization, Proble
             Stabilization::None
         }
     })
+}
+
+fn petsc(raw: Option<&RawPetsc>) -> PetscSettings {
+    let d = PetscSettings::default();
+    let Some(raw) = raw else { return d };
+    PetscSettings {
+        preconditioner: raw.preconditioner.unwrap_or(d.preconditioner),
+        rtol: raw.rtol.unwrap_or(d.rtol),
+        max_iterations: raw.max_iterations.unwrap_or(d.max_iterations),
+        reuse_factor: raw.reuse_factor.unwrap_or(d.reuse_factor),
+        options: raw
+            .options
+            .as_ref()
+            .map(|o| o.iter().map(|(k, v)| (k.clone(), v.text())).collect())
+            .unwrap_or_default(),
+    }
 }
 
 fn solver(raw: Option<&RawSolver>) -> Solver {

@@ -69,6 +69,8 @@ pub struct Scene {
     pub stabilization: Stabilization,
     /// `[solver]`: load stepping, Newton and the linear solver.
     pub solver: Solver,
+    /// `[solver.petsc]`: the PETSc backend's settings (used with `linear = "petsc"`).
+    pub petsc: PetscSettings,
     /// `[output]`: where and what to write.
     pub output: Output,
     /// `[contact]`: rigid obstacles. Default none (no contact is assembled).
@@ -91,6 +93,7 @@ impl PartialEq for Scene {
             && self.boundary == other.boundary
             && self.stabilization == other.stabilization
             && self.solver == other.solver
+            && self.petsc == other.petsc
             && self.output == other.output
             && self.contact == other.contact
             && self.stages == other.stages
@@ -638,6 +641,51 @@ pub enum LinearMethod {
     Lu,
     /// Preconditioned conjugate gradients.
     Cg,
+    /// PETSc (Krylov + AMG, on one rank or under `mpirun`), configured by `[solver.petsc]`;
+    /// needs immergrow built with the `petsc` feature.
+    Petsc,
+}
+
+/// `[solver.petsc]`: the PETSc backend (`linear = "petsc"`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PetscSettings {
+    /// `gamg` (CG + smoothed aggregation with rigid-body modes; default), `hypre` (CG +
+    /// BoomerAMG) or `mumps` (direct Cholesky).
+    pub preconditioner: PetscPreconditioner,
+    /// Relative tolerance on the true residual, in (0, 1). Default 1e-10.
+    pub rtol: f64,
+    /// Krylov iterations at most, ≥ 1. Default 1000.
+    pub max_iterations: usize,
+    /// Keep the preconditioner while iterations ≤ reuse_factor × (after a fresh setup) + 5;
+    /// 0 sets it up for every solve. Default 2.
+    pub reuse_factor: f64,
+    /// PETSc options (names without `-`), e.g. `pc_gamg_threshold = 0.02`. Default none.
+    pub options: Vec<(String, String)>,
+}
+
+impl Default for PetscSettings {
+    fn default() -> Self {
+        Self {
+            preconditioner: PetscPreconditioner::Gamg,
+            rtol: 1e-10,
+            max_iterations: 1000,
+            reuse_factor: 2.0,
+            options: Vec::new(),
+        }
+    }
+}
+
+/// `[solver.petsc] preconditioner`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PetscPreconditioner {
+    /// CG + GAMG. Default.
+    #[default]
+    Gamg,
+    /// CG + hypre BoomerAMG.
+    Hypre,
+    /// MUMPS Cholesky.
+    Mumps,
 }
 
 /// `[solver]`: load stepping and Newton.

@@ -6,7 +6,7 @@
 
 use super::{
     ContactMethod, DilatationMethod, Energy, FactorPrecisionMethod, GrowthLawKind, LevelSetMethod, LineSearchMethod,
-    LinearMethod, PredictorMethod, ProjectionMass, SurfaceMethod,
+    LinearMethod, PetscPreconditioner, PredictorMethod, ProjectionMass, SurfaceMethod,
 };
 use serde::Deserialize;
 
@@ -167,6 +167,38 @@ pub(crate) struct RawSolver {
     pub reuse_factor: Option<bool>,
     pub factor_precision: Option<FactorPrecisionMethod>,
     pub predictor: Option<PredictorMethod>,
+    pub petsc: Option<RawPetsc>,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawPetsc {
+    pub preconditioner: Option<PetscPreconditioner>,
+    pub rtol: Option<f64>,
+    pub max_iterations: Option<usize>,
+    pub reuse_factor: Option<f64>,
+    pub options: Option<std::collections::BTreeMap<String, RawOptionValue>>,
+}
+
+/// A PETSc option's value as written: text, number or boolean.
+#[derive(Debug, Deserialize)]
+#[serde(untagged)]
+pub(crate) enum RawOptionValue {
+    Bool(bool),
+    Int(i64),
+    Float(f64),
+    Text(String),
+}
+
+impl RawOptionValue {
+    pub fn text(&self) -> String {
+        match self {
+            RawOptionValue::Bool(b) => b.to_string(),
+            RawOptionValue::Int(i) => i.to_string(),
+            RawOptionValue::Float(f) => format!("{f:e}"),
+            RawOptionValue::Text(s) => s.clone(),
+        }
+    }
 }
 
 #[derive(Debug, Default, Deserialize)]

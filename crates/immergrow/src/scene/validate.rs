@@ -331,6 +331,36 @@ fn solver(scene: &Scene) -> Result<(), Problem> {
             Problem::invalid("solver.max_iterations", "at least 1 Newton iteration is needed").with_value(0usize),
         );
     }
+    if s.linear == super::LinearMethod::Petsc && !cfg!(feature = "petsc") {
+        return Err(Problem::invalid(
+            "solver.linear",
+            "\"petsc\" needs immergrow built with the `petsc` feature (PETSc and MPI installed)",
+        ));
+    }
+    let p = &scene.petsc;
+    if !(p.rtol > 0.0 && p.rtol < 1.0) {
+        return Err(
+            Problem::invalid("solver.petsc.rtol", "the relative tolerance must lie in (0, 1)").with_value(p.rtol),
+        );
+    }
+    if p.max_iterations == 0 {
+        return Err(
+            Problem::invalid("solver.petsc.max_iterations", "at least 1 iteration is needed").with_value(0usize),
+        );
+    }
+    if !(p.reuse_factor >= 0.0 && p.reuse_factor.is_finite()) {
+        return Err(
+            Problem::invalid("solver.petsc.reuse_factor", "must be a non-negative number").with_value(p.reuse_factor),
+        );
+    }
+    for (name, _) in &p.options {
+        if name.is_empty() || name.starts_with('-') || name.contains(char::is_whitespace) {
+            return Err(Problem::invalid(
+                child("solver.petsc.options", name),
+                "write PETSc option names without the leading '-' and without spaces",
+            ));
+        }
+    }
     Ok(())
 }
 
