@@ -89,7 +89,8 @@ struct State {
     cols: Vec<PetscInt>,
     /// Position in K's value array of every CSR entry.
     positions: Vec<usize>,
-    values: Vec<f64>,
+    /// The values of one row at a time (the CSR values are only held during set-up).
+    row_values: Vec<f64>,
     /// Iterations of the last solve after a fresh preconditioner setup.
     fresh_iterations: Option<usize>,
     reuse_next: bool,
@@ -128,6 +129,11 @@ impl std::fmt::Debug for PetscSolver {
 
 fn petsc_int(value: usize, what: &str) -> Result<PetscInt, PetscError> {
     PetscInt::try_from(value).map_err(|_| PetscError::Input(format!("{what} = {value} does not fit PetscInt")))
+}
+
+/// The most entries of a row of the CSR `row_ptr`.
+fn longest_row(row_ptr: &[PetscInt]) -> usize {
+    row_ptr.windows(2).map(|w| (w[1] - w[0]) as usize).max().unwrap_or(0)
 }
 
 fn c_string(s: &str) -> CString {
@@ -238,6 +244,7 @@ impl PetscSolver {
         }
         let row_ptr: Vec<PetscInt> = row_ptr.iter().map(|&p| p as PetscInt).collect();
         let values: Vec<f64> = positions.iter().map(|&p| k.val()[p]).collect();
+        let longest = longest_row(&row_ptr);
         let comm = world();
         let mut state = State {
             n,
@@ -252,14 +259,14 @@ impl PetscSolver {
             row_ptr,
             cols,
             positions,
-            values,
+            row_values: Vec::with_capacity(longest),
             fresh_iterations: None,
             reuse_next: false,
             poisoned: false,
         };
         // SAFETY: sizes and indices validated above; every handle is created before use and
         // destroyed in `destroy` (also when a step fails), under the lock held by the caller.
-        let built = unsafe { self.create_objects(&mut state, comm, local, n_petsc) };
+        let built = unsafe { self.create_objects(&mut state, &values, comm, local, n_petsc) };
         if let Err(e) = built {
             Self::destroy(&mut state);
             return Err(e);
@@ -274,6 +281,7 @@ impl PetscSolver {
     unsafe fn create_objects(
         &self,
         state: &mut State,
+        values: &[f64],
         comm: ffi::MPI_Comm,
         local: PetscInt,
         n_petsc: PetscInt,
@@ -292,7 +300,7 @@ impl PetscSolver {
                     state.mat,
                     state.row_ptr.as_ptr(),
                     state.cols.as_ptr(),
-                    state.values.as_ptr(),
+                    values.as_ptr(),
                 ),
                 "MatSeqAIJSetPreallocationCSR",
             )?;
@@ -301,7 +309,7 @@ impl PetscSolver {
                     state.mat,
                     state.row_ptr.as_ptr(),
                     state.cols.as_ptr(),
-                    state.values.as_ptr(),
+                    values.as_ptr(),
                 ),
                 "MatMPIAIJSetPreallocationCSR",
             )?;
@@ -422,11 +430,10 @@ impl PetscSolver {
     /// The caller holds the lock; `state` was set up for K's pattern.
     unsafe fn update_matrix(state: &mut State, k: SparseColMatRef<'_, usize, f64>) -> Result<(), PetscError> {
         let val = k.val();
-        for (v, &p) in state.values.iter_mut().zip(&state.positions) {
-            *v = val[p];
-        }
         for local_row in 0..state.end - state.start {
             let (a, b) = (state.row_ptr[local_row] as usize, state.row_ptr[local_row + 1] as usize);
+            state.row_values.clear();
+            state.row_values.extend(state.positions[a..b].iter().map(|&p| val[p]));
             let row = (state.start + local_row) as PetscInt;
             check(
                 ffi::MatSetValues(
@@ -435,7 +442,7 @@ impl PetscSolver {
                     &row,
                     (b - a) as PetscInt,
                     state.cols[a..b].as_ptr(),
-                    state.values[a..b].as_ptr(),
+                    state.row_values.as_ptr(),
                     ffi::INSERT_VALUES,
                 ),
                 "MatSetValues",

@@ -336,7 +336,7 @@ fn linear_solver(
 fn petsc_solver(scene: &Scene, space: &LagrangeSpace<3>, dofs: &DofMap) -> Result<Box<dyn LinearSolver>, RunError> {
     use crate::scene::PetscPreconditioner;
     use immergrow_petsc::{PetscConfig, PetscSolver, Preconditioner};
-    let p = &scene.petsc;
+    let p = &scene.solver.petsc;
     let config = PetscConfig {
         preconditioner: match p.preconditioner {
             PetscPreconditioner::Gamg => Preconditioner::Gamg,
@@ -346,7 +346,7 @@ fn petsc_solver(scene: &Scene, space: &LagrangeSpace<3>, dofs: &DofMap) -> Resul
         rtol: p.rtol,
         max_iterations: p.max_iterations,
         reuse_factor: p.reuse_factor,
-        options: p.options.clone(),
+        options: p.options.iter().map(|(k, v)| (k.clone(), v.clone())).collect(),
     };
     let coordinates = dofs.active_nodes().iter().map(|&n| space.node_coords(n)).collect();
     let solver = PetscSolver::new(config, Some(coordinates)).map_err(|e| RunError::Unsupported {

@@ -162,10 +162,45 @@ fn scenes_round_trip_through_toml() {
          displacement = [\"0\", \"0.01*t*x\", \"0\"]\npenalty = 50\n\
          [stabilization]\nmethod = \"none\"\n[mesh]\nmin = [0, 0, 0.5]\n",
     ));
+    scenes.push(parse(
+        "[boundary]\nsymmetry = [\"x_min\", \"y_min\", \"z_min\"]\n[solver]\npredictor = \"none\"\n[solver.petsc]\npreconditioner = \"hypre\"\nrtol = 1e-8\n\
+         [solver.petsc.options]\npc_gamg_threshold = 0.02\nksp_monitor = true\nksp_type = \"gmres\"\n",
+    ));
     for scene in scenes {
         let text = scene.to_toml_string().unwrap();
         let again = Scene::from_toml_str(&text, "again.toml").unwrap_or_else(|e| panic!("{e}\n{text}"));
         assert_eq!(again, scene, "{text}");
+    }
+}
+
+#[test]
+fn petsc_settings_are_checked() {
+    let s = parse("[boundary]\nsymmetry = [\"x_min\", \"y_min\", \"z_min\"]\n[solver.petsc]\n[solver.petsc.options]\npc_gamg_threshold = 0.02\nksp_monitor = true\n");
+    assert_eq!(s.solver.petsc.options["pc_gamg_threshold"], "2e-2");
+    assert_eq!(s.solver.petsc.options["ksp_monitor"], "true");
+    let e = error("[boundary]\nsymmetry = [\"x_min\", \"y_min\", \"z_min\"]\n[solver.petsc]\nrtol = 2.0\n");
+    expect(&e, SceneErrorKind::InvalidValue, "solver.petsc.rtol", 4, "(0, 1)");
+    let e = error("[boundary]\nsymmetry = [\"x_min\", \"y_min\", \"z_min\"]\n[solver.petsc]\nsmoother = \"sor\"\n");
+    expect(
+        &e,
+        SceneErrorKind::UnknownKey,
+        "solver.petsc.smoother",
+        4,
+        "unknown field",
+    );
+    let e = error(
+        "[boundary]\nsymmetry = [\"x_min\", \"y_min\", \"z_min\"]\n[solver.petsc.options]\n\"-pc_type\" = \"lu\"\n",
+    );
+    expect(
+        &e,
+        SceneErrorKind::InvalidValue,
+        "solver.petsc.options.-pc_type",
+        4,
+        "leading '-'",
+    );
+    if !cfg!(feature = "petsc") {
+        let e = error("[boundary]\nsymmetry = [\"x_min\", \"y_min\", \"z_min\"]\n[solver]\nlinear = \"petsc\"\n");
+        expect(&e, SceneErrorKind::InvalidValue, "solver.linear", 4, "`petsc` feature");
     }
 }
 

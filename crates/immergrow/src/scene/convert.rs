@@ -96,7 +96,6 @@ pub(crate) fn scene(raw: &RawScene) -> Result<Scene, Problem> {
         boundary: boundary(raw.boundary.as_ref())?,
         stabilization: stabilization(raw.stabilization.as_ref())?,
         solver: solver(raw.solver.as_ref()),
-        petsc: petsc(raw.solver.as_ref().and_then(|s| s.petsc.as_ref())),
         output: output(raw.output.as_ref()),
         contact: contact(raw.contact.as_ref())?,
         stages: stages(raw.stages.as_ref()),
@@ -509,6 +508,7 @@ fn solver(raw: Option<&RawSolver>) -> Solver {
         reuse_factor: raw.reuse_factor.unwrap_or(d.reuse_factor),
         factor_precision: raw.factor_precision.unwrap_or(d.factor_precision),
         predictor: raw.predictor.unwrap_or(d.predictor),
+        petsc: petsc(raw.petsc.as_ref()),
     }
 }
 

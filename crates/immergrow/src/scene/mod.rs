@@ -69,8 +69,6 @@ pub struct Scene {
     pub stabilization: Stabilization,
     /// `[solver]`: load stepping, Newton and the linear solver.
     pub solver: Solver,
-    /// `[solver.petsc]`: the PETSc backend's settings (used with `linear = "petsc"`).
-    pub petsc: PetscSettings,
     /// `[output]`: where and what to write.
     pub output: Output,
     /// `[contact]`: rigid obstacles. Default none (no contact is assembled).
@@ -93,7 +91,6 @@ impl PartialEq for Scene {
             && self.boundary == other.boundary
             && self.stabilization == other.stabilization
             && self.solver == other.solver
-            && self.petsc == other.petsc
             && self.output == other.output
             && self.contact == other.contact
             && self.stages == other.stages
@@ -660,7 +657,7 @@ pub struct PetscSettings {
     /// 0 sets it up for every solve. Default 2.
     pub reuse_factor: f64,
     /// PETSc options (names without `-`), e.g. `pc_gamg_threshold = 0.02`. Default none.
-    pub options: Vec<(String, String)>,
+    pub options: std::collections::BTreeMap<String, String>,
 }
 
 impl Default for PetscSettings {
@@ -670,7 +667,7 @@ impl Default for PetscSettings {
             rtol: 1e-10,
             max_iterations: 1000,
             reuse_factor: 2.0,
-            options: Vec::new(),
+            options: Default::default(),
         }
     }
 }
@@ -689,7 +686,7 @@ pub enum PetscPreconditioner {
 }
 
 /// `[solver]`: load stepping and Newton.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Solver {
     /// Equal load steps to t = 1, ≥ 1. Default 5.
     pub load_steps: usize,
@@ -714,6 +711,8 @@ pub struct Solver {
     /// it), `none` (u = 0) or `growth` (the small-strain solution about the stress-free grown
     /// state; [`immergrow_solver::Predictor`]).
     pub predictor: PredictorMethod,
+    /// `[solver.petsc]`: the PETSc backend's settings (used with `linear = "petsc"`).
+    pub petsc: PetscSettings,
 }
 
 /// `[solver] predictor`.
@@ -786,6 +785,7 @@ impl Default for Solver {
             reuse_factor: false,
             factor_precision: FactorPrecisionMethod::Double,
             predictor: PredictorMethod::Auto,
+            petsc: PetscSettings::default(),
         }
     }
 }

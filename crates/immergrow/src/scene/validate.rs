@@ -337,7 +337,7 @@ fn solver(scene: &Scene) -> Result<(), Problem> {
             "\"petsc\" needs immergrow built with the `petsc` feature (PETSc and MPI installed)",
         ));
     }
-    let p = &scene.petsc;
+    let p = &scene.solver.petsc;
     if !(p.rtol > 0.0 && p.rtol < 1.0) {
         return Err(
             Problem::invalid("solver.petsc.rtol", "the relative tolerance must lie in (0, 1)").with_value(p.rtol),
