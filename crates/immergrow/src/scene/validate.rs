@@ -353,7 +353,7 @@ fn solver(scene: &Scene) -> Result<(), Problem> {
             Problem::invalid("solver.petsc.reuse_factor", "must be a non-negative number").with_value(p.reuse_factor),
         );
     }
-    for (name, _) in &p.options {
+    for name in p.options.keys() {
         if name.is_empty() || name.starts_with('-') || name.contains(char::is_whitespace) {
             return Err(Problem::invalid(
                 child("solver.petsc.options", name),
