@@ -26,4 +26,4 @@ mod solver;
 
 pub use error::PetscError;
 pub use runtime::{abort, runtime, Runtime};
-pub use solver::{PetscConfig, PetscSolver, Preconditioner};
+pub use solver::{PetscConfig, PetscSolver, Preconditioner, MAX_FALLBACKS};

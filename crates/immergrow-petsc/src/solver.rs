@@ -94,6 +94,12 @@ struct State {
     /// Iterations of the last solve after a fresh preconditioner setup.
     fresh_iterations: Option<usize>,
     reuse_next: bool,
+    /// GMRES + MUMPS LDLᵀ for indefinite systems (created on first need).
+    fallback: ffi::KSP,
+    /// Systems solved by the fallback.
+    fallbacks: usize,
+    /// Of them, the last ones in a row.
+    consecutive_fallbacks: usize,
     /// A PETSc call failed inside the solve: PETSc's objects may be half set up (and a
     /// collective destroy could hang if another rank did not fail), so they are left alone.
     poisoned: bool,
@@ -110,6 +116,9 @@ pub struct PetscSolver {
     /// Krylov iterations of every solve so far.
     pub history: Vec<usize>,
 }
+
+/// Indefinite systems in a row after which a [`PetscSolver`] solves with MUMPS directly.
+pub const MAX_FALLBACKS: usize = 3;
 
 /// Numbers the solvers' options prefixes.
 static SOLVERS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
@@ -263,6 +272,9 @@ impl PetscSolver {
             fresh_iterations: None,
             reuse_next: false,
             poisoned: false,
+            fallback: std::ptr::null_mut(),
+            fallbacks: 0,
+            consecutive_fallbacks: 0,
         };
         // SAFETY: sizes and indices validated above; every handle is created before use and
         // destroyed in `destroy` (also when a step fails), under the lock held by the caller.
@@ -462,27 +474,26 @@ impl PetscSolver {
     ///
     /// # Safety
     /// The caller holds the lock; `state` is set up.
-    unsafe fn ksp_solve(state: &mut State, b: &[f64], reuse: bool) -> Result<(Vec<f64>, usize, i32, f64), PetscError> {
+    unsafe fn ksp_solve(
+        state: &mut State,
+        ksp: ffi::KSP,
+        b: &[f64],
+        reuse: bool,
+    ) -> Result<(Vec<f64>, usize, i32, f64), PetscError> {
         let mut a: *mut f64 = std::ptr::null_mut();
         check(ffi::VecGetArray(state.b, &mut a), "VecGetArray")?;
         // SAFETY: the owned part of b, `end − start` entries.
         std::slice::from_raw_parts_mut(a, state.end - state.start).copy_from_slice(&b[state.start..state.end]);
         check(ffi::VecRestoreArray(state.b, &mut a), "VecRestoreArray")?;
         let flag = if reuse { ffi::PETSC_TRUE } else { ffi::PETSC_FALSE };
-        check(
-            ffi::KSPSetReusePreconditioner(state.ksp, flag),
-            "KSPSetReusePreconditioner",
-        )?;
-        check(ffi::KSPSolve(state.ksp, state.b, state.x), "KSPSolve")?;
+        check(ffi::KSPSetReusePreconditioner(ksp, flag), "KSPSetReusePreconditioner")?;
+        check(ffi::KSPSolve(ksp, state.b, state.x), "KSPSolve")?;
         let mut its: PetscInt = 0;
         let mut reason = 0;
         let mut residual = 0.0;
-        check(ffi::KSPGetIterationNumber(state.ksp, &mut its), "KSPGetIterationNumber")?;
-        check(
-            ffi::KSPGetConvergedReason(state.ksp, &mut reason),
-            "KSPGetConvergedReason",
-        )?;
-        check(ffi::KSPGetResidualNorm(state.ksp, &mut residual), "KSPGetResidualNorm")?;
+        check(ffi::KSPGetIterationNumber(ksp, &mut its), "KSPGetIterationNumber")?;
+        check(ffi::KSPGetConvergedReason(ksp, &mut reason), "KSPGetConvergedReason")?;
+        check(ffi::KSPGetResidualNorm(ksp, &mut residual), "KSPGetResidualNorm")?;
         check(
             ffi::VecScatterBegin(
                 state.scatter,
@@ -511,6 +522,44 @@ impl PetscSolver {
         Ok((x, its.max(0) as usize, reason, residual))
     }
 
+    /// GMRES (right-preconditioned, true residual) around a MUMPS LDLᵀ of `state.mat`.
+    ///
+    /// # Safety
+    /// The caller holds the lock; `state.mat` is assembled.
+    unsafe fn create_fallback(state: &mut State, rtol: f64, max_iterations: usize) -> Result<(), PetscError> {
+        check(ffi::KSPCreate(world(), &mut state.fallback), "KSPCreate")?;
+        let ksp = state.fallback;
+        check(ffi::KSPSetOperators(ksp, state.mat, state.mat), "KSPSetOperators")?;
+        check(ffi::KSPSetType(ksp, c_string("gmres").as_ptr()), "KSPSetType")?;
+        check(ffi::KSPSetPCSide(ksp, ffi::PC_RIGHT), "KSPSetPCSide")?;
+        check(
+            ffi::KSPSetNormType(ksp, ffi::KSP_NORM_UNPRECONDITIONED),
+            "KSPSetNormType",
+        )?;
+        let mut pc = std::ptr::null_mut();
+        check(ffi::KSPGetPC(ksp, &mut pc), "KSPGetPC")?;
+        check(ffi::PCSetType(pc, c_string("cholesky").as_ptr()), "PCSetType")?;
+        check(
+            ffi::PCFactorSetMatSolverType(pc, c_string("mumps").as_ptr()),
+            "PCFactorSetMatSolverType",
+        )?;
+        check(
+            ffi::KSPSetTolerances(
+                ksp,
+                rtol,
+                0.0,
+                ffi::PETSC_DEFAULT_REAL,
+                petsc_int(max_iterations, "max_iterations")?,
+            ),
+            "KSPSetTolerances",
+        )
+    }
+
+    /// Systems so far that CG could not solve (indefinite) and MUMPS did.
+    pub fn fallbacks(&self) -> usize {
+        self.state.as_ref().map_or(0, |s| s.fallbacks)
+    }
+
     /// Destroys the PETSc objects (skipped once PETSc is finalised).
     fn destroy(state: &mut State) {
         let mut finalized = ffi::PETSC_FALSE;
@@ -524,6 +573,7 @@ impl PetscSolver {
                 return;
             }
             ffi::KSPDestroy(&mut state.ksp);
+            ffi::KSPDestroy(&mut state.fallback);
             ffi::MatDestroy(&mut state.mat);
             ffi::VecScatterDestroy(&mut state.scatter);
             ffi::VecDestroy(&mut state.all);
@@ -561,18 +611,70 @@ impl PetscSolver {
             true
         };
         let state = self.state.as_mut().expect("set above");
-        let reuse = !fresh && state.reuse_next && self.config.reuse_factor > 0.0;
+        if state.consecutive_fallbacks >= MAX_FALLBACKS && self.config.preconditioner != Preconditioner::Mumps {
+            // Indefinite tangents in a row: MUMPS straight away, as AutoSolver stays with LBLᵀ.
+            // SAFETY: under the lock; the fallback exists after a fallback.
+            let solved = unsafe { Self::ksp_solve(state, state.fallback, b, false) };
+            let (x, iterations, reason, residual) = solved.inspect_err(|_| state.poisoned = true)?;
+            if reason < 0 {
+                return Err(PetscError::Diverged {
+                    reason,
+                    iterations,
+                    residual,
+                });
+            }
+            log::debug!("PETSc mumps (after {MAX_FALLBACKS} indefinite systems): {iterations} iterations");
+            self.history.push(iterations);
+            return Ok(LinearSolution {
+                x,
+                method: Factorisation::External,
+                iterations,
+            });
+        }
+        let mut reuse = !fresh && state.reuse_next && self.config.reuse_factor > 0.0;
         // SAFETY: under the lock.
-        let solved = unsafe { Self::ksp_solve(state, b, reuse) };
+        let solved = unsafe { Self::ksp_solve(state, state.ksp, b, reuse) };
         let (mut x, mut iterations, mut reason, mut residual) = solved.inspect_err(|_| state.poisoned = true)?;
         if reuse && reason < 0 {
             log::debug!("PETSc: no convergence with the kept preconditioner (reason {reason}): setting it up afresh");
             // SAFETY: as above.
-            let solved = unsafe { Self::ksp_solve(state, b, false) };
+            let solved = unsafe { Self::ksp_solve(state, state.ksp, b, false) };
             (x, iterations, reason, residual) = solved.inspect_err(|_| state.poisoned = true)?;
             state.fresh_iterations = Some(iterations);
+            reuse = false;
         } else if !reuse {
             state.fresh_iterations = Some(iterations);
+        }
+        // CG meets an indefinite K (or preconditioner): growth under near incompressibility
+        // passes through such tangents. That system is solved by MUMPS's LDLᵀ instead, as
+        // the direct default goes to LBLᵀ.
+        const INDEFINITE_PC: i32 = -8;
+        const INDEFINITE_MAT: i32 = -10;
+        if (reason == INDEFINITE_PC || reason == INDEFINITE_MAT) && self.config.preconditioner != Preconditioner::Mumps
+        {
+            log::debug!("PETSc: K or its preconditioner is indefinite (reason {reason}): MUMPS LDLᵀ for this system");
+            // SAFETY: under the lock; the fallback KSP is created on the same matrix.
+            let solved = unsafe {
+                if state.fallback.is_null() {
+                    Self::create_fallback(state, self.config.rtol, self.config.max_iterations)
+                        .inspect_err(|_| state.poisoned = true)?;
+                }
+                Self::ksp_solve(state, state.fallback, b, false)
+            };
+            (x, iterations, reason, residual) = solved.inspect_err(|_| state.poisoned = true)?;
+            state.fallbacks += 1;
+            state.consecutive_fallbacks += 1;
+            if reason >= 0 {
+                log::debug!("PETSc mumps: {iterations} iterations (reason {reason}, residual {residual:.3e})");
+                self.history.push(iterations);
+                return Ok(LinearSolution {
+                    x,
+                    method: Factorisation::External,
+                    iterations,
+                });
+            }
+        } else {
+            state.consecutive_fallbacks = 0;
         }
         if reason < 0 {
             return Err(PetscError::Diverged {

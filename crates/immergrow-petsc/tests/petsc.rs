@@ -135,3 +135,27 @@ fn bad_petsc_input_is_an_error_naming_it() {
     });
     assert!(err.contains("coordinates"), "{err}");
 }
+
+/// An indefinite K (K − ½ diag K: Jacobi-scaled eigenvalues below ½ turn negative) stops
+/// CG; the system is then solved by MUMPS's LDLᵀ, to the same true residual.
+#[test]
+fn an_indefinite_system_falls_back_to_mumps() {
+    with_system(1, 10.0, |s, k| {
+        let mut shifted = s.values.clone();
+        for j in 0..k.ncols() {
+            let (start, end) = (k.col_ptr()[j], k.col_ptr()[j + 1]);
+            for (value, &row) in shifted[start..end].iter_mut().zip(&k.row_idx()[start..end]) {
+                if row == j {
+                    *value *= 0.5;
+                }
+            }
+        }
+        let minus_k = faer::sparse::SparseColMatRef::new(k.symbolic(), &shifted);
+        let mut petsc = PetscSolver::new(PetscConfig::default(), Some(s.coordinates.clone())).unwrap();
+        let x = petsc.solve(minus_k, &s.rhs).unwrap().x;
+        assert_eq!(petsc.fallbacks(), 1);
+        let r: Vec<f64> = matvec(minus_k, &x).iter().zip(&s.rhs).map(|(a, b)| b - a).collect();
+        let rel = norm(&r) / norm(&s.rhs);
+        assert!(rel <= 1.01e-10, "residual {rel:e}");
+    });
+}

@@ -30,6 +30,7 @@
 //! the thread count, and peak memory holds one chunk of element matrices.
 
 mod predictor;
+pub use predictor::GrowthPrediction;
 
 use crate::dilatation::{projected_gradient, Dilatation, PointTerms, ProjectionBasis};
 use crate::mapping::{Accumulated, ReferenceMap};

@@ -63,7 +63,9 @@ pub mod pattern;
 pub mod stabilization;
 pub mod surface_load;
 
-pub use assembly::{Assembled, CellFields, ConstantForm, DirichletMethod, EmbeddedDirichlet, ProbeValues, Problem};
+pub use assembly::{
+    Assembled, CellFields, ConstantForm, DirichletMethod, EmbeddedDirichlet, GrowthPrediction, ProbeValues, Problem,
+};
 pub use contact::{ContactPointState, ContactReport, ContactTerm};
 pub use dilatation::Dilatation;
 pub use dofs::DofMap;

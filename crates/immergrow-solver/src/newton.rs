@@ -111,9 +111,10 @@ pub struct StepRecord {
     pub step_lengths: Vec<f64>,
     /// Whether the step was accepted by the increment criterion (not the residual one).
     pub by_increment: bool,
-    /// Wall-clock seconds in assembly (residuals and tangents, line search included).
+    /// Wall-clock seconds in assembly (residuals and tangents, line search included; the
+    /// first step's include the growth predictor's).
     pub assembly_seconds: f64,
-    /// Wall-clock seconds in the linear solver.
+    /// Wall-clock seconds in the linear solver (the first step's include the predictor's).
     pub solve_seconds: f64,
     /// Residual sequences of the Newton solves repeated after each multiplier update of an
     /// augmented-Lagrangian step ([`solve_augmented`]); empty otherwise.
@@ -487,12 +488,17 @@ fn load_stepping<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
     let mut cutbacks = 0;
     let mut previous: Option<(Vec<f64>, f64)> = None;
     let mut just_cut = false;
-    // The predictor's rate du/dt (for the first step only).
-    let rate = match options.predictor {
-        Predictor::None => None,
-        Predictor::Growth => problem
-            .growth_predictor(nominal, linear)?
-            .map(|up| up.into_iter().map(|v| v / nominal).collect::<Vec<f64>>()),
+    // The predictor's rate du/dt (for the first step only); its cost is added to the first
+    // converged step's assembly and solve seconds.
+    let (rate, mut predictor_cost) = match options.predictor {
+        Predictor::None => (None, None),
+        Predictor::Growth => match problem.growth_predictor(nominal, linear)? {
+            Some(p) => (
+                Some(p.displacement.iter().map(|v| v / nominal).collect::<Vec<f64>>()),
+                Some((p.assembly_seconds, p.solve_seconds)),
+            ),
+            None => (None, None),
+        },
     };
     while k < options.load_steps {
         let target_nominal = (k + 1) as f64 / options.load_steps as f64;
@@ -542,6 +548,10 @@ fn load_stepping<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
                             }
                         }
                     }
+                }
+                if let Some((assembly, solve)) = predictor_cost.take() {
+                    record.assembly_seconds += assembly;
+                    record.solve_seconds += solve;
                 }
                 previous = Some((std::mem::replace(&mut u, trial), dt));
                 just_cut = false;

@@ -162,7 +162,11 @@ fn growth_predictor_is_exact_for_constant_growth() {
             .with_constant_form(&ghost)
             .unwrap();
         let mut linear = default_linear_solver(&problem);
-        let up = problem.growth_predictor(1.0, linear.as_mut()).unwrap().unwrap();
+        let up = problem
+            .growth_predictor(1.0, linear.as_mut())
+            .unwrap()
+            .unwrap()
+            .displacement;
         let u = setup.dofs.nodal_displacements(&up);
         let mut max_err = 0.0_f64;
         for &node in setup.dofs.active_nodes() {

@@ -27,6 +27,17 @@ use immergrow_material::{GrowthLaw, Hyperelastic};
 use nalgebra::Matrix3;
 use rayon::prelude::*;
 
+/// The growth predictor's displacement and what it cost.
+#[derive(Debug, Clone)]
+pub struct GrowthPrediction {
+    /// The dof vector u_p.
+    pub displacement: Vec<f64>,
+    /// Wall-clock seconds assembling its system.
+    pub assembly_seconds: f64,
+    /// Wall-clock seconds in the linear solver.
+    pub solve_seconds: f64,
+}
+
 /// The element system of the predictor: dofs, right-hand side and row-major matrix.
 struct PredictorElement {
     dofs: Vec<usize>,
@@ -38,10 +49,15 @@ impl<H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'_, H, L> {
     /// The growth predictor at load parameter `t` (see the module documentation of
     /// `assembly::predictor`), solved with `linear`; `None` for a problem with a reference map
     /// (a later stage of staged growth, which starts from the mapped state instead).
-    pub fn growth_predictor(&self, t: f64, linear: &mut dyn LinearSolver) -> Result<Option<Vec<f64>>, SolverError> {
+    pub fn growth_predictor(
+        &self,
+        t: f64,
+        linear: &mut dyn LinearSolver,
+    ) -> Result<Option<GrowthPrediction>, SolverError> {
         if self.reference.is_some() {
             return Ok(None);
         }
+        let clock = std::time::Instant::now();
         let n = self.dofs.n_dofs();
         let mut rhs = vec![0.0; n];
         let mut values = vec![0.0; self.pattern.nnz()];
@@ -77,13 +93,20 @@ impl<H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'_, H, L> {
             values[pos] = 1.0;
         }
         let k = self.matrix(&values)?;
+        let assembly_seconds = clock.elapsed().as_secs_f64();
+        let clock = std::time::Instant::now();
         let solution = linear.solve(k, &rhs)?;
+        let solve_seconds = clock.elapsed().as_secs_f64();
         log::debug!(
             "growth predictor at t = {t}: {} ({} refinement/CG its)",
             solution.method.name(),
             solution.iterations
         );
-        Ok(Some(solution.x))
+        Ok(Some(GrowthPrediction {
+            displacement: solution.x,
+            assembly_seconds,
+            solve_seconds,
+        }))
     }
 
     fn predictor_element(&self, cell: usize, t: f64) -> Result<PredictorElement, SolverError> {
