@@ -535,14 +535,26 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
         Ok(per_cell.into_iter().flatten().collect())
     }
 
+    /// The penalty β μ₀ / h_min of an embedded Dirichlet condition at the surface point `x`
+    /// (μ₀ = A₀₁₀₁ at F = I, the small-strain shear modulus), and A at F = I.
+    fn dirichlet_penalty(
+        &self,
+        condition: &EmbeddedDirichlet<'_>,
+        cell: usize,
+        x: [f64; 3],
+        acc: Option<&Accumulated>,
+        h_min: f64,
+    ) -> Result<(f64, Tensor4), SolverError> {
+        let a0 = self
+            .point(cell, &Matrix3::identity(), x, acc, 0.0, 0.0)?
+            .first_elasticity;
+        Ok((condition.penalty * a0[(1, 1)] / h_min, a0))
+    }
+
     /// Surface point `q` of `cell` (global index `index`); fills `shape` at it.
     fn surface_point(&self, cell: usize, index: usize, q: usize, ue: &[[f64; 3]], shape: &mut Shape) -> SurfacePoint {
         let surface = self.rules.surface(cell);
-        let xi = [
-            surface.points[3 * q],
-            surface.points[3 * q + 1],
-            surface.points[3 * q + 2],
-        ];
+        let xi = point3(surface.points, q);
         self.shape(xi, shape);
         let mut displacement = [0.0; 3];
         for (ua, na) in ue.iter().zip(&shape.values) {
@@ -781,7 +793,7 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
         let mut ws = Vec::with_capacity(nq);
         let mut first = Vec::with_capacity(nq);
         for (q, &w_ref) in rule.weights.iter().enumerate() {
-            let xi = [rule.points[3 * q], rule.points[3 * q + 1], rule.points[3 * q + 2]];
+            let xi = point3(rule.points, q);
             self.shape(xi, &mut shape);
             let f = Self::deformation_gradient(ue, &shape.grads);
             let j = f.determinant();
@@ -871,7 +883,7 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
                                matrix: &mut [f64]|
          -> Result<(), SolverError> {
             for (q, &w_ref) in weights.iter().enumerate() {
-                let xi = [points[3 * q], points[3 * q + 1], points[3 * q + 2]];
+                let xi = point3(points, q);
                 let w = scale * w_ref;
                 self.shape(xi, &mut shape);
                 let f = Self::deformation_gradient(&ue, &shape.grads);
@@ -910,24 +922,13 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
             let surface = self.rules.surface(cell);
             let h_min = grid.cell_size().iter().cloned().fold(f64::INFINITY, f64::min);
             for (q, &w) in surface.weights.iter().enumerate() {
-                let xi = [
-                    surface.points[3 * q],
-                    surface.points[3 * q + 1],
-                    surface.points[3 * q + 2],
-                ];
-                let normal = [
-                    surface.normals[3 * q],
-                    surface.normals[3 * q + 1],
-                    surface.normals[3 * q + 2],
-                ];
+                let xi = point3(surface.points, q);
+                let normal = point3(surface.normals, q);
                 self.shape(xi, &mut shape);
                 let x = grid.to_physical(cell, xi);
                 let f = Self::deformation_gradient(&ue, &shape.grads);
                 let acc = self.accumulated(cell, originals.as_deref(), &shape)?;
-                let a0 = self
-                    .point(cell, &Matrix3::identity(), x, acc.as_ref(), 0.0, 0.0)?
-                    .first_elasticity;
-                let beta = condition.penalty * a0[(1, 1)] / h_min;
+                let (beta, a0) = self.dirichlet_penalty(&condition, cell, x, acc.as_ref(), h_min)?;
                 let g = (condition.displacement)(x, t);
                 let mut gap = [0.0; 3];
                 for (ua, na) in ue.iter().zip(&shape.values) {
@@ -1010,7 +1011,7 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
                     Dilatation::Pointwise => None,
                 };
                 for (q, &w_ref) in rule.weights.iter().enumerate() {
-                    let xi = [rule.points[3 * q], rule.points[3 * q + 1], rule.points[3 * q + 2]];
+                    let xi = point3(rule.points, q);
                     let w = rule.scale * w_ref;
                     self.shape(xi, &mut shape);
                     let f = Self::deformation_gradient(&ue, &shape.grads);
@@ -1130,7 +1131,7 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
                 let rule = self.rules.volume(cell);
                 let (mut err, mut norm) = (0.0, 0.0);
                 for (q, &w_ref) in rule.weights.iter().enumerate() {
-                    let xi = [rule.points[3 * q], rule.points[3 * q + 1], rule.points[3 * q + 2]];
+                    let xi = point3(rule.points, q);
                     self.space.basis().values(xi, &mut values);
                     let r = reference(grid.to_physical(cell, xi));
                     for k in 0..3 {
@@ -1144,6 +1145,11 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
             .collect::<Result<_, SolverError>>()?;
         Ok(parts.iter().fold((0.0, 0.0), |(a, b), (c, d)| (a + c, b + d)))
     }
+}
+
+/// Point (or vector) `q` of a packed array of 3-vectors.
+fn point3(packed: &[f64], q: usize) -> [f64; 3] {
+    [packed[3 * q], packed[3 * q + 1], packed[3 * q + 2]]
 }
 
 /// Adds one volume point: R_{ai} += w P_iJ ∂_J N_a, K += w ∂_J N_a A_iJkL ∂_L N_b.

@@ -132,7 +132,7 @@ impl<H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'_, H, L> {
         let identity = Matrix3::identity();
         let mut volume = |points: &[f64], weights: &[f64], scale: f64, rhs: &mut [f64], matrix: &mut [f64]| {
             for (q, &w_ref) in weights.iter().enumerate() {
-                let xi = [points[3 * q], points[3 * q + 1], points[3 * q + 2]];
+                let xi = super::point3(points, q);
                 let x = grid.to_physical(cell, xi);
                 self.shape(xi, &mut shape);
                 let growth = self.point(cell, &identity, x, None, t, t)?.state.growth_tensor.tensor();
@@ -163,15 +163,10 @@ impl<H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'_, H, L> {
             let surface = self.rules.surface(cell);
             let h_min = grid.cell_size().iter().cloned().fold(f64::INFINITY, f64::min);
             for (q, &w) in surface.weights.iter().enumerate() {
-                let xi = [
-                    surface.points[3 * q],
-                    surface.points[3 * q + 1],
-                    surface.points[3 * q + 2],
-                ];
+                let xi = super::point3(surface.points, q);
                 let x = grid.to_physical(cell, xi);
                 self.shape(xi, &mut shape);
-                let mu0 = self.point(cell, &identity, x, None, 0.0, 0.0)?.first_elasticity[(1, 1)];
-                let beta = condition.penalty * mu0 / h_min;
+                let (beta, _) = self.dirichlet_penalty(&condition, cell, x, None, h_min)?;
                 let g = (condition.displacement)(x, t);
                 for (a, na) in shape.values.iter().enumerate() {
                     for i in 0..3 {
