@@ -98,7 +98,15 @@ fn check_objectivity<H: Hyperelastic>(
 ) -> Result<(), TestCaseError> {
     let plain = m.fixed_growth_response(f, growth).unwrap();
     let rotated = m.fixed_growth_response(&(q * f), growth).unwrap();
-    prop_assert!((rotated.energy - plain.energy).abs() <= 1e-12 * plain.energy.abs().max(1e-3));
+    // W is a sum of terms of size about |A| |F|² (μ tr C, λ ln²J, times J_g), each carrying a
+    // relative round-off of a few ε; near Fₑ = I they cancel to a far smaller W, so the bound is
+    // absolute in that scale (100 ε of it), not relative to W.
+    let scale = plain.first_elasticity.amax() * f.norm_squared();
+    let de = (rotated.energy - plain.energy).abs();
+    prop_assert!(
+        de <= 100.0 * f64::EPSILON * scale,
+        "W(QF) - W(F) = {de:e}, scale {scale:e}"
+    );
     prop_assert!(relative_error(&rotated.first_piola_kirchhoff, &(q * plain.first_piola_kirchhoff)) <= 1e-11);
     Ok(())
 }
