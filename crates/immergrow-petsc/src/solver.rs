@@ -206,7 +206,7 @@ impl PetscSolver {
         (cut(rank), if rank + 1 == size { n } else { cut(rank + 1) })
     }
 
-    fn setup(&self, k: SparseColMatRef<'_, usize, f64>) -> Result<State, PetscError> {
+    fn setup(&self, k: SparseColMatRef<'_, u32, f64>) -> Result<State, PetscError> {
         let n = k.nrows();
         if n == 0 || n % 3 != 0 || k.ncols() != n {
             return Err(PetscError::Input(format!(
@@ -224,6 +224,7 @@ impl PetscSolver {
         let row_idx = k.row_idx();
         let mut counts = vec![0usize; end - start];
         for &r in row_idx {
+            let r = r as usize;
             if r >= n {
                 return Err(PetscError::Input(format!("row index {r} ≥ n = {n}")));
             }
@@ -242,7 +243,9 @@ impl PetscSolver {
         let mut cols = vec![0 as PetscInt; nnz];
         let mut positions = vec![0usize; nnz];
         for j in 0..n {
-            for (pos, &r) in row_idx.iter().enumerate().take(col_ptr[j + 1]).skip(col_ptr[j]) {
+            let column = col_ptr[j] as usize..col_ptr[j + 1] as usize;
+            for (pos, &r) in row_idx.iter().enumerate().take(column.end).skip(column.start) {
+                let r = r as usize;
                 if (start..end).contains(&r) {
                     let slot = next[r - start];
                     cols[slot] = j as PetscInt;
@@ -440,7 +443,7 @@ impl PetscSolver {
     ///
     /// # Safety
     /// The caller holds the lock; `state` was set up for K's pattern.
-    unsafe fn update_matrix(state: &mut State, k: SparseColMatRef<'_, usize, f64>) -> Result<(), PetscError> {
+    unsafe fn update_matrix(state: &mut State, k: SparseColMatRef<'_, u32, f64>) -> Result<(), PetscError> {
         let val = k.val();
         for local_row in 0..state.end - state.start {
             let (a, b) = (state.row_ptr[local_row] as usize, state.row_ptr[local_row + 1] as usize);
@@ -582,7 +585,7 @@ impl PetscSolver {
         }
     }
 
-    fn solve_petsc(&mut self, k: SparseColMatRef<'_, usize, f64>, b: &[f64]) -> Result<LinearSolution, PetscError> {
+    fn solve_petsc(&mut self, k: SparseColMatRef<'_, u32, f64>, b: &[f64]) -> Result<LinearSolution, PetscError> {
         if b.len() != k.nrows() {
             return Err(PetscError::Input(format!(
                 "b has {} entries, K {} rows",
@@ -705,7 +708,7 @@ impl LinearSolver for PetscSolver {
     fn name(&self) -> &'static str {
         "petsc"
     }
-    fn solve(&mut self, k: SparseColMatRef<'_, usize, f64>, b: &[f64]) -> Result<LinearSolution, SolverError> {
+    fn solve(&mut self, k: SparseColMatRef<'_, u32, f64>, b: &[f64]) -> Result<LinearSolution, SolverError> {
         Ok(self.solve_petsc(k, b)?)
     }
     fn reset(&mut self) {

@@ -22,7 +22,7 @@ struct System {
 fn with_system<T>(
     degree: usize,
     lambda: f64,
-    f: impl FnOnce(&System, faer::sparse::SparseColMatRef<'_, usize, f64>) -> T,
+    f: impl FnOnce(&System, faer::sparse::SparseColMatRef<'_, u32, f64>) -> T,
 ) -> T {
     let grid = Grid::new([0.0; 3], [1.25; 3], [4; 3]).unwrap();
     let space = LagrangeSpace::new(grid.clone(), degree).unwrap();
@@ -143,9 +143,9 @@ fn an_indefinite_system_falls_back_to_mumps() {
     with_system(1, 10.0, |s, k| {
         let mut shifted = s.values.clone();
         for j in 0..k.ncols() {
-            let (start, end) = (k.col_ptr()[j], k.col_ptr()[j + 1]);
+            let (start, end) = (k.col_ptr()[j] as usize, k.col_ptr()[j + 1] as usize);
             for (value, &row) in shifted[start..end].iter_mut().zip(&k.row_idx()[start..end]) {
-                if row == j {
+                if row as usize == j {
                     *value *= 0.5;
                 }
             }

@@ -597,7 +597,7 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
     }
 
     /// The tangent as a matrix borrowing `values` (from [`Assembled::tangent`]).
-    pub fn matrix<'m>(&'m self, values: &'m [f64]) -> Result<SparseColMatRef<'m, usize, f64>, SolverError> {
+    pub fn matrix<'m>(&'m self, values: &'m [f64]) -> Result<SparseColMatRef<'m, u32, f64>, SolverError> {
         self.pattern.matrix(values)
     }
 

@@ -64,7 +64,7 @@ pub struct ConditionEstimate {
 
 /// [`estimate_condition_number_with`] with the default [`ConditionOptions`].
 pub fn estimate_condition_number(
-    k: SparseColMatRef<'_, usize, f64>,
+    k: SparseColMatRef<'_, u32, f64>,
     skip: impl Fn(usize) -> bool,
 ) -> Result<ConditionEstimate, SolverError> {
     estimate_condition_number_with(k, skip, &ConditionOptions::default())
@@ -82,7 +82,7 @@ pub fn estimate_condition_number(
 /// not numerically positive definite: Cholesky fails or an eigenvalue estimate is not
 /// positive, i.e. `k` is singular or indefinite.
 pub fn estimate_condition_number_with(
-    k: SparseColMatRef<'_, usize, f64>,
+    k: SparseColMatRef<'_, u32, f64>,
     skip: impl Fn(usize) -> bool,
     options: &ConditionOptions,
 ) -> Result<ConditionEstimate, SolverError> {

@@ -85,24 +85,24 @@ pub trait LinearSolver: Send {
     /// Short name (`cholesky`, `lu`, `cg`, `auto`).
     fn name(&self) -> &'static str;
     /// Solves `k x = b`.
-    fn solve(&mut self, k: SparseColMatRef<'_, usize, f64>, b: &[f64]) -> Result<LinearSolution, SolverError>;
+    fn solve(&mut self, k: SparseColMatRef<'_, u32, f64>, b: &[f64]) -> Result<LinearSolution, SolverError>;
     /// Forgets cached symbolic work.
     fn reset(&mut self) {}
 }
 
 /// y = K x for a column-major sparse K.
-pub fn matvec(k: SparseColMatRef<'_, usize, f64>, x: &[f64]) -> Vec<f64> {
+pub fn matvec(k: SparseColMatRef<'_, u32, f64>, x: &[f64]) -> Vec<f64> {
     let mut y = vec![0.0; k.nrows()];
     let (col_ptr, row_idx, val) = (k.symbolic().col_ptr(), k.symbolic().row_idx(), k.val());
     for (j, xj) in x.iter().enumerate().take(k.ncols()) {
-        for p in col_ptr[j]..col_ptr[j + 1] {
-            y[row_idx[p]] += val[p] * xj;
+        for p in col_ptr[j] as usize..col_ptr[j + 1] as usize {
+            y[row_idx[p] as usize] += val[p] * xj;
         }
     }
     y
 }
 
-fn check_sizes(k: SparseColMatRef<'_, usize, f64>, b: &[f64]) -> Result<(), SolverError> {
+fn check_sizes(k: SparseColMatRef<'_, u32, f64>, b: &[f64]) -> Result<(), SolverError> {
     if k.nrows() != b.len() || k.ncols() != b.len() {
         return Err(SolverError::Inconsistent(format!(
             "matrix is {}×{} but the right-hand side has {} entries",
@@ -125,7 +125,7 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
 /// Solve with `apply` (one application of the factors, in place on an n × 1 view of the
 /// vector) plus iterative refinement.
 fn refined(
-    k: SparseColMatRef<'_, usize, f64>,
+    k: SparseColMatRef<'_, u32, f64>,
     b: &[f64],
     mut apply: impl FnMut(MatMut<'_, f64>),
 ) -> Option<(Vec<f64>, usize)> {
@@ -170,7 +170,7 @@ const RATE_CHECK_FROM: usize = 3;
 /// ρ^max_iterations > `tolerance` (the kept factor is too far from K to pay); otherwise x and
 /// the iterations.
 fn preconditioned_cg(
-    k: SparseColMatRef<'_, usize, f64>,
+    k: SparseColMatRef<'_, u32, f64>,
     b: &[f64],
     max_iterations: usize,
     tolerance: f64,
@@ -270,7 +270,7 @@ pub enum Ordering {
 #[derive(Debug)]
 pub struct CholeskySolver {
     ordering: Ordering,
-    symbolic: Option<SymbolicCholesky<usize>>,
+    symbolic: Option<SymbolicCholesky<u32>>,
     values: Vec<f64>,
     /// The f32 factor values (with [`FactorPrecision::Single`]).
     single: Vec<f32>,
@@ -294,7 +294,7 @@ impl CholeskySolver {
     }
 
     /// Computes (or returns the cached) symbolic factor for the pattern of `k`.
-    pub fn symbolic(&mut self, k: SparseColMatRef<'_, usize, f64>) -> Result<&SymbolicCholesky<usize>, SolverError> {
+    pub fn symbolic(&mut self, k: SparseColMatRef<'_, u32, f64>) -> Result<&SymbolicCholesky<u32>, SolverError> {
         let stale = self.symbolic.as_ref().is_some_and(|s| s.nrows() != k.nrows());
         if self.symbolic.is_none() || stale {
             let n = k.nrows();
@@ -313,14 +313,16 @@ impl CholeskySolver {
                             n
                         )));
                     }
-                    let mut inverse = vec![usize::MAX; n];
+                    // n fits u32: the matrix has u32 indices.
+                    let mut inverse = vec![u32::MAX; n];
                     for (new, &old) in perm.iter().enumerate() {
-                        if old >= n || inverse[old] != usize::MAX {
+                        if old >= n || inverse[old] != u32::MAX {
                             return Err(SolverError::Inconsistent("ordering is not a permutation".into()));
                         }
-                        inverse[old] = new;
+                        inverse[old] = new as u32;
                     }
-                    let p = Perm::new_checked(perm.clone().into_boxed_slice(), inverse.into_boxed_slice(), n);
+                    let forward: Box<[u32]> = perm.iter().map(|&old| old as u32).collect();
+                    let p = Perm::new_checked(forward, inverse.into_boxed_slice(), n);
                     factorize_symbolic_cholesky(
                         k.symbolic(),
                         Side::Lower,
@@ -336,14 +338,14 @@ impl CholeskySolver {
     }
 
     /// Number of stored values of the factor L (computes the symbolic factor if needed).
-    pub fn factor_nnz(&mut self, k: SparseColMatRef<'_, usize, f64>) -> Result<usize, SolverError> {
+    pub fn factor_nnz(&mut self, k: SparseColMatRef<'_, u32, f64>) -> Result<usize, SolverError> {
         Ok(self.symbolic(k)?.len_val())
     }
 
     /// Factors and solves; `Ok(None)` when K is not numerically SPD.
     fn try_solve(
         &mut self,
-        k: SparseColMatRef<'_, usize, f64>,
+        k: SparseColMatRef<'_, u32, f64>,
         b: &[f64],
     ) -> Result<Option<LinearSolution>, SolverError> {
         check_sizes(k, b)?;
@@ -386,13 +388,7 @@ impl CholeskySolver {
         self.kept = KeptFactor::Double;
         let mut solve_buffer = MemBuffer::new(symbolic.solve_in_place_scratch::<f64>(1, par));
         let apply = |m: MatMut<'_, f64>| {
-            LltRef::<'_, usize, f64>::solve_in_place_with_conj(
-                &llt,
-                Conj::No,
-                m,
-                par,
-                MemStack::new(&mut solve_buffer),
-            );
+            LltRef::<'_, u32, f64>::solve_in_place_with_conj(&llt, Conj::No, m, par, MemStack::new(&mut solve_buffer));
         };
         Ok(refined(k, b, apply).map(|(x, iterations)| LinearSolution {
             x,
@@ -411,7 +407,7 @@ impl CholeskySolver {
     /// K instead.
     pub fn solve_with_kept_factor(
         &mut self,
-        k: SparseColMatRef<'_, usize, f64>,
+        k: SparseColMatRef<'_, u32, f64>,
         b: &[f64],
         max_iterations: usize,
         tolerance: f64,
@@ -425,7 +421,7 @@ impl CholeskySolver {
         let par = faer::get_global_parallelism();
         let x = match self.kept {
             KeptFactor::Double => {
-                let llt = LltRef::<'_, usize, f64>::new(symbolic, &self.values);
+                let llt = LltRef::<'_, u32, f64>::new(symbolic, &self.values);
                 let mut buffer = MemBuffer::new(symbolic.solve_in_place_scratch::<f64>(1, par));
                 preconditioned_cg(k, b, max_iterations, tolerance, |v: &mut [f64]| {
                     let n = v.len();
@@ -438,7 +434,7 @@ impl CholeskySolver {
                 })
             }
             KeptFactor::Single => {
-                let llt = LltRef::<'_, usize, f32>::new(symbolic, &self.single);
+                let llt = LltRef::<'_, u32, f32>::new(symbolic, &self.single);
                 let mut buffer = MemBuffer::new(symbolic.solve_in_place_scratch::<f32>(1, par));
                 let mut v32 = vec![0.0f32; b.len()];
                 preconditioned_cg(k, b, max_iterations, tolerance, |v: &mut [f64]| {
@@ -477,11 +473,7 @@ impl CholeskySolver {
     /// [`SingleOutcome::Slow`] when CG does not reach [`REUSE_TOLERANCE`] in
     /// [`SINGLE_ITERATIONS`] (K too ill-conditioned for f32: the caller factors in double
     /// precision).
-    fn try_solve_single(
-        &mut self,
-        k: SparseColMatRef<'_, usize, f64>,
-        b: &[f64],
-    ) -> Result<SingleOutcome, SolverError> {
+    fn try_solve_single(&mut self, k: SparseColMatRef<'_, u32, f64>, b: &[f64]) -> Result<SingleOutcome, SolverError> {
         self.symbolic(k)?;
         let symbolic = self.symbolic.as_ref().expect("computed above");
         let par = faer::get_global_parallelism();
@@ -537,7 +529,7 @@ impl CholeskySolver {
     /// `Ok(None)` when the solution is not finite (singular K).
     pub fn solve_indefinite(
         &mut self,
-        k: SparseColMatRef<'_, usize, f64>,
+        k: SparseColMatRef<'_, u32, f64>,
         b: &[f64],
     ) -> Result<Option<LinearSolution>, SolverError> {
         check_sizes(k, b)?;
@@ -548,8 +540,8 @@ impl CholeskySolver {
         self.values.resize(symbolic.len_val(), 0.0);
         self.kept = KeptFactor::None;
         let mut subdiag = vec![0.0; n];
-        let mut forward = vec![0usize; n];
-        let mut inverse = vec![0usize; n];
+        let mut forward = vec![0u32; n];
+        let mut inverse = vec![0u32; n];
         let mut buffer =
             MemBuffer::try_new(symbolic.factorize_numeric_intranode_lblt_scratch::<f64>(par, Default::default()))
                 .map_err(|_| SolverError::LinearSolver("out of memory for the LBLᵀ workspace".into()))?;
@@ -566,7 +558,7 @@ impl CholeskySolver {
         );
         let mut solve_buffer = MemBuffer::new(symbolic.solve_in_place_scratch::<f64>(1, par));
         let apply = |m: MatMut<'_, f64>| {
-            IntranodeLbltRef::<'_, usize, f64>::solve_in_place_with_conj(
+            IntranodeLbltRef::<'_, u32, f64>::solve_in_place_with_conj(
                 &lblt,
                 Conj::No,
                 m,
@@ -586,7 +578,7 @@ impl LinearSolver for CholeskySolver {
     fn name(&self) -> &'static str {
         "cholesky"
     }
-    fn solve(&mut self, k: SparseColMatRef<'_, usize, f64>, b: &[f64]) -> Result<LinearSolution, SolverError> {
+    fn solve(&mut self, k: SparseColMatRef<'_, u32, f64>, b: &[f64]) -> Result<LinearSolution, SolverError> {
         self.try_solve(k, b)?.ok_or_else(|| {
             SolverError::LinearSolver("Cholesky failed: the tangent is not symmetric positive definite".into())
         })
@@ -600,14 +592,14 @@ impl LinearSolver for CholeskySolver {
 /// Sparse LU with partial pivoting, symbolic part reused.
 #[derive(Debug, Default)]
 pub struct LuSolver {
-    symbolic: Option<SymbolicLu<usize>>,
+    symbolic: Option<SymbolicLu<u32>>,
 }
 
 impl LinearSolver for LuSolver {
     fn name(&self) -> &'static str {
         "lu"
     }
-    fn solve(&mut self, k: SparseColMatRef<'_, usize, f64>, b: &[f64]) -> Result<LinearSolution, SolverError> {
+    fn solve(&mut self, k: SparseColMatRef<'_, u32, f64>, b: &[f64]) -> Result<LinearSolution, SolverError> {
         check_sizes(k, b)?;
         if self.symbolic.is_none() {
             self.symbolic = Some(
@@ -652,7 +644,7 @@ impl Default for CgSolver {
 }
 
 /// Inverses of the 3 × 3 diagonal blocks of K (node blocks), row-major.
-fn block_jacobi(k: SparseColMatRef<'_, usize, f64>) -> Result<Vec<[f64; 9]>, SolverError> {
+fn block_jacobi(k: SparseColMatRef<'_, u32, f64>) -> Result<Vec<[f64; 9]>, SolverError> {
     let n = k.nrows();
     if n % 3 != 0 {
         return Err(SolverError::Inconsistent("block Jacobi needs 3 dofs per node".into()));
@@ -660,8 +652,8 @@ fn block_jacobi(k: SparseColMatRef<'_, usize, f64>) -> Result<Vec<[f64; 9]>, Sol
     let mut blocks = vec![[0.0; 9]; n / 3];
     let (col_ptr, row_idx, val) = (k.symbolic().col_ptr(), k.symbolic().row_idx(), k.val());
     for j in 0..n {
-        for p in col_ptr[j]..col_ptr[j + 1] {
-            let i = row_idx[p];
+        for p in col_ptr[j] as usize..col_ptr[j + 1] as usize {
+            let i = row_idx[p] as usize;
             if i / 3 == j / 3 {
                 blocks[j / 3][3 * (i % 3) + j % 3] = val[p];
             }
@@ -687,7 +679,7 @@ impl LinearSolver for CgSolver {
     fn name(&self) -> &'static str {
         "cg"
     }
-    fn solve(&mut self, k: SparseColMatRef<'_, usize, f64>, b: &[f64]) -> Result<LinearSolution, SolverError> {
+    fn solve(&mut self, k: SparseColMatRef<'_, u32, f64>, b: &[f64]) -> Result<LinearSolution, SolverError> {
         check_sizes(k, b)?;
         let blocks = block_jacobi(k)?;
         let precondition = |r: &[f64]| -> Vec<f64> {
@@ -810,7 +802,7 @@ impl AutoSolver {
 
 impl AutoSolver {
     /// LBLᵀ, and LU when LBLᵀ gives no finite solution or leaves a residual above 1e-8 ‖b‖.
-    fn indefinite(&mut self, k: SparseColMatRef<'_, usize, f64>, b: &[f64]) -> Result<LinearSolution, SolverError> {
+    fn indefinite(&mut self, k: SparseColMatRef<'_, u32, f64>, b: &[f64]) -> Result<LinearSolution, SolverError> {
         if let Some(x) = self.cholesky.solve_indefinite(k, b)? {
             let r: Vec<f64> = matvec(k, &x.x).iter().zip(b).map(|(a, c)| a - c).collect();
             if norm(&r) <= 1e-8 * norm(b) {
@@ -826,7 +818,7 @@ impl LinearSolver for AutoSolver {
     fn name(&self) -> &'static str {
         "auto"
     }
-    fn solve(&mut self, k: SparseColMatRef<'_, usize, f64>, b: &[f64]) -> Result<LinearSolution, SolverError> {
+    fn solve(&mut self, k: SparseColMatRef<'_, u32, f64>, b: &[f64]) -> Result<LinearSolution, SolverError> {
         if self.choice.is_none() {
             let factor_nnz = self.cholesky.factor_nnz(k)?;
             log::debug!(
@@ -883,7 +875,7 @@ impl LinearSolver for AutoSolver {
 }
 
 /// Solves `k x = b` once with a fresh [`AutoSolver`] (AMD ordering).
-pub fn solve_direct(k: SparseColMatRef<'_, usize, f64>, b: &[f64]) -> Result<(Vec<f64>, Factorisation), SolverError> {
+pub fn solve_direct(k: SparseColMatRef<'_, u32, f64>, b: &[f64]) -> Result<(Vec<f64>, Factorisation), SolverError> {
     let s = AutoSolver::new(Ordering::Amd).solve(k, b)?;
     Ok((s.x, s.method))
 }

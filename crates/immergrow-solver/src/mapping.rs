@@ -439,11 +439,11 @@ pub fn project_level_set(
                 space.cell_nodes(cell, &mut nodes);
                 for (a, &ra) in nodes.iter().enumerate() {
                     for (b, &cb) in nodes.iter().enumerate() {
-                        triplets.push(Triplet::new(ra, cb, local_mass[a * nl + b]));
+                        triplets.push(Triplet::new(ra as u32, cb as u32, local_mass[a * nl + b]));
                     }
                 }
             }
-            let m = SparseColMat::<usize, f64>::try_new_from_triplets(n, n, &triplets)
+            let m = SparseColMat::<u32, f64>::try_new_from_triplets(n, n, &triplets)
                 .map_err(|e| SolverError::Sparse(format!("{e:?}")))?;
             let mut cholesky = CholeskySolver::new(Ordering::Amd);
             cholesky.solve(m.as_ref(), &rhs)?.x

@@ -13,7 +13,7 @@ use immergrow_mesh::LagrangeSpace;
 /// A column-compressed pattern with sorted row indices.
 #[derive(Debug, Clone)]
 pub struct SparsityPattern {
-    symbolic: SymbolicSparseColMat<usize>,
+    symbolic: SymbolicSparseColMat<u32>,
 }
 
 impl SparsityPattern {
@@ -61,14 +61,21 @@ impl SparsityPattern {
         let mut col_ptr = Vec::with_capacity(n + 1);
         col_ptr.push(0);
         let total: usize = neighbours.iter().map(|l| 9 * l.len()).sum();
+        // u32 indices halve the pattern's memory; they hold up to 4.29e9 entries (some 200 GB
+        // of factor on a 3D grid, far beyond a direct solve).
+        if total > u32::MAX as usize {
+            return Err(SolverError::Inconsistent(format!(
+                "the tangent has {total} entries, more than 32-bit indices address"
+            )));
+        }
         let mut row_idx = Vec::with_capacity(total);
         for list in &neighbours {
             for _component in 0..3 {
                 for &b in list {
-                    let b = 3 * b as usize;
+                    let b = 3 * b;
                     row_idx.extend([b, b + 1, b + 2]);
                 }
-                col_ptr.push(row_idx.len());
+                col_ptr.push(row_idx.len() as u32);
             }
         }
         let symbolic = SymbolicSparseColMat::new_checked(n, n, col_ptr, None, row_idx);
@@ -88,18 +95,18 @@ impl SparsityPattern {
     /// Position of entry (row, col) in the value array, `None` outside the pattern.
     #[inline]
     pub fn position(&self, row: usize, col: usize) -> Option<usize> {
-        let start = self.symbolic.col_ptr()[col];
-        let rows = &self.symbolic.row_idx()[start..self.symbolic.col_ptr()[col + 1]];
-        rows.binary_search(&row).ok().map(|k| start + k)
+        let start = self.symbolic.col_ptr()[col] as usize;
+        let rows = &self.symbolic.row_idx()[start..self.symbolic.col_ptr()[col + 1] as usize];
+        rows.binary_search(&(row as u32)).ok().map(|k| start + k)
     }
 
     /// The symbolic structure.
-    pub fn symbolic(&self) -> SymbolicSparseColMatRef<'_, usize> {
+    pub fn symbolic(&self) -> SymbolicSparseColMatRef<'_, u32> {
         self.symbolic.as_ref()
     }
 
     /// The matrix with this pattern and `values` (one per stored entry), borrowed.
-    pub fn matrix<'a>(&'a self, values: &'a [f64]) -> Result<SparseColMatRef<'a, usize, f64>, SolverError> {
+    pub fn matrix<'a>(&'a self, values: &'a [f64]) -> Result<SparseColMatRef<'a, u32, f64>, SolverError> {
         if values.len() != self.nnz() {
             return Err(SolverError::Inconsistent("value array does not fit the pattern".into()));
         }

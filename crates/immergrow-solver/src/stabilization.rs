@@ -249,14 +249,14 @@ impl GhostPenalty {
 
     /// The entries of [`GhostPenalty::for_each_entry`] as faer triplets (duplicates to be
     /// summed, as `SparseColMat::try_new_from_triplets` does).
-    pub fn triplets(&self) -> Vec<Triplet<usize, usize, f64>> {
+    pub fn triplets(&self) -> Vec<Triplet<u32, u32, f64>> {
         let mut out = Vec::with_capacity(self.faces.len() * 3 * self.patch_len * self.patch_len);
-        self.for_each_entry(|r, c, v| out.push(Triplet::new(r, c, v)));
+        self.for_each_entry(|r, c, v| out.push(Triplet::new(r as u32, c as u32, v)));
         out
     }
 
     /// The sparse matrix `G` alone (constrained rows and columns are zero; no unit diagonal).
-    pub fn matrix(&self) -> Result<SparseColMat<usize, f64>, SolverError> {
+    pub fn matrix(&self) -> Result<SparseColMat<u32, f64>, SolverError> {
         let n = self.n_dofs();
         SparseColMat::try_new_from_triplets(n, n, &self.triplets()).map_err(|e| SolverError::Sparse(format!("{e:?}")))
     }
@@ -267,7 +267,7 @@ impl GhostPenalty {
     /// on the problem's cached pattern.
     ///
     /// Errors if `k` is not `n_dofs × n_dofs` or the sparse matrix cannot be built.
-    pub fn add_to_matrix(&self, k: SparseColMatRef<'_, usize, f64>) -> Result<SparseColMat<usize, f64>, SolverError> {
+    pub fn add_to_matrix(&self, k: SparseColMatRef<'_, u32, f64>) -> Result<SparseColMat<u32, f64>, SolverError> {
         let n = self.n_dofs();
         if k.nrows() != n || k.ncols() != n {
             return Err(SolverError::Inconsistent(format!(
@@ -276,9 +276,11 @@ impl GhostPenalty {
                 k.ncols()
             )));
         }
-        let mut triplets: Vec<Triplet<usize, usize, f64>> =
-            k.triplet_iter().map(|t| Triplet::new(t.row, t.col, *t.val)).collect();
-        self.for_each_entry(|r, c, v| triplets.push(Triplet::new(r, c, v)));
+        let mut triplets: Vec<Triplet<u32, u32, f64>> = k
+            .triplet_iter()
+            .map(|t| Triplet::new(t.row as u32, t.col as u32, *t.val))
+            .collect();
+        self.for_each_entry(|r, c, v| triplets.push(Triplet::new(r as u32, c as u32, v)));
         SparseColMat::try_new_from_triplets(n, n, &triplets).map_err(|e| SolverError::Sparse(format!("{e:?}")))
     }
 

@@ -49,10 +49,10 @@ fn interpolate(s: &Setup, f: impl Fn([f64; 3]) -> [f64; 3]) -> Vec<f64> {
     u
 }
 
-fn dense(n: usize, triplets: &[Triplet<usize, usize, f64>]) -> Vec<Vec<f64>> {
+fn dense(n: usize, triplets: &[Triplet<u32, u32, f64>]) -> Vec<Vec<f64>> {
     let mut m = vec![vec![0.0; n]; n];
     for t in triplets {
-        m[t.row][t.col] += t.val;
+        m[t.row as usize][t.col as usize] += t.val;
     }
     m
 }
@@ -325,11 +325,11 @@ fn penalised_faces_are_counted_by_hand() {
 }
 
 /// The 1-D Laplacian tridiag(−1, 2, −1) of size n, eigenvalues 2 − 2 cos(kπ/(n+1)).
-fn laplacian(n: usize) -> SparseColMat<usize, f64> {
+fn laplacian(n: usize) -> SparseColMat<u32, f64> {
     let mut t = Vec::new();
-    for i in 0..n {
+    for i in 0..n as u32 {
         t.push(Triplet::new(i, i, 2.0));
-        if i + 1 < n {
+        if ((i + 1) as usize) < n {
             t.push(Triplet::new(i, i + 1, -1.0));
             t.push(Triplet::new(i + 1, i, -1.0));
         }
@@ -428,7 +428,7 @@ fn condition_number_refuses_indefinite_and_singular_matrices() {
     }
     let singular = SparseColMat::try_new_from_triplets(5, 5, &t).unwrap();
     assert!(estimate_condition_number(singular.as_ref(), |_| false).is_err());
-    let not_square = SparseColMat::<usize, f64>::try_new_from_triplets(2, 3, &[]).unwrap();
+    let not_square = SparseColMat::<u32, f64>::try_new_from_triplets(2, 3, &[]).unwrap();
     assert!(estimate_condition_number(not_square.as_ref(), |_| false).is_err());
 }
 
