@@ -32,7 +32,7 @@
 mod predictor;
 pub use predictor::GrowthPrediction;
 
-use crate::dilatation::{projected_gradient, Dilatation, PointTerms, ProjectionBasis};
+use crate::dilatation::{projected_gradient, Dilatation, PointTerms, ProjectionBasis, Vector9};
 use crate::mapping::{Accumulated, ReferenceMap};
 use crate::pattern::SparsityPattern;
 use crate::surface_load::{SurfaceLoad, SurfacePoint};
@@ -152,6 +152,9 @@ struct Element {
     matrix: Vec<f64>,
 }
 
+/// Shape gradients, F, det F and the accumulated map at one point of a cell.
+type PointGradient = (Vec<[f64; 3]>, Matrix3<f64>, f64, Option<Accumulated>);
+
 /// One quadrature point of a projected-dilatation cell (see [`crate::dilatation`]).
 struct ProjectedPoint {
     /// Weight in physical volume.
@@ -207,36 +210,7 @@ impl ProjectedCell {
             return;
         }
         let m = residual.len();
-        // Bᵀ y for a flattened 3×3 y: (Bᵀ y)_{3a+i} = Σ_J y_{iJ} ∂_J N_a.
-        let b_t = |grads: &[[f64; 3]], y: &[f64], out: &mut [f64]| {
-            for (a, ga) in grads.iter().enumerate() {
-                for i in 0..3 {
-                    out[3 * a + i] = y[3 * i] * ga[0] + y[3 * i + 1] * ga[1] + y[3 * i + 2] * ga[2];
-                }
-            }
-        };
-        let mut g = vec![[0.0; 4]; m]; // G transposed: g[dof][k]
-        let mut l = vec![[0.0; 4]; m];
-        let mut h = Matrix4::zeros();
-        let mut buf = vec![0.0; m];
-        for p in &self.points {
-            let y = p.terms.cof * p.terms.jac;
-            b_t(&p.grads, y.as_slice(), &mut buf);
-            let mn = self.inverse_mass * p.n;
-            for (gr, bv) in g.iter_mut().zip(&buf) {
-                for (gk, nk) in gr.iter_mut().zip(p.n.iter()) {
-                    *gk += p.w * nk * bv;
-                }
-            }
-            b_t(&p.grads, p.terms.g_fj.as_slice(), &mut buf);
-            for (lr, bv) in l.iter_mut().zip(&buf) {
-                for (lk, mk) in lr.iter_mut().zip(mn.iter()) {
-                    *lk += p.w * bv * mk;
-                }
-            }
-            h += p.n * p.n.transpose() * (p.w * p.terms.g_jj);
-        }
-        let s = self.inverse_mass * h * self.inverse_mass;
+        let (g, l, s) = self.couplings(m);
         for r in 0..m {
             // (Gᵀ S)_r
             let mut gs = [0.0; 4];
@@ -251,6 +225,74 @@ impl ProjectedCell {
                 }
                 row[c] += v;
             }
+        }
+    }
+}
+
+impl ProjectedCell {
+    /// The cell-coupling factors of the tangent (module docs of [`crate::dilatation`]) for
+    /// `m` element dofs: G and L transposed (`[dof][k]`) and S.
+    fn couplings(&self, m: usize) -> (Vec<[f64; 4]>, Vec<[f64; 4]>, Matrix4<f64>) {
+        let mut g = vec![[0.0; 4]; m];
+        let mut l = vec![[0.0; 4]; m];
+        let mut h = Matrix4::zeros();
+        let mut buf = vec![0.0; m];
+        for p in &self.points {
+            let y = p.terms.cof * p.terms.jac;
+            transposed_gradient_map(&p.grads, y.as_slice(), &mut buf);
+            let mn = self.inverse_mass * p.n;
+            for (gr, bv) in g.iter_mut().zip(&buf) {
+                for (gk, nk) in gr.iter_mut().zip(p.n.iter()) {
+                    *gk += p.w * nk * bv;
+                }
+            }
+            transposed_gradient_map(&p.grads, p.terms.g_fj.as_slice(), &mut buf);
+            for (lr, bv) in l.iter_mut().zip(&buf) {
+                for (lk, mk) in lr.iter_mut().zip(mn.iter()) {
+                    *lk += p.w * bv * mk;
+                }
+            }
+            h += p.n * p.n.transpose() * (p.w * p.terms.g_jj);
+        }
+        (g, l, self.inverse_mass * h * self.inverse_mass)
+    }
+
+    /// The tangent applied to a field of gradient increments δF_q at the cell's points
+    /// (`increments[q]`, flattened row by row) instead of to nodal displacements:
+    /// Σ_q w_q Bᵀ_q A_eff,q δF_q + L (G δF) + Gᵀ (Lᵀ δF) + Gᵀ S (G δF), with
+    /// (G δF)_k = Σ_q w_q N_q,k J_q c_q : δF_q and (Lᵀ δF)_k = Σ_q w_q (g_Fj,q : δF_q)(M⁻¹N_q)_k.
+    /// For δF_q = B_q u it is the element tangent times u. Needs the tangent terms.
+    fn tangent_action(&self, increments: &[Vector9], m: usize) -> Vec<f64> {
+        let mut out = vec![0.0; m];
+        let mut g_df = Vector4::zeros();
+        let mut l_df = Vector4::zeros();
+        let mut buf = vec![0.0; m];
+        for (p, df) in self.points.iter().zip(increments) {
+            let a = p.terms.effective_tangent(self.pressure_at(&p.n));
+            let stress = a * df;
+            transposed_gradient_map(&p.grads, stress.as_slice(), &mut buf);
+            for (o, b) in out.iter_mut().zip(&buf) {
+                *o += p.w * b;
+            }
+            g_df += p.n * (p.w * p.terms.jac * p.terms.cof.dot(df));
+            l_df += self.inverse_mass * p.n * (p.w * p.terms.g_fj.dot(df));
+        }
+        let (g, l, s) = self.couplings(m);
+        let s_g_df = s * g_df;
+        for (r, o) in out.iter_mut().enumerate() {
+            for k in 0..4 {
+                *o += l[r][k] * g_df[k] + g[r][k] * l_df[k] + g[r][k] * s_g_df[k];
+            }
+        }
+        out
+    }
+}
+
+/// Bᵀ y for a flattened 3×3 y: (Bᵀ y)_{3a+i} = Σ_J y_{iJ} ∂_J N_a.
+fn transposed_gradient_map(grads: &[[f64; 3]], y: &[f64], out: &mut [f64]) {
+    for (a, ga) in grads.iter().enumerate() {
+        for i in 0..3 {
+            out[3 * a + i] = y[3 * i] * ga[0] + y[3 * i + 1] * ga[1] + y[3 * i + 2] * ga[2];
         }
     }
 }
@@ -808,9 +850,28 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
             ws.push(rule.scale * w_ref);
             first.push((shape.grads.clone(), f, j, acc));
         }
+        self.projected_cell_at(cell, &xs, &ws, first, t, dt, with_tangent)
+    }
+
+    /// The projected-dilatation data of a cell from its volume points (physical `xs`,
+    /// weights `ws`) with, per point, the shape gradients, a deformation gradient F with its
+    /// determinant, and the accumulated map of staged growth.
+    #[allow(clippy::too_many_arguments)]
+    fn projected_cell_at(
+        &self,
+        cell: usize,
+        xs: &[[f64; 3]],
+        ws: &[f64],
+        first: Vec<PointGradient>,
+        t: f64,
+        dt: f64,
+        with_tangent: bool,
+    ) -> Result<ProjectedCell, SolverError> {
+        let grid = self.space.grid();
+        let nq = ws.len();
         let degree = self.space.degree().saturating_sub(1).min(1);
-        let basis = ProjectionBasis::new(degree, &xs, &ws, grid.cell_size());
-        let inverse_mass = basis.inverse_mass(&xs, &ws).unwrap_or_else(Matrix4::zeros);
+        let basis = ProjectionBasis::new(degree, xs, ws, grid.cell_size());
+        let inverse_mass = basis.inverse_mass(xs, ws).unwrap_or_else(Matrix4::zeros);
         let mut moment = Vector4::zeros();
         for (q, x) in xs.iter().enumerate() {
             moment += basis.values(*x) * (ws[q] * first[q].2);

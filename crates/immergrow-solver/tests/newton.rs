@@ -148,10 +148,15 @@ fn extrapolation_predictor_saves_iterations_and_keeps_the_solution() {
 
 /// For constant growth the stress-free state u = (ϑ − 1) X is compatible, so the growth
 /// predictor (the small-strain solution about it) is that state exactly, and Newton has
-/// nothing left to do.
+/// nothing left to do. With the projected dilatation J_g is constant, so J̄ = J_g, the
+/// internal force at F_g vanishes and the predictor's right-hand side is its tangent applied
+/// to F_g − I = ∇((ϑ − 1)X): exactness checks that action against the assembled tangent.
 #[test]
 fn growth_predictor_is_exact_for_constant_growth() {
-    for degree in [1, 2] {
+    for (degree, dilatation) in [1, 2]
+        .into_iter()
+        .flat_map(|d| [(d, Dilatation::Pointwise), (d, Dilatation::Projected)])
+    {
         let setup = eighth_ball(4, degree, 1.25, &SYMMETRY);
         let mat = material(10.0, 1.0, |_| 1.5);
         // Stabilised as in use: without it, Q2 nodes whose support barely meets the body are
@@ -160,7 +165,8 @@ fn growth_predictor_is_exact_for_constant_growth() {
         let problem = Problem::new(&setup.space, &setup.rules, &setup.dofs, &mat)
             .unwrap()
             .with_constant_form(&ghost)
-            .unwrap();
+            .unwrap()
+            .with_dilatation(dilatation);
         let mut linear = default_linear_solver(&problem);
         let up = problem
             .growth_predictor(1.0, linear.as_mut())
@@ -177,7 +183,7 @@ fn growth_predictor_is_exact_for_constant_growth() {
         }
         // One linear solve of a stabilised system (condition number ≲ 1e6): round-off far
         // below 1e-8.
-        assert!(max_err < 1e-8, "Q{degree}: predictor off by {max_err:e}");
+        assert!(max_err < 1e-8, "Q{degree} {dilatation:?}: predictor off by {max_err:e}");
         let options = NewtonOptions {
             predictor: Predictor::Growth,
             ..Default::default()
@@ -185,7 +191,7 @@ fn growth_predictor_is_exact_for_constant_growth() {
         let result = solve(&problem, &options).unwrap();
         assert!(
             result.steps[0].iterations() <= 1,
-            "Q{degree}: {:?}",
+            "Q{degree} {dilatation:?}: {:?}",
             result.steps[0].residuals
         );
     }

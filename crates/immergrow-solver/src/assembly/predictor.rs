@@ -17,10 +17,17 @@
 //! gives u = (ϑ − 1) X, the exact solution; for a graded ϑ(X) it is the small-strain
 //! solution of the grown body, which leaves Newton only the finite-strain correction, with
 //! positive definite tangents close to this system's matrix (so that a kept factor of it
-//! preconditions them). The pointwise A_g is used whatever the problem's dilatation, so for
-//! nearly incompressible materials the predictor is locked (too stiff) but still a start.
+//! preconditions them).
+//!
+//! With the projected dilatation the same linearisation is taken of the projected element:
+//! its tangent evaluated at the point field F_q = F_g(X_q), and on the right-hand side that
+//! tangent applied to the point field F_g − I, minus the element's internal force at F_g
+//! (nonzero only where J_g is not in the projection space P_{k−1}). The predictor's matrix
+//! is then the Newton tangent's own element, so its kept factor preconditions Newton's first
+//! systems, and it is not locked for nearly incompressible materials.
 
 use super::{Problem, Shape};
+use crate::dilatation::{Dilatation, Vector9};
 use crate::linear::LinearSolver;
 use crate::SolverError;
 use immergrow_material::{GrowthLaw, Hyperelastic};
@@ -154,7 +161,10 @@ impl<H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'_, H, L> {
             Ok::<(), SolverError>(())
         };
         let rule = self.rules.volume(cell);
-        volume(rule.points, rule.weights, rule.scale, &mut rhs, &mut matrix)?;
+        match self.dilatation {
+            Dilatation::Pointwise => volume(rule.points, rule.weights, rule.scale, &mut rhs, &mut matrix)?,
+            Dilatation::Projected => self.projected_predictor(cell, t, &mut rhs, &mut matrix)?,
+        }
         if let Some(alpha) = self.alpha {
             let fict = self.rules.fictitious_volume(cell);
             volume(fict.points, fict.weights, alpha * fict.scale, &mut rhs, &mut matrix)?;
@@ -181,5 +191,43 @@ impl<H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'_, H, L> {
             }
         }
         Ok(PredictorElement { dofs, rhs, matrix })
+    }
+
+    /// The projected-dilatation element linearised about F = F_g at the cell's volume points
+    /// (module docs): K_e from the element's tangent at that point field, and the right-hand
+    /// side K·(F_g − I) − R(F_g), the tangent applied to the point field F_g − I minus the
+    /// internal force there (zero where J_g is in the projection space, as for constant
+    /// growth, where the system is then solved by u = (ϑ − 1)X).
+    fn projected_predictor(&self, cell: usize, t: f64, rhs: &mut [f64], matrix: &mut [f64]) -> Result<(), SolverError> {
+        let nl = self.space.basis().n_local();
+        let grid = self.space.grid();
+        let rule = self.rules.volume(cell);
+        let identity = Matrix3::identity();
+        let mut shape = Shape {
+            values: vec![0.0; nl],
+            grads: vec![[0.0; 3]; nl],
+        };
+        let nq = rule.weights.len();
+        let (mut xs, mut ws) = (Vec::with_capacity(nq), Vec::with_capacity(nq));
+        let (mut points, mut increments) = (Vec::with_capacity(nq), Vec::with_capacity(nq));
+        for (q, &w_ref) in rule.weights.iter().enumerate() {
+            let xi = super::point3(rule.points, q);
+            let x = grid.to_physical(cell, xi);
+            self.shape(xi, &mut shape);
+            let growth = self.point(cell, &identity, x, None, t, t)?.state.growth_tensor.tensor();
+            xs.push(x);
+            ws.push(rule.scale * w_ref);
+            points.push((shape.grads.clone(), growth, growth.determinant(), None));
+            let target = growth - identity;
+            increments.push(Vector9::from_fn(|r, _| target[(r / 3, r % 3)]));
+        }
+        let projected = self.projected_cell_at(cell, &xs, &ws, points, t, t, true)?;
+        let mut internal = vec![0.0; rhs.len()];
+        projected.add_to(true, &mut internal, matrix);
+        let action = projected.tangent_action(&increments, rhs.len());
+        for ((r, a), f) in rhs.iter_mut().zip(&action).zip(&internal) {
+            *r += a - f;
+        }
+        Ok(())
     }
 }
