@@ -88,6 +88,23 @@ pub trait LinearSolver: Send {
     fn solve(&mut self, k: SparseColMatRef<'_, u32, f64>, b: &[f64]) -> Result<LinearSolution, SolverError>;
     /// Forgets cached symbolic work.
     fn reset(&mut self) {}
+    /// An inexact-Newton forcing term η for the next [`LinearSolver::solve`] only: a solver
+    /// that iterates may stop once ‖b − K x‖ ≤ η ‖b‖. Implementations clamp η to
+    /// [[`REUSE_TOLERANCE`], [`MAX_FORCING`]] and never stop looser than they would alone;
+    /// direct solvers ignore it (the default).
+    fn set_forcing(&mut self, _eta: f64) {}
+}
+
+/// The loosest forcing term [`LinearSolver::set_forcing`] accepts.
+pub const MAX_FORCING: f64 = 1e-4;
+
+/// η clamped to [[`REUSE_TOLERANCE`], [`MAX_FORCING`]] (NaN gives the tight end).
+fn clamp_forcing(eta: f64) -> f64 {
+    if eta.is_nan() {
+        REUSE_TOLERANCE
+    } else {
+        eta.clamp(REUSE_TOLERANCE, MAX_FORCING)
+    }
 }
 
 /// y = K x for a column-major sparse K.
@@ -278,6 +295,8 @@ pub struct CholeskySolver {
     kept: KeptFactor,
     /// The precision of new factors.
     pub precision: FactorPrecision,
+    /// The relative residual of the next CG solve with a factor ([`LinearSolver::set_forcing`]).
+    forcing: f64,
 }
 
 impl CholeskySolver {
@@ -290,6 +309,7 @@ impl CholeskySolver {
             single: Vec::new(),
             kept: KeptFactor::None,
             precision: FactorPrecision::Double,
+            forcing: REUSE_TOLERANCE,
         }
     }
 
@@ -515,7 +535,7 @@ impl CholeskySolver {
             return Ok(SingleOutcome::NotPositive);
         }
         self.kept = KeptFactor::Single;
-        let solution = self.solve_with_kept_factor(k, b, SINGLE_ITERATIONS, REUSE_TOLERANCE)?;
+        let solution = self.solve_with_kept_factor(k, b, SINGLE_ITERATIONS, self.forcing)?;
         Ok(match solution {
             Some(s) => SingleOutcome::Solved(LinearSolution {
                 method: Factorisation::SingleCholesky,
@@ -579,13 +599,20 @@ impl LinearSolver for CholeskySolver {
         "cholesky"
     }
     fn solve(&mut self, k: SparseColMatRef<'_, u32, f64>, b: &[f64]) -> Result<LinearSolution, SolverError> {
-        self.try_solve(k, b)?.ok_or_else(|| {
+        let solved = self.try_solve(k, b);
+        self.forcing = REUSE_TOLERANCE;
+        solved?.ok_or_else(|| {
             SolverError::LinearSolver("Cholesky failed: the tangent is not symmetric positive definite".into())
         })
     }
     fn reset(&mut self) {
         self.symbolic = None;
         self.kept = KeptFactor::None;
+    }
+    /// Applies to the CG iterations with a single-precision factor; a double factor is
+    /// used as a direct solve.
+    fn set_forcing(&mut self, eta: f64) {
+        self.forcing = clamp_forcing(eta);
     }
 }
 
@@ -814,11 +841,9 @@ impl AutoSolver {
     }
 }
 
-impl LinearSolver for AutoSolver {
-    fn name(&self) -> &'static str {
-        "auto"
-    }
-    fn solve(&mut self, k: SparseColMatRef<'_, u32, f64>, b: &[f64]) -> Result<LinearSolution, SolverError> {
+impl AutoSolver {
+    /// One solve at the forcing term set for it.
+    fn solve_once(&mut self, k: SparseColMatRef<'_, u32, f64>, b: &[f64]) -> Result<LinearSolution, SolverError> {
         if self.choice.is_none() {
             let factor_nnz = self.cholesky.factor_nnz(k)?;
             log::debug!(
@@ -838,7 +863,7 @@ impl LinearSolver for AutoSolver {
         if self.reuse_factor && self.choice == Some(Factorisation::Cholesky) {
             if let Some(x) = self
                 .cholesky
-                .solve_with_kept_factor(k, b, REUSE_ITERATIONS, REUSE_TOLERANCE)?
+                .solve_with_kept_factor(k, b, REUSE_ITERATIONS, self.cholesky.forcing)?
             {
                 log::debug!("CG with the kept Cholesky factor: {} iterations", x.iterations);
                 return Ok(x);
@@ -864,13 +889,32 @@ impl LinearSolver for AutoSolver {
             },
             Some(Factorisation::Lblt) => self.indefinite(k, b),
             Some(Factorisation::Lu) => self.lu.solve(k, b),
-            _ => self.cg.solve(k, b),
+            _ => {
+                let mut cg = self.cg;
+                cg.relative_tolerance = cg.relative_tolerance.max(self.cholesky.forcing);
+                cg.solve(k, b)
+            }
         }
+    }
+}
+
+impl LinearSolver for AutoSolver {
+    fn name(&self) -> &'static str {
+        "auto"
+    }
+    fn solve(&mut self, k: SparseColMatRef<'_, u32, f64>, b: &[f64]) -> Result<LinearSolution, SolverError> {
+        let solved = self.solve_once(k, b);
+        self.cholesky.forcing = REUSE_TOLERANCE;
+        solved
     }
     fn reset(&mut self) {
         self.cholesky.reset();
         self.lu.reset();
         self.choice = None;
+    }
+    /// Applies to CG with the kept or a single-precision factor, and to plain CG.
+    fn set_forcing(&mut self, eta: f64) {
+        self.cholesky.set_forcing(eta);
     }
 }
 

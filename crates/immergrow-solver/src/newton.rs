@@ -24,7 +24,7 @@
 //! t_p = 1/steps, [`Problem::growth_predictor`]). When a predicted attempt fails, Newton is
 //! retried from u_n before cutting back.
 
-use crate::linear::{AutoSolver, Factorisation, LinearSolver, LuSolver, Ordering};
+use crate::linear::{AutoSolver, Factorisation, LinearSolver, LuSolver, Ordering, MAX_FORCING};
 use crate::{Problem, SolverError};
 use immergrow_material::{GrowthLaw, Hyperelastic};
 
@@ -51,6 +51,13 @@ pub struct NewtonOptions {
     pub line_search: LineSearch,
     /// The first iterate of the first step: u₀ (default) or u₀ plus the growth predictor.
     pub predictor: Predictor,
+    /// Inexact Newton (default): iteration k asks the linear solver for the relative
+    /// residual η_k = min([`MAX_FORCING`], ‖R_k‖/‖R_0‖) only
+    /// ([`LinearSolver::set_forcing`]; direct solves are exact anyway). The error this
+    /// leaves in R_{k+1} is η_k ‖R_k‖ = ‖R_k‖²/‖R_0‖, of the order of Newton's own quadratic
+    /// term, so the iteration count stays that of exact solves while the CG iterations with
+    /// a kept or single-precision factor drop. `false`: every system to 1e-12.
+    pub inexact: bool,
 }
 
 /// How the first load step's Newton iteration starts.
@@ -92,6 +99,7 @@ impl Default for NewtonOptions {
             extrapolate: true,
             line_search: LineSearch::Residual,
             predictor: Predictor::None,
+            inexact: true,
         }
     }
 }
@@ -210,6 +218,9 @@ fn newton_step<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
         let k = problem.matrix(&values)?;
         let minus_r: Vec<f64> = assembled.residual.iter().map(|x| -x).collect();
         let clock = std::time::Instant::now();
+        if options.inexact {
+            linear.set_forcing((r / r0).min(MAX_FORCING));
+        }
         let solution = linear.solve(k, &minus_r)?;
         record.solve_seconds += clock.elapsed().as_secs_f64();
         // The tangent's values are not needed past the solve: freed before the line search
