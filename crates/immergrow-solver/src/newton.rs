@@ -229,24 +229,21 @@ fn newton_step<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
         let clock = std::time::Instant::now();
         record.factorisations.push(solution.method);
         let du = solution.x;
+        let tolerance = (options.relative_tolerance * r0).max(options.absolute_tolerance);
+        let full_step_tangent = !expect_convergence(&record.residuals, tolerance);
         let searched = match options.line_search {
-            LineSearch::Energy => energy_line_search(problem, u, &du, &assembled.residual, t, dt, options)?,
+            LineSearch::Energy => {
+                energy_line_search(problem, u, &du, &assembled.residual, t, dt, full_step_tangent, options)?
+            }
             LineSearch::Residual => None,
         };
-        let (trial, mut next, r_next, s) = match searched {
+        let (trial, next, r_next, s) = match searched {
             Some(found) => found,
-            None => match residual_line_search(problem, u, &du, r, t, dt, options)? {
+            None => match residual_line_search(problem, u, &du, r, t, dt, full_step_tangent, options)? {
                 Some(found) => found,
                 None => return Ok(Attempt::Failed),
             },
         };
-        if next.tangent.is_none() {
-            next = match try_assemble(problem, &trial, t, dt, true)? {
-                Some(a) => a,
-                None => return Ok(Attempt::Failed),
-            };
-        }
-        record.assembly_seconds += clock.elapsed().as_secs_f64();
         let du_norm = s * norm(&du);
         *u = trial;
         assembled = next;
@@ -258,10 +255,19 @@ fn newton_step<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
             solution.method.name(),
             solution.iterations
         );
-        if du_norm <= options.increment_tolerance * norm(u) && r <= 1e-6 * r0 {
-            record.by_increment = true;
+        let by_increment = du_norm <= options.increment_tolerance * norm(u) && r <= 1e-6 * r0;
+        if by_increment || r <= tolerance {
+            record.assembly_seconds += clock.elapsed().as_secs_f64();
+            record.by_increment = by_increment;
             return Ok(Attempt::Converged(record));
         }
+        if assembled.tangent.is_none() {
+            assembled = match try_assemble(problem, u, t, dt, true)? {
+                Some(a) => a,
+                None => return Ok(Attempt::Failed),
+            };
+        }
+        record.assembly_seconds += clock.elapsed().as_secs_f64();
     }
     if r <= (options.relative_tolerance * r0).max(options.absolute_tolerance) {
         return Ok(Attempt::Converged(record));
@@ -269,10 +275,27 @@ fn newton_step<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
     Ok(Attempt::Failed)
 }
 
+/// Whether the next Newton residual is expected below `tolerance`, so that the full step is
+/// assembled without its tangent: with quadratic convergence r_{k+1} ≈ M r_k², M estimated
+/// from the last two residuals (M ≈ r_k / r_{k−1}²), and a margin of 100. A wrong guess
+/// costs one residual assembly (the tangent is assembled after all); the iterates are the
+/// same either way.
+fn expect_convergence(residuals: &[f64], tolerance: f64) -> bool {
+    let [.., previous, last] = residuals else {
+        return false;
+    };
+    if previous.is_nan() || *previous <= 0.0 {
+        return false;
+    }
+    let predicted = last * (last / previous).powi(2);
+    100.0 * predicted <= tolerance
+}
+
 /// A trial point of a line search: u + s Δu, its assembly, ‖R‖ and s.
 type Trial = (Vec<f64>, crate::Assembled, f64, f64);
 
 /// Backtracking on ‖R‖ (see the module docs); `None` when no trial could be assembled.
+#[allow(clippy::too_many_arguments)]
 fn residual_line_search<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
     problem: &Problem<'_, H, L>,
     u: &[f64],
@@ -280,14 +303,16 @@ fn residual_line_search<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
     r: f64,
     t: f64,
     dt: f64,
+    full_step_tangent: bool,
     options: &NewtonOptions,
 ) -> Result<Option<Trial>, SolverError> {
     let mut s = 1.0;
     let mut full_step = None;
     for halving in 0..=options.line_search_steps {
         let trial: Vec<f64> = u.iter().zip(du).map(|(ui, di)| ui + s * di).collect();
-        // The full step is assembled with the tangent (it is usually accepted).
-        let candidate = try_assemble(problem, &trial, t, dt, halving == 0)?;
+        // The full step is assembled with the tangent (it is usually accepted), unless Newton
+        // expects it to converge.
+        let candidate = try_assemble(problem, &trial, t, dt, halving == 0 && full_step_tangent)?;
         if let Some(c) = candidate {
             let rc = norm(&c.residual);
             if rc <= (1.0 - 1e-4 * s) * r {
@@ -315,6 +340,7 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
 /// obstacle raises the penalty energy steeply, so this search keeps Newton from the
 /// active-set cycling that ‖R‖ backtracking allows at large penalties. `None` (fall back to
 /// the residual search) when Δu is not a descent direction or no trial could be assembled.
+#[allow(clippy::too_many_arguments)]
 fn energy_line_search<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
     problem: &Problem<'_, H, L>,
     u: &[f64],
@@ -322,6 +348,7 @@ fn energy_line_search<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
     residual: &[f64],
     t: f64,
     dt: f64,
+    full_step_tangent: bool,
     options: &NewtonOptions,
 ) -> Result<Option<Trial>, SolverError> {
     let g0 = dot(du, residual);
@@ -339,7 +366,7 @@ fn energy_line_search<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
     let mut s = 1.0;
     let mut evaluated = None;
     for _ in 0..=options.line_search_steps {
-        if let Some(found) = at(s, s == 1.0)? {
+        if let Some(found) = at(s, s == 1.0 && full_step_tangent)? {
             evaluated = Some(found);
             break;
         }
@@ -594,4 +621,22 @@ fn load_stepping<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
         steps,
         cutbacks,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::expect_convergence;
+
+    /// The benchmark's residuals (Q2, n = 19): after 1.6e-5 a tangent is still needed (the
+    /// model predicts 2e-10 against a tolerance of 4.5e-13); after 5.7e-10 it predicts 7e-19.
+    #[test]
+    fn convergence_is_expected_only_once_the_quadratic_model_says_so() {
+        let tolerance = 1e-10 * 4.47e-3;
+        assert!(!expect_convergence(&[4.47e-3], tolerance));
+        assert!(!expect_convergence(&[4.47e-3, 1.6e-5], tolerance));
+        assert!(expect_convergence(&[4.47e-3, 1.6e-5, 5.68e-10], tolerance));
+        // Linear convergence (ratio 0.1) is never mistaken for the last step.
+        assert!(!expect_convergence(&[1e-9, 1e-10], tolerance));
+        assert!(!expect_convergence(&[0.0, 0.0], tolerance));
+    }
 }
