@@ -90,8 +90,8 @@ pub trait LinearSolver: Send {
     fn reset(&mut self) {}
     /// An inexact-Newton forcing term η for the next [`LinearSolver::solve`] only: a solver
     /// that iterates may stop once ‖b − K x‖ ≤ η ‖b‖. Implementations clamp η to
-    /// [[`REUSE_TOLERANCE`], [`MAX_FORCING`]] and never stop looser than they would alone;
-    /// direct solvers ignore it (the default).
+    /// [[`REUSE_TOLERANCE`], [`MAX_FORCING`]], so it only loosens their own tolerance up to
+    /// [`MAX_FORCING`] and never tightens it; direct solvers ignore it (the default).
     fn set_forcing(&mut self, _eta: f64) {}
 }
 
