@@ -126,6 +126,8 @@ pub struct CellRules<const D: usize> {
     /// α-method; built on request by [`CellRules::build_fictitious`].
     fictitious: Option<Packed>,
     method: String,
+    /// The cells whose cut rules were built, when not all ([`CellRules::build_in`]).
+    built: Option<std::ops::Range<usize>>,
 }
 
 /// The rules of one cut cell in local coordinates.
@@ -139,6 +141,21 @@ impl<const D: usize> CellRules<D> {
         level_set: &impl LevelSet<D>,
         method: &dyn CutQuadrature,
         options: RuleOptions,
+    ) -> Result<Self, GeometryError> {
+        Self::build_in(grid, level_set, method, options, None)
+    }
+
+    /// As [`CellRules::build`], with the cut-cell rules built only for the cells in `cells`
+    /// (all when `None`): one process's slab of a distributed run. Every cell is still
+    /// classified; a cut cell outside `cells` has an empty rule here, so the active cells
+    /// (cut cells with a non-empty rule) are then known only together with the other
+    /// processes.
+    pub fn build_in(
+        grid: &Grid<D>,
+        level_set: &impl LevelSet<D>,
+        method: &dyn CutQuadrature,
+        options: RuleOptions,
+        cells: Option<std::ops::Range<usize>>,
     ) -> Result<Self, GeometryError> {
         if options.interior_order == 0 {
             return Err(GeometryError::InvalidParameter {
@@ -158,9 +175,16 @@ impl<const D: usize> CellRules<D> {
             })
             .collect::<Result<_, GeometryError>>()?;
         let cut_cells: Vec<usize> = (0..grid.n_cells()).filter(|&c| kinds[c] == CellKind::Cut).collect();
+        let wanted = |cell: usize| cells.as_ref().is_none_or(|r| r.contains(&cell));
         let per_cut: Vec<CutCellRules> = cut_cells
             .par_iter()
-            .map(|&cell| cut_cell_rules(grid, cell, level_set, method, options))
+            .map(|&cell| {
+                if wanted(cell) {
+                    cut_cell_rules(grid, cell, level_set, method, options)
+                } else {
+                    Ok((VolumeRule::new(D), options.surface.then(|| SurfaceRule::new(D))))
+                }
+            })
             .collect::<Result<_, GeometryError>>()?;
 
         let mut cut_rank = vec![usize::MAX; grid.n_cells()];
@@ -193,6 +217,7 @@ impl<const D: usize> CellRules<D> {
             surface,
             fictitious: None,
             method: method.name(),
+            built: cells,
         })
     }
 
@@ -206,10 +231,14 @@ impl<const D: usize> CellRules<D> {
         geometry_degree: usize,
     ) -> Result<(), GeometryError> {
         let grid = &self.grid;
+        let built = &self.built;
         let rules: Vec<VolumeRule> = self
             .cut_cells
             .par_iter()
             .map(|&cell| {
+                if built.as_ref().is_some_and(|r| !r.contains(&cell)) {
+                    return Ok(VolumeRule::new(D));
+                }
                 let (lo, hi) = grid.cell_box(cell);
                 let poly = level_set.restrict(lo, hi, geometry_degree)?;
                 let mut rule = method.volume(&poly, &lo, &hi, Phase::Outside)?;
@@ -225,6 +254,11 @@ impl<const D: usize> CellRules<D> {
         }
         self.fictitious = Some(packed);
         Ok(())
+    }
+
+    /// The cells whose cut rules were built, `None` for all ([`CellRules::build_in`]).
+    pub fn built_cells(&self) -> Option<std::ops::Range<usize>> {
+        self.built.clone()
     }
 
     /// Whether fictitious-part rules were built.

@@ -33,6 +33,10 @@ pub type PetscOptions = *mut c_void;
 
 /// `InsertMode::INSERT_VALUES`.
 pub const INSERT_VALUES: c_int = 1;
+/// `InsertMode::ADD_VALUES`.
+pub const ADD_VALUES: c_int = 2;
+/// `PETSC_DECIDE`.
+pub const PETSC_DECIDE: PetscInt = -1;
 /// `ScatterMode::SCATTER_FORWARD`.
 pub const SCATTER_FORWARD: c_int = 0;
 /// `MatAssemblyType::MAT_FINAL_ASSEMBLY`.
@@ -100,6 +104,15 @@ extern "C" {
         values: *const PetscScalar,
         mode: c_int,
     ) -> PetscErrorCode;
+    pub fn MatSeqAIJSetPreallocation(mat: Mat, nz: PetscInt, nnz: *const PetscInt) -> PetscErrorCode;
+    pub fn MatMPIAIJSetPreallocation(
+        mat: Mat,
+        d_nz: PetscInt,
+        d_nnz: *const PetscInt,
+        o_nz: PetscInt,
+        o_nnz: *const PetscInt,
+    ) -> PetscErrorCode;
+    pub fn MatZeroEntries(mat: Mat) -> PetscErrorCode;
     pub fn MatAssemblyBegin(mat: Mat, kind: c_int) -> PetscErrorCode;
     pub fn MatAssemblyEnd(mat: Mat, kind: c_int) -> PetscErrorCode;
     pub fn MatSetNearNullSpace(mat: Mat, space: MatNullSpace) -> PetscErrorCode;
@@ -109,6 +122,16 @@ extern "C" {
 
     pub fn VecCreateMPI(comm: MPI_Comm, n: PetscInt, big_n: PetscInt, v: *mut Vec) -> PetscErrorCode;
     pub fn VecSetBlockSize(v: Vec, bs: PetscInt) -> PetscErrorCode;
+    pub fn VecSet(v: Vec, alpha: PetscScalar) -> PetscErrorCode;
+    pub fn VecSetValues(
+        v: Vec,
+        n: PetscInt,
+        indices: *const PetscInt,
+        values: *const PetscScalar,
+        mode: c_int,
+    ) -> PetscErrorCode;
+    pub fn VecAssemblyBegin(v: Vec) -> PetscErrorCode;
+    pub fn VecAssemblyEnd(v: Vec) -> PetscErrorCode;
     pub fn VecGetArray(v: Vec, a: *mut *mut PetscScalar) -> PetscErrorCode;
     pub fn VecRestoreArray(v: Vec, a: *mut *mut PetscScalar) -> PetscErrorCode;
     pub fn VecGetArrayRead(v: Vec, a: *mut *const PetscScalar) -> PetscErrorCode;

@@ -4,8 +4,9 @@
 //!   near-null space from the node coordinates) by default, hypre's BoomerAMG or a MUMPS
 //!   Cholesky selectable, PETSc options passable, true-residual convergence, and the
 //!   preconditioner kept across Newton iterations while it converges well.
-//! - Under `mpirun -np N` each rank owns a contiguous block of rows. Assembly stays
-//!   replicated: every rank assembles the whole K, and PETSc distributes the solve.
+//! - Under `mpirun -np N` each rank owns a contiguous block of rows. Either every rank
+//!   assembles the whole K (replicated), or each its own cells ([`PetscSolver::distributed`],
+//!   with [`PetscCommunicator`] summing residuals and outputs over the ranks).
 //! - [`runtime`] reports rank and size. PETSc and MPI are started on first use and finalised
 //!   at exit.
 //!
@@ -19,11 +20,13 @@
 
 #![deny(missing_docs)]
 
+mod communicator;
 mod error;
 pub mod ffi;
 mod runtime;
 mod solver;
 
+pub use communicator::PetscCommunicator;
 pub use error::PetscError;
 pub use runtime::{abort, runtime, Runtime};
 pub use solver::{PetscConfig, PetscSolver, Preconditioner, MAX_FALLBACKS};

@@ -1,9 +1,14 @@
 //! [`PetscSolver`]: PETSc's Krylov methods and preconditioners behind immergrow's
 //! [`LinearSolver`] trait.
 //!
-//! Every rank calls [`LinearSolver::solve`] with the same global K and b (immergrow's
-//! assembly is replicated). Each rank hands PETSc its own contiguous range of rows, cut at
-//! node boundaries (block size 3), and every rank receives the whole solution.
+//! Two ways to use it under `mpirun`, both with the same global b on every rank and the whole
+//! solution returned to every rank:
+//! - replicated ([`PetscSolver::new`]): every rank passes the same global K; each hands PETSc
+//!   its own contiguous range of rows, cut at node boundaries (block size 3);
+//! - distributed ([`PetscSolver::distributed`]): every rank passes its own part of K (the
+//!   entries of the cells it assembled, in the global numbering; the parts sum to K) and the
+//!   row ranges of all ranks. The parts are added into PETSc's matrix (`ADD_VALUES`, entries of
+//!   other ranks' rows sent at assembly), preallocated from the row counts summed over ranks.
 //!
 //! Defaults: CG with GAMG. The near-null space holds the six rigid-body modes built from the
 //! node coordinates. Convergence is on the true (unpreconditioned) residual
@@ -73,6 +78,18 @@ impl Default for PetscConfig {
     }
 }
 
+/// How the matrix is filled at set-up.
+enum Fill<'a> {
+    /// The owned rows' CSR values (replicated K).
+    Csr(&'a [f64]),
+    /// This rank's part of a distributed K, with the owned rows' preallocation.
+    Parts {
+        d_nnz: &'a [PetscInt],
+        o_nnz: &'a [PetscInt],
+        k: SparseColMatRef<'a, u32, f64>,
+    },
+}
+
 /// The PETSc objects of one matrix size, and the map from K's values to this rank's rows.
 struct State {
     n: usize,
@@ -98,6 +115,9 @@ struct State {
     fallback: ffi::KSP,
     /// Systems solved by the fallback.
     fallbacks: usize,
+    /// Distributed input: the number of entries of this rank's part of K (the matrix is
+    /// refilled by adding the parts; `row_ptr`, `cols` and `positions` stay empty).
+    local_entries: Option<usize>,
     /// Of them, the last ones in a row.
     consecutive_fallbacks: usize,
     /// A PETSc call failed inside the solve: PETSc's objects may be half set up (and a
@@ -113,6 +133,8 @@ pub struct PetscSolver {
     state: Option<State>,
     /// This solver's options prefix (`immergrowN_`).
     prefix: String,
+    /// The first row of every rank and n at the end, for distributed input.
+    row_starts: Option<Vec<usize>>,
     /// Krylov iterations of every solve so far.
     pub history: Vec<usize>,
 }
@@ -182,8 +204,34 @@ impl PetscSolver {
             coordinates,
             state: None,
             prefix: format!("immergrow{id}_"),
+            row_starts: None,
             history: Vec::new(),
         })
+    }
+
+    /// A solver for distributed assembly: every rank passes its own part of K to
+    /// [`LinearSolver::solve`] (the parts sum to K) and the same global b. `row_starts`: the
+    /// first row of every rank and n at the end (size + 1 entries, ascending, multiples of 3),
+    /// the same on every rank.
+    pub fn distributed(
+        config: PetscConfig,
+        coordinates: Option<Vec<[f64; 3]>>,
+        row_starts: Vec<usize>,
+    ) -> Result<Self, PetscError> {
+        let mut solver = Self::new(config, coordinates)?;
+        let size = runtime()?.size;
+        if row_starts.len() != size + 1
+            || row_starts[0] != 0
+            || row_starts.windows(2).any(|w| w[0] > w[1])
+            || row_starts.iter().any(|r| r % 3 != 0)
+        {
+            return Err(PetscError::Input(format!(
+                "row starts {row_starts:?}: {} ascending multiples of 3 from 0 expected",
+                size + 1
+            )));
+        }
+        solver.row_starts = Some(row_starts);
+        Ok(solver)
     }
 
     /// Options set before the user's (which override them). GAMG's smoother stays Chebyshev
@@ -216,6 +264,9 @@ impl PetscSolver {
             )));
         }
         let rt = runtime()?;
+        if let Some(row_starts) = &self.row_starts {
+            return self.setup_distributed(k, row_starts, rt.rank, rt.size);
+        }
         let (start, end) = Self::owned_rows(n, rt.rank, rt.size);
         let n_petsc = petsc_int(n, "the number of unknowns")?;
         let local = petsc_int(end - start, "the number of local rows")?;
@@ -278,15 +329,125 @@ impl PetscSolver {
             fallback: std::ptr::null_mut(),
             fallbacks: 0,
             consecutive_fallbacks: 0,
+            local_entries: None,
         };
         // SAFETY: sizes and indices validated above; every handle is created before use and
         // destroyed in `destroy` (also when a step fails), under the lock held by the caller.
-        let built = unsafe { self.create_objects(&mut state, &values, comm, local, n_petsc) };
+        let built = unsafe { self.create_objects(&mut state, Fill::Csr(&values), comm, local, n_petsc) };
         if let Err(e) = built {
             Self::destroy(&mut state);
             return Err(e);
         }
         Ok(state)
+    }
+
+    /// The PETSc objects for this rank's part `k` of a distributed K: the owned rows
+    /// preallocated from the per-row counts of diagonal-block and off-diagonal-block entries
+    /// summed over the ranks (an upper bound where parts overlap, as at slab boundaries).
+    fn setup_distributed(
+        &self,
+        k: SparseColMatRef<'_, u32, f64>,
+        row_starts: &[usize],
+        rank: usize,
+        size: usize,
+    ) -> Result<State, PetscError> {
+        let n = k.nrows();
+        if row_starts.len() != size + 1 || row_starts[size] != n {
+            return Err(PetscError::Input(format!(
+                "row starts {row_starts:?} for {n} rows on {size} ranks"
+            )));
+        }
+        let (start, end) = (row_starts[rank], row_starts[rank + 1]);
+        let n_petsc = petsc_int(n, "the number of unknowns")?;
+        let local = petsc_int(end - start, "the number of local rows")?;
+        petsc_int(k.val().len(), "the number of local entries")?;
+        let owner = |r: usize| row_starts.partition_point(|&s| s <= r) - 1;
+        let mut counts = vec![0.0; 2 * n];
+        let (col_ptr, row_idx) = (k.col_ptr(), k.row_idx());
+        for j in 0..n {
+            for &r in &row_idx[col_ptr[j] as usize..col_ptr[j + 1] as usize] {
+                let r = r as usize;
+                let q = owner(r);
+                let diagonal_block = (row_starts[q]..row_starts[q + 1]).contains(&j);
+                counts[2 * r + usize::from(!diagonal_block)] += 1.0;
+            }
+        }
+        crate::communicator::sum_unlocked(size, &mut counts)?;
+        let owned = end - start;
+        let d_nnz: Vec<PetscInt> = (start..end)
+            .map(|r| (counts[2 * r] as usize).min(owned) as PetscInt)
+            .collect();
+        let o_nnz: Vec<PetscInt> = (start..end)
+            .map(|r| (counts[2 * r + 1] as usize).min(n - owned) as PetscInt)
+            .collect();
+        drop(counts);
+        let mut state = State {
+            n,
+            start,
+            end,
+            mat: std::ptr::null_mut(),
+            ksp: std::ptr::null_mut(),
+            b: std::ptr::null_mut(),
+            x: std::ptr::null_mut(),
+            scatter: std::ptr::null_mut(),
+            all: std::ptr::null_mut(),
+            row_ptr: Vec::new(),
+            cols: Vec::new(),
+            positions: Vec::new(),
+            row_values: Vec::new(),
+            fresh_iterations: None,
+            reuse_next: false,
+            poisoned: false,
+            fallback: std::ptr::null_mut(),
+            fallbacks: 0,
+            consecutive_fallbacks: 0,
+            local_entries: Some(k.val().len()),
+        };
+        let fill = Fill::Parts {
+            d_nnz: &d_nnz,
+            o_nnz: &o_nnz,
+            k,
+        };
+        // SAFETY: sizes validated above, row indices of k are below n (faer checks them);
+        // handles destroyed in `destroy` on failure, under the lock held by the caller.
+        let built = unsafe { self.create_objects(&mut state, fill, world(), local, n_petsc) };
+        if let Err(e) = built {
+            Self::destroy(&mut state);
+            return Err(e);
+        }
+        Ok(state)
+    }
+
+    /// Adds this rank's part of K into the matrix, column by column, and assembles it.
+    ///
+    /// # Safety
+    /// The caller holds the lock; `mat` is preallocated for the sum of the parts.
+    unsafe fn add_part(mat: ffi::Mat, k: SparseColMatRef<'_, u32, f64>) -> Result<(), PetscError> {
+        let (col_ptr, row_idx, val) = (k.col_ptr(), k.row_idx(), k.val());
+        let mut rows: Vec<PetscInt> = Vec::new();
+        for j in 0..k.ncols() {
+            let range = col_ptr[j] as usize..col_ptr[j + 1] as usize;
+            if range.is_empty() {
+                continue;
+            }
+            rows.clear();
+            rows.extend(row_idx[range.clone()].iter().map(|&r| r as PetscInt));
+            let col = j as PetscInt;
+            check(
+                ffi::MatSetValues(
+                    mat,
+                    rows.len() as PetscInt,
+                    rows.as_ptr(),
+                    1,
+                    &col,
+                    val[range].as_ptr(),
+                    ffi::ADD_VALUES,
+                ),
+                "MatSetValues",
+            )?;
+        }
+        check(ffi::MatAssemblyBegin(mat, ffi::MAT_FINAL_ASSEMBLY), "MatAssemblyBegin")?;
+        check(ffi::MatAssemblyEnd(mat, ffi::MAT_FINAL_ASSEMBLY), "MatAssemblyEnd")
     }
 
     /// Creates matrix, vectors, scatter and KSP of `state`.
@@ -296,7 +457,7 @@ impl PetscSolver {
     unsafe fn create_objects(
         &self,
         state: &mut State,
-        values: &[f64],
+        fill: Fill<'_>,
         comm: ffi::MPI_Comm,
         local: PetscInt,
         n_petsc: PetscInt,
@@ -309,25 +470,42 @@ impl PetscSolver {
             )?;
             check(ffi::MatSetType(state.mat, c_string("aij").as_ptr()), "MatSetType")?;
             check(ffi::MatSetBlockSize(state.mat, 3), "MatSetBlockSize")?;
-            // One of the two applies (sequential or MPI AIJ); each sets values and assembles.
-            check(
-                ffi::MatSeqAIJSetPreallocationCSR(
-                    state.mat,
-                    state.row_ptr.as_ptr(),
-                    state.cols.as_ptr(),
-                    values.as_ptr(),
-                ),
-                "MatSeqAIJSetPreallocationCSR",
-            )?;
-            check(
-                ffi::MatMPIAIJSetPreallocationCSR(
-                    state.mat,
-                    state.row_ptr.as_ptr(),
-                    state.cols.as_ptr(),
-                    values.as_ptr(),
-                ),
-                "MatMPIAIJSetPreallocationCSR",
-            )?;
+            match fill {
+                Fill::Csr(values) => {
+                    // One of the two applies (sequential or MPI AIJ); each sets values and
+                    // assembles.
+                    check(
+                        ffi::MatSeqAIJSetPreallocationCSR(
+                            state.mat,
+                            state.row_ptr.as_ptr(),
+                            state.cols.as_ptr(),
+                            values.as_ptr(),
+                        ),
+                        "MatSeqAIJSetPreallocationCSR",
+                    )?;
+                    check(
+                        ffi::MatMPIAIJSetPreallocationCSR(
+                            state.mat,
+                            state.row_ptr.as_ptr(),
+                            state.cols.as_ptr(),
+                            values.as_ptr(),
+                        ),
+                        "MatMPIAIJSetPreallocationCSR",
+                    )?;
+                }
+                Fill::Parts { d_nnz, o_nnz, k } => {
+                    // One of the two applies; on one rank the off-diagonal block is empty.
+                    check(
+                        ffi::MatSeqAIJSetPreallocation(state.mat, 0, d_nnz.as_ptr()),
+                        "MatSeqAIJSetPreallocation",
+                    )?;
+                    check(
+                        ffi::MatMPIAIJSetPreallocation(state.mat, 0, d_nnz.as_ptr(), 0, o_nnz.as_ptr()),
+                        "MatMPIAIJSetPreallocation",
+                    )?;
+                    Self::add_part(state.mat, k)?;
+                }
+            }
             check(ffi::VecCreateMPI(comm, local, n_petsc, &mut state.b), "VecCreateMPI")?;
             check(ffi::VecCreateMPI(comm, local, n_petsc, &mut state.x), "VecCreateMPI")?;
             check(
@@ -444,6 +622,10 @@ impl PetscSolver {
     /// # Safety
     /// The caller holds the lock; `state` was set up for K's pattern.
     unsafe fn update_matrix(state: &mut State, k: SparseColMatRef<'_, u32, f64>) -> Result<(), PetscError> {
+        if state.local_entries.is_some() {
+            check(ffi::MatZeroEntries(state.mat), "MatZeroEntries")?;
+            return Self::add_part(state.mat, k);
+        }
         let val = k.val();
         for local_row in 0..state.end - state.start {
             let (a, b) = (state.row_ptr[local_row] as usize, state.row_ptr[local_row + 1] as usize);
@@ -597,10 +779,13 @@ impl PetscSolver {
             return Err(PetscError::Input("b has a non-finite entry".into()));
         }
         let _guard = lock();
-        let fits = self
-            .state
-            .as_ref()
-            .is_some_and(|s| s.n == k.nrows() && s.positions.iter().all(|&p| p < k.val().len()));
+        let fits = self.state.as_ref().is_some_and(|s| {
+            s.n == k.nrows()
+                && match s.local_entries {
+                    Some(entries) => entries == k.val().len(),
+                    None => s.positions.iter().all(|&p| p < k.val().len()),
+                }
+        });
         let fresh = if fits {
             let state = self.state.as_mut().expect("checked");
             // SAFETY: under the lock, same pattern.

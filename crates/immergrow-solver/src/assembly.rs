@@ -34,6 +34,7 @@ pub use predictor::GrowthPrediction;
 
 use crate::dilatation::{projected_gradient, Dilatation, PointTerms, ProjectionBasis, Vector9};
 use crate::mapping::{Accumulated, ReferenceMap};
+use crate::partition::{Communicator, SlabPartition};
 use crate::pattern::SparsityPattern;
 use crate::surface_load::{SurfaceLoad, SurfacePoint};
 use crate::{DofMap, SolverError};
@@ -118,6 +119,13 @@ pub struct Problem<'a, H, L> {
     /// Pointwise or projected J (see [`crate::dilatation`]).
     dilatation: Dilatation,
     pattern: SparsityPattern,
+    /// The cells this process assembles, when not all active cells (a distributed run).
+    own_cells: Option<Vec<usize>>,
+    /// The processes whose parts are summed (a distributed run).
+    comm: Option<&'a dyn Communicator>,
+    /// The constrained dofs whose unit diagonal this process sets (those whose first active
+    /// cell it owns), when not all.
+    own_constrained: Option<Vec<usize>>,
 }
 
 impl<H, L> std::fmt::Debug for Problem<'_, H, L> {
@@ -318,6 +326,73 @@ pub struct ProbeValues {
     pub jacobian: f64,
 }
 
+/// Values of a [`ProbeValues`] packed for a sum over processes: found flag, cell,
+/// displacement, ϑ, σ, J.
+const PROBE_VALUES: usize = 16;
+
+impl ProbeValues {
+    fn to_array(self) -> Vec<f64> {
+        let mut v = vec![1.0, self.cell as f64];
+        v.extend(self.displacement);
+        v.push(self.theta);
+        v.extend(self.cauchy_stress.iter().flatten());
+        v.push(self.jacobian);
+        v
+    }
+
+    /// `None` when no process found the point (flag 0).
+    fn from_array(v: &[f64]) -> Option<Self> {
+        if v[0] == 0.0 {
+            return None;
+        }
+        let mut cauchy_stress = [[0.0; 3]; 3];
+        for (r, row) in cauchy_stress.iter_mut().enumerate() {
+            row.copy_from_slice(&v[6 + 3 * r..9 + 3 * r]);
+        }
+        Some(Self {
+            cell: v[1] as usize,
+            displacement: [v[2], v[3], v[4]],
+            theta: v[5],
+            cauchy_stress,
+            jacobian: v[15],
+        })
+    }
+}
+
+/// Values of a [`CellFields`] packed for a sum over processes (all but the cell index).
+const CELL_FIELD_VALUES: usize = 16;
+
+impl CellFields {
+    fn to_array(self) -> [f64; CELL_FIELD_VALUES] {
+        let mut v = [0.0; CELL_FIELD_VALUES];
+        v[0] = self.volume;
+        v[1] = self.deformed_volume;
+        v[2] = self.theta;
+        v[3..12].copy_from_slice(&self.cauchy_stress);
+        v[12] = self.von_mises;
+        v[13] = self.jacobian;
+        v[14] = self.growth_jacobian;
+        v[15] = self.elastic_jacobian;
+        v
+    }
+
+    fn from_array(cell: usize, v: &[f64]) -> Self {
+        let mut cauchy_stress = [0.0; 9];
+        cauchy_stress.copy_from_slice(&v[3..12]);
+        Self {
+            cell,
+            volume: v[0],
+            deformed_volume: v[1],
+            theta: v[2],
+            cauchy_stress,
+            von_mises: v[12],
+            jacobian: v[13],
+            growth_jacobian: v[14],
+            elastic_jacobian: v[15],
+        }
+    }
+}
+
 /// Cell averages of the output fields (see docs/output.md), over the body's quadrature points.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CellFields {
@@ -376,7 +451,133 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
             initial_state: GrowthState::default(),
             dilatation: Dilatation::Pointwise,
             pattern,
+            own_cells: None,
+            comm: None,
+            own_constrained: None,
         })
+    }
+
+    /// Makes this the part of a distributed problem assembled by one process: the active
+    /// cells of the process's slab in `partition`. Residuals, the growth predictor's
+    /// right-hand side, cell fields, probes and L² errors are then summed over the processes
+    /// of `comm` (every process gets the whole vector), while the tangent holds only this
+    /// process's contributions, in the global numbering, to be summed by a distributed linear
+    /// solver. A failure on one process is a failure on all.
+    ///
+    /// Call it before [`Problem::with_constant_form`] (whose form must then hold this
+    /// process's part only); surface loads and staged growth (a reference map) are not
+    /// supported in a distributed run.
+    pub fn with_partition(
+        mut self,
+        partition: &SlabPartition,
+        comm: &'a dyn Communicator,
+    ) -> Result<Self, SolverError> {
+        if self.constant.is_some() || !self.surface_loads.is_empty() || self.reference.is_some() {
+            return Err(SolverError::Inconsistent(
+                "with_partition comes before the constant form; surface loads and reference maps are not \
+                 supported in a distributed run"
+                    .into(),
+            ));
+        }
+        if partition.size() != comm.size() || partition.rank() != comm.rank() {
+            return Err(SolverError::Inconsistent(format!(
+                "partition of rank {} of {} used on rank {} of {}",
+                partition.rank(),
+                partition.size(),
+                comm.rank(),
+                comm.size()
+            )));
+        }
+        let cells: Vec<usize> = self
+            .dofs
+            .active_cells()
+            .iter()
+            .copied()
+            .filter(|&c| partition.owns_cell(c))
+            .collect();
+        // The unit diagonal of a constrained dof is set once: by the process of the first
+        // active cell holding its node.
+        let mut first_cell = vec![usize::MAX; self.dofs.active_nodes().len()];
+        let mut nodes = vec![0; self.space.basis().n_local()];
+        for &cell in self.dofs.active_cells() {
+            self.space.cell_nodes(cell, &mut nodes);
+            for &node in &nodes {
+                let rank = self.dofs.node_rank(node);
+                if let Some(first) = first_cell.get_mut(rank).filter(|f| **f == usize::MAX) {
+                    *first = cell;
+                }
+            }
+        }
+        let constrained: Vec<usize> = (0..self.dofs.n_dofs())
+            .filter(|&d| self.dofs.is_constrained(d) && partition.owns_cell(first_cell[d / 3]))
+            .collect();
+        self.pattern = SparsityPattern::for_cells(self.space, self.dofs, &cells, std::iter::empty())?;
+        if !self.surface_offsets.is_empty() {
+            self.surface_offsets = std::iter::once(0)
+                .chain(cells.iter().scan(0, |sum, &cell| {
+                    *sum += self.rules.surface(cell).len();
+                    Some(*sum)
+                }))
+                .collect();
+        }
+        self.own_cells = Some(cells);
+        self.own_constrained = Some(constrained);
+        self.comm = Some(comm);
+        Ok(self)
+    }
+
+    /// The active cells this problem assembles: all, or a process's own in a distributed run
+    /// ([`Problem::with_partition`]).
+    pub fn cells(&self) -> &[usize] {
+        self.own_cells.as_deref().unwrap_or(self.dofs.active_cells())
+    }
+
+    /// The processes of a distributed run, if it is one.
+    pub fn communicator(&self) -> Option<&'a dyn Communicator> {
+        self.comm
+    }
+
+    /// The constrained dofs whose unit diagonal this process sets.
+    fn constrained_diagonal(&self) -> Box<dyn Iterator<Item = usize> + '_> {
+        match &self.own_constrained {
+            Some(list) => Box::new(list.iter().copied()),
+            None => Box::new((0..self.dofs.n_dofs()).filter(|&d| self.dofs.is_constrained(d))),
+        }
+    }
+
+    /// Sums a process's part `local` (of `len` entries) over the processes of a distributed
+    /// run, and passes it through otherwise. A failure on any process fails every process
+    /// (with its own error, or [`SolverError::OtherProcess`]), so that all take the same path.
+    pub(crate) fn sum_over_processes(
+        &self,
+        local: Result<Vec<f64>, SolverError>,
+        len: usize,
+    ) -> Result<Vec<f64>, SolverError> {
+        let Some(comm) = self.comm else { return local };
+        let (mut values, error) = match local {
+            Ok(v) if v.len() == len => (v, None),
+            Ok(v) => (
+                vec![0.0; len],
+                Some(SolverError::Inconsistent(format!(
+                    "{} entries to sum, {len} expected",
+                    v.len()
+                ))),
+            ),
+            Err(e) => (vec![0.0; len], Some(e)),
+        };
+        let smaller_step = error.as_ref().is_some_and(|e| e.calls_for_smaller_step());
+        values.push(f64::from(u8::from(smaller_step)));
+        values.push(f64::from(u8::from(error.is_some() && !smaller_step)));
+        comm.sum(&mut values)?;
+        let hard = values.pop().unwrap_or(0.0) > 0.0;
+        let smaller = values.pop().unwrap_or(0.0) > 0.0;
+        match error {
+            // Its own error, unless it asks for a smaller step where another process failed hard.
+            Some(e) if !hard || !e.calls_for_smaller_step() => Err(e),
+            _ if hard => Err(SolverError::OtherProcess { smaller_step: false }),
+            _ if smaller => Err(SolverError::OtherProcess { smaller_step: true }),
+            _ => Ok(values),
+        }
     }
 
     /// Uses the projected-dilatation element (J replaced by its L² projection onto
@@ -426,7 +627,7 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
         });
         couplings.sort_unstable();
         couplings.dedup();
-        self.pattern = SparsityPattern::new(self.space, self.dofs, couplings.iter().copied())?;
+        self.pattern = SparsityPattern::for_cells(self.space, self.dofs, self.cells(), couplings.iter().copied())?;
         let mut summed = vec![0.0; self.pattern.nnz()];
         let mut outside = None;
         form.for_each_entry(&mut |r, c, v| match self.pattern.position(r, c) {
@@ -557,8 +758,7 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
             return Ok(Vec::new());
         }
         let per_cell: Vec<Vec<SurfacePoint>> = self
-            .dofs
-            .active_cells()
+            .cells()
             .par_iter()
             .enumerate()
             .map(|(active, &cell)| {
@@ -651,7 +851,23 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
 
     /// Assembles residual (and tangent when `with_tangent`) at the dof vector `u` and load
     /// parameter `t` ∈ [0, 1]; `dt` is the load increment handed to the growth law.
+    ///
+    /// In a distributed run the residual is the sum over the processes and the tangent this
+    /// process's part (see [`Problem::with_partition`]).
     pub fn assemble(&self, u: &[f64], t: f64, dt: f64, with_tangent: bool) -> Result<Assembled, SolverError> {
+        let local = self.assemble_local(u, t, dt, with_tangent);
+        if self.comm.is_none() {
+            return local;
+        }
+        let (residual, tangent) = match local {
+            Ok(a) => (Ok(a.residual), a.tangent),
+            Err(e) => (Err(e), None),
+        };
+        let residual = self.sum_over_processes(residual, self.dofs.n_dofs())?;
+        Ok(Assembled { residual, tangent })
+    }
+
+    fn assemble_local(&self, u: &[f64], t: f64, dt: f64, with_tangent: bool) -> Result<Assembled, SolverError> {
         let n = self.dofs.n_dofs();
         if u.len() != n {
             return Err(SolverError::Inconsistent(format!(
@@ -666,7 +882,7 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
         } else {
             Vec::new()
         };
-        for (c, chunk) in self.dofs.active_cells().chunks(CHUNK_CELLS).enumerate() {
+        for (c, chunk) in self.cells().chunks(CHUNK_CELLS).enumerate() {
             let elements: Vec<Element> = chunk
                 .par_iter()
                 .enumerate()
@@ -685,7 +901,7 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
             }
         }
         if with_tangent {
-            for d in (0..n).filter(|&d| self.dofs.is_constrained(d)) {
+            for d in self.constrained_diagonal() {
                 let pos = self.pattern.position(d, d).expect("diagonal is in the pattern");
                 values[pos] = 1.0;
             }
@@ -1041,10 +1257,32 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
     /// The finite element displacement gradient-based fields averaged over each active cell
     /// (see [`CellFields`]), at the dof vector `u` and load parameter `t`.
     pub fn cell_fields(&self, u: &[f64], t: f64) -> Result<Vec<CellFields>, SolverError> {
+        let local = self.cell_fields_local(u, t);
+        if self.comm.is_none() {
+            return local;
+        }
+        // Every active cell's fields, from the process that owns it.
+        let active = self.dofs.active_cells();
+        let packed = local.map(|fields| {
+            let mut packed = vec![0.0; CELL_FIELD_VALUES * active.len()];
+            for f in fields {
+                let i = active.partition_point(|&c| c < f.cell);
+                packed[CELL_FIELD_VALUES * i..CELL_FIELD_VALUES * (i + 1)].copy_from_slice(&f.to_array());
+            }
+            packed
+        });
+        let packed = self.sum_over_processes(packed, CELL_FIELD_VALUES * active.len())?;
+        Ok(active
+            .iter()
+            .zip(packed.chunks_exact(CELL_FIELD_VALUES))
+            .map(|(&cell, v)| CellFields::from_array(cell, v))
+            .collect())
+    }
+
+    fn cell_fields_local(&self, u: &[f64], t: f64) -> Result<Vec<CellFields>, SolverError> {
         let nl = self.space.basis().n_local();
         let grid = self.space.grid();
-        self.dofs
-            .active_cells()
+        self.cells()
             .par_iter()
             .map(|&cell| {
                 let (_, ue) = self.cell_dofs(cell, u)?;
@@ -1122,9 +1360,23 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
     /// face shared with an inactive cell, the active cell is used ([`DofMap::locate_active`]);
     /// the stress is that of the first active cell found.
     pub fn probe(&self, u: &[f64], t: f64, x: [f64; 3]) -> Result<Option<ProbeValues>, SolverError> {
+        let local = self.probe_local(u, t, x);
+        if self.comm.is_none() {
+            return local;
+        }
+        // From the process that owns the cell (one cell is found, the same everywhere).
+        let packed = local.map(|found| found.map_or_else(|| vec![0.0; PROBE_VALUES], |p| p.to_array()));
+        let packed = self.sum_over_processes(packed, PROBE_VALUES)?;
+        Ok(ProbeValues::from_array(&packed))
+    }
+
+    fn probe_local(&self, u: &[f64], t: f64, x: [f64; 3]) -> Result<Option<ProbeValues>, SolverError> {
         let Some((cell, xi)) = self.dofs.locate_active(self.space, x) else {
             return Ok(None);
         };
+        if self.own_cells.is_some() && self.cells().binary_search(&cell).is_err() {
+            return Ok(None);
+        }
         let nl = self.space.basis().n_local();
         let (_, ue) = self.cell_dofs(cell, u)?;
         let mut shape = Shape {
@@ -1182,9 +1434,8 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
     ) -> Result<(f64, f64), SolverError> {
         let nl = self.space.basis().n_local();
         let grid = self.space.grid();
-        let parts: Vec<(f64, f64)> = self
-            .dofs
-            .active_cells()
+        let parts: Result<Vec<(f64, f64)>, SolverError> = self
+            .cells()
             .par_iter()
             .map(|&cell| {
                 let (_, ue) = self.cell_dofs(cell, u)?;
@@ -1203,8 +1454,13 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
                 }
                 Ok((err, norm))
             })
-            .collect::<Result<_, SolverError>>()?;
-        Ok(parts.iter().fold((0.0, 0.0), |(a, b), (c, d)| (a + c, b + d)))
+            .collect();
+        let sums = parts.map(|parts| {
+            let (e, n) = parts.iter().fold((0.0, 0.0), |(a, b), (c, d)| (a + c, b + d));
+            vec![e, n]
+        });
+        let sums = self.sum_over_processes(sums, 2)?;
+        Ok((sums[0], sums[1]))
     }
 }
 

@@ -38,6 +38,23 @@ impl DofMap {
             ));
         }
         let active_cells: Vec<usize> = rules.active_cells().filter(|&c| !rules.volume(c).is_empty()).collect();
+        Self::from_active_cells(space, active_cells, symmetry_faces)
+    }
+
+    /// As [`DofMap::new`], with the active cells given (ascending, cells of `space`'s grid):
+    /// for a distributed run, where a process has the cut-cell rules of its own cells only and
+    /// the cut cells with an empty rule are found by a sum over processes.
+    pub fn from_active_cells(
+        space: &LagrangeSpace<3>,
+        active_cells: Vec<usize>,
+        symmetry_faces: &[&str],
+    ) -> Result<Self, SolverError> {
+        let n_cells = space.grid().n_cells();
+        if active_cells.windows(2).any(|w| w[0] >= w[1]) || active_cells.last().is_some_and(|&c| c >= n_cells) {
+            return Err(SolverError::Inconsistent(format!(
+                "active cells must be ascending cells of the grid (< {n_cells})"
+            )));
+        }
         let mut is_active = vec![false; space.n_nodes()];
         let mut nodes = vec![0; space.basis().n_local()];
         for &cell in &active_cells {

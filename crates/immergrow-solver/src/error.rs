@@ -34,6 +34,12 @@ pub enum SolverError {
     /// Both Cholesky and LU failed to factor the tangent.
     #[error("linear solver failed: {0}")]
     LinearSolver(String),
+    /// Another process of a distributed run failed (its log names the failure).
+    #[error("{}", if *smaller_step { "a material failure on another process" } else { "an error on another process (see its log)" })]
+    OtherProcess {
+        /// Whether that failure calls for a smaller load step.
+        smaller_step: bool,
+    },
     /// Newton did not converge even after the allowed number of load cut-backs.
     #[error("Newton did not converge at t = {t} (increment {increment}) after {cutbacks} cut-backs")]
     NotConverged {
@@ -50,5 +56,6 @@ impl SolverError {
     /// True when a smaller load increment may cure the error (material failure that says so).
     pub fn calls_for_smaller_step(&self) -> bool {
         matches!(self, SolverError::Material { source, .. } if source.calls_for_smaller_step())
+            || matches!(self, SolverError::OtherProcess { smaller_step: true })
     }
 }

@@ -12,6 +12,7 @@
 //! - [`contact`]: frictionless penalty / augmented-Lagrangian contact with rigid obstacles
 //!   ([`ContactTerm`]);
 //! - [`stabilization`]: the ghost penalty ([`stabilization::GhostPenalty`]);
+//! - [`partition`]: z-slabs of cells per process and sums over processes (distributed runs);
 //! - [`ordering`]: geometric nested dissection of the node lattice;
 //! - [`linear`]: the [`LinearSolver`] trait: Cholesky (cached symbolic factor), LU, CG, auto;
 //! - [`mapping`]: pre-images of a deformed configuration, L² projection of the grown level
@@ -59,6 +60,7 @@ pub mod linear;
 pub mod mapping;
 pub mod newton;
 pub mod ordering;
+pub mod partition;
 pub mod pattern;
 pub mod stabilization;
 pub mod surface_load;
@@ -78,5 +80,6 @@ pub use newton::{
     default_linear_solver, solve, solve_augmented, solve_from, solve_observed, Augmentation, LineSearch, NewtonOptions,
     NewtonResult, Predictor, StepRecord,
 };
+pub use partition::{Communicator, SlabPartition};
 pub use pattern::SparsityPattern;
 pub use surface_load::{SurfaceLoad, SurfacePoint, SurfaceTraction};

@@ -24,11 +24,23 @@ impl SparsityPattern {
         dofs: &DofMap,
         extra: impl IntoIterator<Item = (usize, usize)>,
     ) -> Result<Self, SolverError> {
+        Self::for_cells(space, dofs, dofs.active_cells(), extra)
+    }
+
+    /// As [`SparsityPattern::new`] with the couplings of the given active cells only (a
+    /// process's own cells in a distributed run): the global dof numbering, the entries those
+    /// cells touch.
+    pub fn for_cells(
+        space: &LagrangeSpace<3>,
+        dofs: &DofMap,
+        cells: &[usize],
+        extra: impl IntoIterator<Item = (usize, usize)>,
+    ) -> Result<Self, SolverError> {
         let n_nodes = dofs.active_nodes().len();
         let mut neighbours: Vec<Vec<u32>> = vec![Vec::new(); n_nodes];
         let mut nodes = vec![0; space.basis().n_local()];
         let mut ranks = Vec::with_capacity(nodes.len());
-        for &cell in dofs.active_cells() {
+        for &cell in cells {
             space.cell_nodes(cell, &mut nodes);
             ranks.clear();
             for &node in &nodes {

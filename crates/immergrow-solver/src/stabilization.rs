@@ -154,6 +154,24 @@ impl GhostPenalty {
         })
     }
 
+    /// Keeps the faces whose lower cell lies in this process's slab of `partition`: the
+    /// part of a distributed run's penalty this process assembles (every face belongs to
+    /// exactly one process, and needs only the classification of its cells, known to all).
+    pub fn restricted_to(mut self, partition: &crate::SlabPartition) -> Self {
+        let n = self.patch_len;
+        let mut kept_ranks = Vec::with_capacity(self.patch_ranks.len());
+        let mut kept_faces = Vec::with_capacity(self.faces.len());
+        for (face, ranks) in self.faces.iter().zip(self.patch_ranks.chunks_exact(n)) {
+            if partition.owns_cell(face.lower) {
+                kept_faces.push(*face);
+                kept_ranks.extend_from_slice(ranks);
+            }
+        }
+        self.faces = kept_faces;
+        self.patch_ranks = kept_ranks;
+        self
+    }
+
     /// Number of penalised faces `|F_g|`.
     pub fn faces(&self) -> usize {
         self.faces.len()

@@ -16,7 +16,7 @@ use crate::scene::{
     Shape, Stabilization, SurfaceMethod,
 };
 use immergrow_contact::ContactLaw;
-use immergrow_geometry::{CellRules, LevelSet};
+use immergrow_geometry::{CellKind, CellRules, LevelSet};
 use immergrow_io::interface::{triangulate_interface_with, TriangleSurface};
 use immergrow_io::vtk::{BackgroundMesh, Collection, Field, PolyData};
 use immergrow_io::IoError;
@@ -28,9 +28,9 @@ use immergrow_mesh::LagrangeSpace;
 use immergrow_solver::mapping::{project_level_set, DeformedMesh, MassMatrix, ProjectionOptions, ReferenceMap};
 use immergrow_solver::stabilization::GhostPenalty;
 use immergrow_solver::{
-    solve_augmented, solve_observed, AutoSolver, CgSolver, CholeskySolver, ContactReport, ContactTerm, DirichletMethod,
-    DofMap, EmbeddedDirichlet, LineSearch, LinearSolver, LuSolver, NewtonOptions, Ordering, Problem, SolverError,
-    StepRecord,
+    solve_augmented, solve_observed, AutoSolver, CgSolver, CholeskySolver, Communicator, ContactReport, ContactTerm,
+    DirichletMethod, DofMap, EmbeddedDirichlet, LineSearch, LinearSolver, LuSolver, NewtonOptions, Ordering, Problem,
+    SlabPartition, SolverError, StepRecord,
 };
 use nalgebra::Vector3;
 use serde::Serialize;
@@ -105,6 +105,8 @@ pub struct Summary {
     pub dofs: usize,
     /// Constrained unknowns.
     pub constrained_dofs: usize,
+    /// Processes of the run (1, or the ranks of a distributed run under `mpirun`).
+    pub processes: usize,
     /// Active and cut cell counts.
     pub cells: CellCounts,
     /// The converged load steps (of every stage; `t` is the load parameter of the whole
@@ -308,6 +310,7 @@ fn linear_solver(
     dofs: &DofMap,
     couplings: &[(usize, usize)],
     symmetric: bool,
+    row_starts: Option<Vec<usize>>,
 ) -> Result<Box<dyn LinearSolver>, RunError> {
     let nd = || {
         Ordering::Custom(immergrow_solver::ordering::nested_dissection_with(
@@ -327,13 +330,19 @@ fn linear_solver(
             Box::new(cholesky)
         }
         LinearMethod::Cg => Box::new(CgSolver::default()),
-        LinearMethod::Petsc => petsc_solver(scene, space, dofs)?,
+        LinearMethod::Petsc => petsc_solver(scene, space, dofs, row_starts)?,
     })
 }
 
-/// The PETSc backend of `[solver.petsc]`, with the node coordinates for GAMG's rigid-body modes.
+/// The PETSc backend of `[solver.petsc]`, with the node coordinates for GAMG's rigid-body
+/// modes; for distributed assembly when the ranks' `row_starts` are given.
 #[cfg(feature = "petsc")]
-fn petsc_solver(scene: &Scene, space: &LagrangeSpace<3>, dofs: &DofMap) -> Result<Box<dyn LinearSolver>, RunError> {
+fn petsc_solver(
+    scene: &Scene,
+    space: &LagrangeSpace<3>,
+    dofs: &DofMap,
+    row_starts: Option<Vec<usize>>,
+) -> Result<Box<dyn LinearSolver>, RunError> {
     use crate::scene::PetscPreconditioner;
     use immergrow_petsc::{PetscConfig, PetscSolver, Preconditioner};
     let p = &scene.solver.petsc;
@@ -349,15 +358,83 @@ fn petsc_solver(scene: &Scene, space: &LagrangeSpace<3>, dofs: &DofMap) -> Resul
         options: p.options.iter().map(|(k, v)| (k.clone(), v.clone())).collect(),
     };
     let coordinates = dofs.active_nodes().iter().map(|&n| space.node_coords(n)).collect();
-    let solver = PetscSolver::new(config, Some(coordinates)).map_err(|e| RunError::Unsupported {
+    let solver = match row_starts {
+        Some(starts) => PetscSolver::distributed(config, Some(coordinates), starts),
+        None => PetscSolver::new(config, Some(coordinates)),
+    }
+    .map_err(|e| RunError::Unsupported {
         key: "solver.petsc",
         reason: e.to_string(),
     })?;
     Ok(Box::new(solver))
 }
 
+/// The processes of a distributed run: PETSc's world when the scene asks for PETSc and
+/// `mpirun` started more than one rank; `None` for a run in one process.
+#[cfg(feature = "petsc")]
+fn distribution(scene: &Scene) -> Result<Option<Box<dyn Communicator>>, RunError> {
+    if scene.solver.linear != LinearMethod::Petsc {
+        return Ok(None);
+    }
+    let comm = immergrow_petsc::PetscCommunicator::world().map_err(|e| RunError::Unsupported {
+        key: "solver.linear",
+        reason: e.to_string(),
+    })?;
+    Ok((comm.size() > 1).then(|| Box::new(comm) as Box<dyn Communicator>))
+}
+
 #[cfg(not(feature = "petsc"))]
-fn petsc_solver(_: &Scene, _: &LagrangeSpace<3>, _: &DofMap) -> Result<Box<dyn LinearSolver>, RunError> {
+fn distribution(_: &Scene) -> Result<Option<Box<dyn Communicator>>, RunError> {
+    Ok(None)
+}
+
+/// The active cells of a distributed run: inside cells, and the cut cells whose rule is not
+/// empty on the process that built it (a sum over processes).
+fn distributed_active_cells(
+    rules: &CellRules<3>,
+    partition: &SlabPartition,
+    comm: &dyn Communicator,
+) -> Result<Vec<usize>, RunError> {
+    let cut = rules.cut_cells();
+    let mut non_empty: Vec<f64> = cut
+        .iter()
+        .map(|&c| f64::from(u8::from(partition.owns_cell(c) && !rules.volume(c).is_empty())))
+        .collect();
+    comm.sum(&mut non_empty)?;
+    let mut next_cut = 0;
+    Ok(rules
+        .active_cells()
+        .filter(|&cell| {
+            if rules.kinds()[cell] == CellKind::Inside {
+                return true;
+            }
+            // Cut: the active cells and the cut cells both ascend.
+            while cut[next_cut] < cell {
+                next_cut += 1;
+            }
+            non_empty[next_cut] > 0.0
+        })
+        .collect())
+}
+
+/// The reference volume of the body: the measure of the volume rules of the cells `cells`
+/// (all active cells, or a process's), summed over the processes of a distributed run.
+fn reference_volume(rules: &CellRules<3>, cells: &[usize], comm: Option<&dyn Communicator>) -> Result<f64, RunError> {
+    let Some(comm) = comm else {
+        return Ok(rules.total_volume());
+    };
+    let mut volume = [cells.iter().map(|&c| rules.volume(c).measure()).sum::<f64>()];
+    comm.sum(&mut volume)?;
+    Ok(volume[0])
+}
+
+#[cfg(not(feature = "petsc"))]
+fn petsc_solver(
+    _: &Scene,
+    _: &LagrangeSpace<3>,
+    _: &DofMap,
+    _: Option<Vec<usize>>,
+) -> Result<Box<dyn LinearSolver>, RunError> {
     Err(RunError::Unsupported {
         key: "solver.linear",
         reason: "\"petsc\" needs immergrow built with the `petsc` feature (cargo build --features petsc; \
@@ -431,6 +508,8 @@ struct Output<'a> {
     files: Vec<String>,
     /// The interface in the reference configuration, triangulated at the first step.
     interface: Option<TriangleSurface>,
+    /// Whether this process writes the files (rank 0 of a distributed run).
+    is_root: bool,
 }
 
 impl Output<'_> {
@@ -444,7 +523,11 @@ impl Output<'_> {
     ) -> Result<(), RunError> {
         let space = problem.space;
         let cells = problem.dofs.active_cells();
+        // Collective in a distributed run: every process takes part, rank 0 writes.
         let fields = problem.cell_fields(u, t)?;
+        if !self.is_root {
+            return Ok(());
+        }
         let mut mesh = BackgroundMesh::new(space, cells)?;
         mesh.add_node_field(&Field::vector("u", problem.dofs.nodal_displacements(u)))?;
         let psi: Vec<f64> = (0..space.n_nodes()).map(|n| body.value(space.node_coords(n))).collect();
@@ -526,14 +609,27 @@ impl Output<'_> {
     }
 }
 
-/// The quadrature points of the volume rules (physical, reference configuration) with their
-/// weights, and the surface points with normals when surface rules exist.
+/// The quadrature points of the volume rules of `cells` (physical, reference configuration)
+/// with their weights, and the surface points with normals when surface rules exist. In a
+/// distributed run (`piece` = (rank, size)) every process writes its own cells' points as
+/// `quadrature_points_<rank>.vtp` (and `surface_points_<rank>.vtp`); rank 0 lists them all.
 fn write_quadrature_points(
     rules: &CellRules<3>,
     cells: &[usize],
     dir: &Path,
+    piece: Option<(usize, usize)>,
     files: &mut Vec<String>,
 ) -> Result<(), RunError> {
+    let name = |base: &str, rank: usize| match piece {
+        Some(_) => format!("{base}_{rank}.vtp"),
+        None => format!("{base}.vtp"),
+    };
+    let (rank, size) = piece.unwrap_or((0, 1));
+    let mut list = |base: &str| {
+        if rank == 0 {
+            files.extend((0..size).map(|r| name(base, r)));
+        }
+    };
     let grid = rules.grid();
     let (mut points, mut weights) = (Vec::new(), Vec::new());
     for &cell in cells {
@@ -549,11 +645,15 @@ fn write_quadrature_points(
     let mut poly = PolyData::new(points)?;
     poly.set_vertices(true);
     poly.add_point_field(Field::scalar("weight", weights))?;
-    poly.write(dir.join("quadrature_points.vtp"))?;
-    files.push("quadrature_points.vtp".into());
+    poly.write(dir.join(name("quadrature_points", rank)))?;
+    list("quadrature_points");
     if rules.has_surface() {
         let (mut points, mut weights, mut normals) = (Vec::new(), Vec::new(), Vec::new());
-        for &cell in rules.cut_cells() {
+        for &cell in rules
+            .cut_cells()
+            .iter()
+            .filter(|c| piece.is_none() || cells.binary_search(c).is_ok())
+        {
             let rule = rules.surface(cell);
             for (q, w) in rule.weights.iter().enumerate() {
                 points.push(grid.to_physical(
@@ -568,8 +668,8 @@ fn write_quadrature_points(
         poly.set_vertices(true);
         poly.add_point_field(Field::scalar("weight", weights))?;
         poly.add_point_field(Field::vector("normal", normals))?;
-        poly.write(dir.join("surface_points.vtp"))?;
-        files.push("surface_points.vtp".into());
+        poly.write(dir.join(name("surface_points", rank)))?;
+        list("surface_points");
     }
     Ok(())
 }
@@ -609,6 +709,23 @@ fn run_with<H: Hyperelastic + Sync + Send + Clone + 'static>(
     events: &mut dyn FnMut(RunEvent),
 ) -> Result<Summary, RunError> {
     let start = Instant::now();
+    let distributed = distribution(scene)?;
+    let comm = distributed.as_deref();
+    // In a distributed run every process computes everything collectively, and rank 0
+    // writes the files (each process writes its own piece of the quadrature points).
+    let is_root = comm.is_none_or(|c| c.rank() == 0);
+    if let Some(c) = comm {
+        if scene.stages.count > 1 || scene.contact.is_some() {
+            return Err(RunError::Unsupported {
+                key: "solver.linear",
+                reason: format!(
+                    "a distributed run ({} processes) supports neither staged growth nor contact yet; \
+                     run them in one process",
+                    c.size()
+                ),
+            });
+        }
+    }
     std::fs::create_dir_all(out_dir).map_err(|source| RunError::OutputDir {
         path: out_dir.to_path_buf(),
         source,
@@ -638,11 +755,13 @@ fn run_with<H: Hyperelastic + Sync + Send + Clone + 'static>(
         collection: Collection::new(),
         files: Vec::new(),
         interface: None,
+        is_root,
     };
     let mut summary = Summary {
         scene: scene.source_name().to_string(),
         dofs: 0,
         constrained_dofs: 0,
+        processes: comm.map_or(1, |c| c.size()),
         cells: CellCounts { active: 0, cut: 0 },
         steps: Vec::new(),
         stages: Vec::new(),
@@ -667,7 +786,18 @@ fn run_with<H: Hyperelastic + Sync + Send + Clone + 'static>(
     let mut output_seconds = 0.0;
     for stage in 1..=stages {
         let stage_start = Instant::now();
-        let mut rules = scene.cell_rules_for(&body, method.as_ref(), scene.needs_surface())?;
+        let (mut rules, partition) = match comm {
+            None => (
+                scene.cell_rules_for(&body, method.as_ref(), scene.needs_surface())?,
+                None,
+            ),
+            Some(c) => {
+                let kinds = scene.cell_kinds(&body)?;
+                let partition = SlabPartition::balanced(space.grid(), &kinds, c.rank(), c.size())?;
+                let rules = scene.cell_rules_in(&body, method.as_ref(), scene.needs_surface(), partition.cells())?;
+                (rules, Some(partition))
+            }
+        };
         if let Stabilization::Alpha { .. } = scene.stabilization {
             rules
                 .build_fictitious(&body, method.as_ref(), scene.geometry_degree())
@@ -676,7 +806,12 @@ fn run_with<H: Hyperelastic + Sync + Send + Clone + 'static>(
                     reason: format!("fictitious-domain rules: {e}"),
                 })?;
         }
-        let mut dofs = DofMap::new(&space, &rules, &symmetry)?;
+        let mut dofs = match (&partition, comm) {
+            (Some(p), Some(c)) => {
+                DofMap::from_active_cells(&space, distributed_active_cells(&rules, p, c)?, &symmetry)?
+            }
+            _ => DofMap::new(&space, &rules, &symmetry)?,
+        };
         dofs.fix_faces(&space, &fixed)?;
         let growth = scene.growth.clone();
         // Stage k runs the load parameter of the whole growth from its start to its end
@@ -689,13 +824,13 @@ fn run_with<H: Hyperelastic + Sync + Send + Clone + 'static>(
             scene.material.energy.convention(),
         );
         let ghost = match scene.stabilization {
-            Stabilization::GhostPenalty { gamma } => Some(GhostPenalty::new(
-                &space,
-                &dofs,
-                &rules,
-                gamma,
-                scene.material.model.mu(),
-            )?),
+            Stabilization::GhostPenalty { gamma } => {
+                let penalty = GhostPenalty::new(&space, &dofs, &rules, gamma, scene.material.model.mu())?;
+                Some(match &partition {
+                    Some(p) => penalty.restricted_to(p),
+                    None => penalty,
+                })
+            }
             _ => None,
         };
         let surface_condition = scene.boundary.surface.clone();
@@ -705,6 +840,9 @@ fn run_with<H: Hyperelastic + Sync + Send + Clone + 'static>(
         });
         let mut problem =
             Problem::new(&space, &rules, &dofs, &material)?.with_dilatation(scene.mesh.dilatation.solver());
+        if let (Some(p), Some(c)) = (&partition, comm) {
+            problem = problem.with_partition(p, c)?;
+        }
         if stage > 1 {
             problem = problem.with_reference_map(&map)?;
         }
@@ -720,7 +858,11 @@ fn run_with<H: Hyperelastic + Sync + Send + Clone + 'static>(
         let mut stabilization = "none".to_string();
         if let Some(g) = ghost.as_ref() {
             problem = problem.with_constant_form(g)?;
-            stabilization = format!("ghost_penalty ({} faces)", g.faces());
+            let mut faces = [g.faces() as f64];
+            if let Some(c) = comm {
+                c.sum(&mut faces)?;
+            }
+            stabilization = format!("ghost_penalty ({} faces)", faces[0]);
         }
         if let Stabilization::Alpha { alpha } = scene.stabilization {
             problem = problem.with_fictitious_material(alpha)?;
@@ -755,7 +897,15 @@ fn run_with<H: Hyperelastic + Sync + Send + Clone + 'static>(
         if let Some(c) = contact.as_ref() {
             problem = problem.with_surface_load(c)?;
         }
-        let mut linear = linear_solver(scene, &space, &dofs, problem.extra_couplings(), problem.is_symmetric())?;
+        let row_starts = partition.as_ref().map(|p| p.row_starts(&space, &dofs));
+        let mut linear = linear_solver(
+            scene,
+            &space,
+            &dofs,
+            problem.extra_couplings(),
+            problem.is_symmetric(),
+            row_starts,
+        )?;
         summary.dofs = dofs.n_dofs();
         summary.constrained_dofs = dofs.n_constrained();
         summary.cells = CellCounts {
@@ -764,8 +914,9 @@ fn run_with<H: Hyperelastic + Sync + Send + Clone + 'static>(
         };
         summary.linear_solver = linear.name().to_string();
         summary.stabilization = stabilization;
+        let stage_reference_volume = reference_volume(&rules, problem.cells(), comm)?;
         if stage == 1 {
-            summary.volume.reference = rules.total_volume();
+            summary.volume.reference = stage_reference_volume;
         }
         let stage_setup = stage_start.elapsed().as_secs_f64();
         if stage > 1 {
@@ -872,10 +1023,12 @@ fn run_with<H: Hyperelastic + Sync + Send + Clone + 'static>(
                 summary.failure = Some(format!("stage {stage}: {e}"));
                 summary.files = output.files.clone();
                 summary.timings.total = start.elapsed().as_secs_f64();
-                if scene.output.vtk && !output.collection.entries().is_empty() {
-                    output.collection.write(out_dir.join("steps.pvd"))?;
+                if is_root {
+                    if scene.output.vtk && !output.collection.entries().is_empty() {
+                        output.collection.write(out_dir.join("steps.pvd"))?;
+                    }
+                    write_summary(out_dir, &summary)?;
                 }
-                write_summary(out_dir, &summary)?;
                 return Err(e.into());
             }
         };
@@ -886,7 +1039,7 @@ fn run_with<H: Hyperelastic + Sync + Send + Clone + 'static>(
             stage,
             theta_fraction: scene.stages.end_of(stage),
             volume: Volumes {
-                reference: rules.total_volume(),
+                reference: stage_reference_volume,
                 deformed: deformed_volume,
             },
             steps: summary.steps.len() - steps_before,
@@ -1004,11 +1157,12 @@ fn run_with<H: Hyperelastic + Sync + Send + Clone + 'static>(
             });
         }
         if scene.output.vtk {
-            write_quadrature_points(&rules, dofs.active_cells(), out_dir, &mut output.files)?;
+            let piece = comm.map(|c| (c.rank(), c.size()));
+            write_quadrature_points(&rules, problem.cells(), out_dir, piece, &mut output.files)?;
         }
         output_seconds += out_start.elapsed().as_secs_f64();
     }
-    if scene.output.vtk {
+    if scene.output.vtk && is_root {
         output.collection.write(out_dir.join("steps.pvd"))?;
         output.files.push("steps.pvd".into());
     }
@@ -1016,6 +1170,8 @@ fn run_with<H: Hyperelastic + Sync + Send + Clone + 'static>(
     summary.files.push("summary.json".into());
     summary.timings.output = output_seconds;
     summary.timings.total = start.elapsed().as_secs_f64();
-    write_summary(out_dir, &summary)?;
+    if is_root {
+        write_summary(out_dir, &summary)?;
+    }
     Ok(summary)
 }

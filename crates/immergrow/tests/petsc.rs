@@ -1,5 +1,6 @@
 //! PETSc behind `[solver] linear = "petsc"` (feature `petsc`): the same probes as faer's
-//! direct solver, on one rank in-process and on two ranks under `mpirun`, Q1 and Q2.
+//! direct solver, on one rank in-process and on two ranks under `mpirun` (distributed
+//! assembly: each rank its own slab of cells), Q1 and Q2.
 #![cfg(feature = "petsc")]
 
 use immergrow::runner::run;
@@ -7,7 +8,7 @@ use immergrow::scene::Scene;
 use std::path::Path;
 use std::process::Command;
 
-fn scene_text(degree: usize, linear: &str, dir: &Path) -> String {
+fn scene_text(degree: usize, linear: &str, dir: &Path, vtk: bool) -> String {
     format!(
         r#"
 [mesh]
@@ -32,7 +33,7 @@ load_steps = 1
 linear = "{linear}"
 [output]
 dir = "{dir}"
-vtk = false
+vtk = {vtk}
 probes = [[1.0, 0.0, 0.0], [0.5, 0.5, 0.0], [0.0, 0.0, 1.0]]
 "#,
         q = degree + 2,
@@ -40,9 +41,12 @@ probes = [[1.0, 0.0, 0.0], [0.5, 0.5, 0.0], [0.0, 0.0, 1.0]]
     )
 }
 
+fn summary(path: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
 fn probes(summary_path: &Path) -> Vec<[f64; 3]> {
-    let text = std::fs::read_to_string(summary_path).unwrap();
-    let json: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let json = summary(summary_path);
     json["probes"]
         .as_array()
         .unwrap()
@@ -73,7 +77,7 @@ fn petsc_reproduces_the_direct_solver_on_one_and_two_ranks() {
     for degree in [1, 2] {
         let run_in_process = |linear: &str| {
             let dir = base.join(format!("q{degree}-{linear}"));
-            let scene = Scene::from_toml_str(&scene_text(degree, linear, &dir), "test scene").unwrap();
+            let scene = Scene::from_toml_str(&scene_text(degree, linear, &dir, false), "test scene").unwrap();
             run(&scene, &dir, &mut |_| {}).unwrap();
             probes(&dir.join("summary.json"))
         };
@@ -85,7 +89,7 @@ fn petsc_reproduces_the_direct_solver_on_one_and_two_ranks() {
         let dir = base.join(format!("q{degree}-mpi"));
         std::fs::create_dir_all(&dir).unwrap();
         let scene_path = dir.join("scene.toml");
-        std::fs::write(&scene_path, scene_text(degree, "petsc", &dir)).unwrap();
+        std::fs::write(&scene_path, scene_text(degree, "petsc", &dir, true)).unwrap();
         // This process started MPI as a singleton (PETSc on one rank, above), which left
         // Open MPI's variables in its environment: the child mpirun must not inherit them.
         let mut mpirun = Command::new("mpirun");
@@ -111,6 +115,39 @@ fn petsc_reproduces_the_direct_solver_on_one_and_two_ranks() {
         let d2 = max_difference(&direct, &two_ranks);
         eprintln!("Q{degree}: 1 rank {d1:e}, 2 ranks {d2:e}");
         assert!(d2 < PROBE_TOLERANCE, "Q{degree}, 2 ranks: probes differ by {d2:e}");
+        // Distributed assembly: the summary's sums over the ranks match the serial run's
+        // (volumes to round-off; the L² error to the solver tolerance, as the probes), and
+        // every rank wrote its piece of the quadrature points.
+        let (serial, mpi) = (
+            summary(&base.join(format!("q{degree}-auto")).join("summary.json")),
+            summary(&dir.join("summary.json")),
+        );
+        assert_eq!(mpi["processes"], 2);
+        assert_eq!(mpi["dofs"], serial["dofs"]);
+        assert_eq!(mpi["cells"], serial["cells"]);
+        assert_eq!(mpi["stabilization"], serial["stabilization"]);
+        let value = |j: &serde_json::Value, a: &str, b: &str| j[a][b].as_f64().unwrap();
+        let volume = (
+            value(&serial, "volume", "reference"),
+            value(&mpi, "volume", "reference"),
+        );
+        assert!(
+            (volume.0 - volume.1).abs() <= 1e-13 * volume.0,
+            "reference volume {volume:?}"
+        );
+        let l2 = (
+            value(&serial, "errors", "l2_displacement"),
+            value(&mpi, "errors", "l2_displacement"),
+        );
+        assert!((l2.0 - l2.1).abs() <= PROBE_TOLERANCE, "L² error {l2:?}");
+        for file in [
+            "cells_0001.vtu",
+            "quadrature_points_0.vtp",
+            "quadrature_points_1.vtp",
+            "steps.pvd",
+        ] {
+            assert!(dir.join(file).is_file(), "Q{degree}, 2 ranks: {file} missing");
+        }
     }
     std::fs::remove_dir_all(&base).ok();
 }

@@ -66,9 +66,34 @@ impl<H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'_, H, L> {
         }
         let clock = std::time::Instant::now();
         let n = self.dofs.n_dofs();
+        let (rhs, values) = match self.predictor_system(t) {
+            Ok((rhs, values)) => (Ok(rhs), values),
+            Err(e) => (Err(e), Vec::new()),
+        };
+        let rhs = self.sum_over_processes(rhs, n)?;
+        let k = self.matrix(&values)?;
+        let assembly_seconds = clock.elapsed().as_secs_f64();
+        let clock = std::time::Instant::now();
+        let solution = linear.solve(k, &rhs)?;
+        let solve_seconds = clock.elapsed().as_secs_f64();
+        log::debug!(
+            "growth predictor at t = {t}: {} ({} refinement/CG its)",
+            solution.method.name(),
+            solution.iterations
+        );
+        Ok(Some(GrowthPrediction {
+            displacement: solution.x,
+            assembly_seconds,
+            solve_seconds,
+        }))
+    }
+
+    /// This process's part of the predictor's right-hand side and matrix values.
+    fn predictor_system(&self, t: f64) -> Result<(Vec<f64>, Vec<f64>), SolverError> {
+        let n = self.dofs.n_dofs();
         let mut rhs = vec![0.0; n];
         let mut values = vec![0.0; self.pattern.nnz()];
-        for chunk in self.dofs.active_cells().chunks(super::CHUNK_CELLS) {
+        for chunk in self.cells().chunks(super::CHUNK_CELLS) {
             let elements: Vec<PredictorElement> = chunk
                 .par_iter()
                 .map(|&cell| self.predictor_element(cell, t))
@@ -95,25 +120,11 @@ impl<H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'_, H, L> {
         for &(pos, v) in &self.constant_entries {
             values[pos] += v;
         }
-        for d in (0..n).filter(|&d| self.dofs.is_constrained(d)) {
+        for d in self.constrained_diagonal() {
             let pos = self.pattern.position(d, d).expect("diagonal is in the pattern");
             values[pos] = 1.0;
         }
-        let k = self.matrix(&values)?;
-        let assembly_seconds = clock.elapsed().as_secs_f64();
-        let clock = std::time::Instant::now();
-        let solution = linear.solve(k, &rhs)?;
-        let solve_seconds = clock.elapsed().as_secs_f64();
-        log::debug!(
-            "growth predictor at t = {t}: {} ({} refinement/CG its)",
-            solution.method.name(),
-            solution.iterations
-        );
-        Ok(Some(GrowthPrediction {
-            displacement: solution.x,
-            assembly_seconds,
-            solve_seconds,
-        }))
+        Ok((rhs, values))
     }
 
     fn predictor_element(&self, cell: usize, t: f64) -> Result<PredictorElement, SolverError> {

@@ -310,8 +310,8 @@ fn run_command(scene: &Scene, out_dir: &Path) -> Result<(), Box<dyn Error>> {
 fn run(path: &Path, out: Option<&Path>) -> Result<(), Box<dyn Error>> {
     let scene = Scene::from_path(path)?;
     let out_dir = out.map_or_else(|| scene.output.dir.clone(), Path::to_path_buf);
-    if let Some(rank) = secondary_rank(&scene)? {
-        return run_secondary(scene, rank);
+    if secondary_rank(&scene)?.is_some() {
+        return run_secondary(scene, &out_dir);
     }
     let result = run_command(&scene, &out_dir);
     abort_job_on_failure(&scene, &result);
@@ -350,13 +350,11 @@ fn secondary_rank(_: &Scene) -> Result<Option<usize>, Box<dyn Error>> {
     Ok(None)
 }
 
-/// A rank other than 0 takes part in every solve (assembly is replicated) but writes and
-/// prints nothing: its output goes to a private temporary directory, removed afterwards.
-fn run_secondary(mut scene: Scene, rank: usize) -> Result<(), Box<dyn Error>> {
-    scene.output.vtk = false;
-    let dir = std::env::temp_dir().join(format!("immergrow-rank{rank}-{}", std::process::id()));
-    let result = immergrow::runner::run(&scene, &dir, &mut |_| {});
-    let _ = std::fs::remove_dir_all(&dir);
+/// A rank other than 0 takes part in every collective step of the distributed run (its own
+/// cells, its rows of the solve) and writes only its piece of the quadrature points; it
+/// prints nothing.
+fn run_secondary(scene: Scene, out_dir: &Path) -> Result<(), Box<dyn Error>> {
+    let result = immergrow::runner::run(&scene, out_dir, &mut |_| {});
     let result = result.map(|_| ()).map_err(Into::into);
     abort_job_on_failure(&scene, &result);
     result

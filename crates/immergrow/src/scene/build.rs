@@ -365,6 +365,29 @@ impl Scene {
             .map_err(|e| self.error(Problem::invalid("quadrature", e.to_string())))
     }
 
+    /// The classification of every cell and the cut-cell rules of `cells` only (one
+    /// process's slab of a distributed run; see [`CellRules::build_in`]).
+    pub fn cell_rules_in(
+        &self,
+        body: &BodyLevelSet,
+        method: &dyn CutQuadrature,
+        surface: bool,
+        cells: std::ops::Range<usize>,
+    ) -> Result<CellRules<3>, SceneError> {
+        let grid = self.grid()?;
+        let options = RuleOptions {
+            surface,
+            ..self.rule_options()
+        };
+        CellRules::build_in(&grid, body, method, options, Some(cells))
+            .map_err(|e| self.error(Problem::invalid("quadrature", e.to_string())))
+    }
+
+    /// The classification of every cell of the scene's grid for `body` (no quadrature).
+    pub fn cell_kinds(&self, body: &BodyLevelSet) -> Result<Vec<CellKind>, SceneError> {
+        self.classify(body).map_err(|p| self.error(p))
+    }
+
     /// Cell and unknown counts of the scene on its mesh (classification only, no quadrature).
     pub fn census(&self) -> Result<Census, SceneError> {
         let space = self.space()?;
