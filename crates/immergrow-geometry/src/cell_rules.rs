@@ -174,6 +174,32 @@ impl<const D: usize> CellRules<D> {
                 )?))
             })
             .collect::<Result<_, GeometryError>>()?;
+        Self::from_kinds(grid, level_set, method, options, kinds, cells)
+    }
+
+    /// As [`CellRules::build_in`] with the classification given (from
+    /// [`classify_cells`](crate::classify_cells) with the same level set and geometry degree,
+    /// or gathered from the processes of a distributed run that each classified their share).
+    pub fn from_kinds(
+        grid: &Grid<D>,
+        level_set: &impl LevelSet<D>,
+        method: &dyn CutQuadrature,
+        options: RuleOptions,
+        kinds: Vec<CellKind>,
+        cells: Option<std::ops::Range<usize>>,
+    ) -> Result<Self, GeometryError> {
+        if options.interior_order == 0 {
+            return Err(GeometryError::InvalidParameter {
+                name: "interior_order",
+                reason: "at least one Gauss point per axis is needed".into(),
+            });
+        }
+        if kinds.len() != grid.n_cells() {
+            return Err(GeometryError::InvalidParameter {
+                name: "kinds",
+                reason: format!("{} cell kinds for {} cells", kinds.len(), grid.n_cells()),
+            });
+        }
         let cut_cells: Vec<usize> = (0..grid.n_cells()).filter(|&c| kinds[c] == CellKind::Cut).collect();
         let wanted = |cell: usize| cells.as_ref().is_none_or(|r| r.contains(&cell));
         let per_cut: Vec<CutCellRules> = cut_cells

@@ -57,6 +57,29 @@ pub fn classify_cells<const D: usize>(
         .collect()
 }
 
+/// [`classify_cells`] for the cells `cells` only (one process's share of a distributed
+/// run), in order.
+pub fn classify_cells_in<const D: usize>(
+    grid: &Grid<D>,
+    level_set: &impl LevelSet<D>,
+    degree: usize,
+    cells: std::ops::Range<usize>,
+) -> Result<Vec<CellKind>, GeometryError> {
+    if cells.end > grid.n_cells() {
+        return Err(GeometryError::InvalidParameter {
+            name: "cells",
+            reason: format!("{cells:?} beyond the grid's {} cells", grid.n_cells()),
+        });
+    }
+    cells
+        .into_par_iter()
+        .map(|cell| {
+            let (lo, hi) = grid.cell_box(cell);
+            Ok(classify_polynomial(&level_set.restrict(lo, hi, degree)?))
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

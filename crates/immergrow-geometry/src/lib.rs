@@ -39,7 +39,7 @@ pub mod levelset;
 
 pub use analytic::{AxisBox, Cylinder, Ellipsoid, HalfSpace, Sphere, Torus};
 pub use cell_rules::{CellRules, CellSurfaceRule, CellVolumeRule, RuleOptions};
-pub use classify::{classify_cells, classify_polynomial, CellKind};
+pub use classify::{classify_cells, classify_cells_in, classify_polynomial, CellKind};
 pub use csg::{Complement, Difference, DynLevelSet, Intersection, RigidTransform, Union};
 pub use discrete::DiscreteLevelSet;
 pub use error::GeometryError;

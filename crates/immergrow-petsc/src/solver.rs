@@ -14,8 +14,12 @@
 //! node coordinates. Convergence is on the true (unpreconditioned) residual
 //! ‖b − K x‖₂ ≤ rtol ‖b‖₂.
 //!
+//! Inexact Newton: a forcing term η ([`LinearSolver::set_forcing`]) loosens the next solve's
+//! tolerance to max(rtol, min(η, `MAX_FORCING`)).
+//!
 //! The preconditioner is kept across Newton iterations while the solve needs at most
-//! `reuse_factor` × (iterations right after a fresh setup) + 5 iterations. Past that, the
+//! `reuse_factor` × (iterations right after a fresh setup) + 5 iterations, both counted per
+//! decade of residual reduction (solves to different tolerances compare alike). Past that, the
 //! next solve sets it up afresh; when a solve with the kept preconditioner does not converge,
 //! it is repeated with a fresh one. Options passed as [`PetscConfig::options`] go into PETSc's
 //! options database before `KSPSetFromOptions`, so they override the defaults.
@@ -108,8 +112,9 @@ struct State {
     positions: Vec<usize>,
     /// The values of one row at a time (the CSR values are only held during set-up).
     row_values: Vec<f64>,
-    /// Iterations of the last solve after a fresh preconditioner setup.
-    fresh_iterations: Option<usize>,
+    /// Iterations per decade of residual reduction of the last solve after a fresh
+    /// preconditioner setup.
+    fresh_rate: Option<f64>,
     reuse_next: bool,
     /// GMRES + MUMPS LDLᵀ for indefinite systems (created on first need).
     fallback: ffi::KSP,
@@ -118,6 +123,8 @@ struct State {
     /// Distributed input: the number of entries of this rank's part of K (the matrix is
     /// refilled by adding the parts; `row_ptr`, `cols` and `positions` stay empty).
     local_entries: Option<usize>,
+    /// Distributed input with symmetric parts: columns are added as rows.
+    symmetric_parts: bool,
     /// Of them, the last ones in a row.
     consecutive_fallbacks: usize,
     /// A PETSc call failed inside the solve: PETSc's objects may be half set up (and a
@@ -135,6 +142,10 @@ pub struct PetscSolver {
     prefix: String,
     /// The first row of every rank and n at the end, for distributed input.
     row_starts: Option<Vec<usize>>,
+    /// Whether every rank's part of K is symmetric (then its columns are added as rows).
+    symmetric_parts: bool,
+    /// The forcing term of the next solve ([`LinearSolver::set_forcing`]), if set.
+    forcing: Option<f64>,
     /// Krylov iterations of every solve so far.
     pub history: Vec<usize>,
 }
@@ -205,6 +216,8 @@ impl PetscSolver {
             state: None,
             prefix: format!("immergrow{id}_"),
             row_starts: None,
+            symmetric_parts: false,
+            forcing: None,
             history: Vec::new(),
         })
     }
@@ -212,11 +225,14 @@ impl PetscSolver {
     /// A solver for distributed assembly: every rank passes its own part of K to
     /// [`LinearSolver::solve`] (the parts sum to K) and the same global b. `row_starts`: the
     /// first row of every rank and n at the end (size + 1 entries, ascending, multiples of 3),
-    /// the same on every rank.
+    /// the same on every rank. `symmetric`: every part is symmetric (element and face
+    /// matrices of a symmetric form), so that a column can be added as a row, which PETSc's
+    /// row-wise storage takes several times faster.
     pub fn distributed(
         config: PetscConfig,
         coordinates: Option<Vec<[f64; 3]>>,
         row_starts: Vec<usize>,
+        symmetric: bool,
     ) -> Result<Self, PetscError> {
         let mut solver = Self::new(config, coordinates)?;
         let size = runtime()?.size;
@@ -231,6 +247,7 @@ impl PetscSolver {
             )));
         }
         solver.row_starts = Some(row_starts);
+        solver.symmetric_parts = symmetric;
         Ok(solver)
     }
 
@@ -323,13 +340,14 @@ impl PetscSolver {
             cols,
             positions,
             row_values: Vec::with_capacity(longest),
-            fresh_iterations: None,
+            fresh_rate: None,
             reuse_next: false,
             poisoned: false,
             fallback: std::ptr::null_mut(),
             fallbacks: 0,
             consecutive_fallbacks: 0,
             local_entries: None,
+            symmetric_parts: false,
         };
         // SAFETY: sizes and indices validated above; every handle is created before use and
         // destroyed in `destroy` (also when a step fails), under the lock held by the caller.
@@ -395,13 +413,14 @@ impl PetscSolver {
             cols: Vec::new(),
             positions: Vec::new(),
             row_values: Vec::new(),
-            fresh_iterations: None,
+            fresh_rate: None,
             reuse_next: false,
             poisoned: false,
             fallback: std::ptr::null_mut(),
             fallbacks: 0,
             consecutive_fallbacks: 0,
             local_entries: Some(k.val().len()),
+            symmetric_parts: self.symmetric_parts,
         };
         let fill = Fill::Parts {
             d_nnz: &d_nnz,
@@ -418,11 +437,12 @@ impl PetscSolver {
         Ok(state)
     }
 
-    /// Adds this rank's part of K into the matrix, column by column, and assembles it.
+    /// Adds this rank's part of K into the matrix, column by column (as rows when the part is
+    /// `symmetric`), and assembles it.
     ///
     /// # Safety
     /// The caller holds the lock; `mat` is preallocated for the sum of the parts.
-    unsafe fn add_part(mat: ffi::Mat, k: SparseColMatRef<'_, u32, f64>) -> Result<(), PetscError> {
+    unsafe fn add_part(mat: ffi::Mat, k: SparseColMatRef<'_, u32, f64>, symmetric: bool) -> Result<(), PetscError> {
         let (col_ptr, row_idx, val) = (k.col_ptr(), k.row_idx(), k.val());
         let mut rows: Vec<PetscInt> = Vec::new();
         for j in 0..k.ncols() {
@@ -433,18 +453,14 @@ impl PetscSolver {
             rows.clear();
             rows.extend(row_idx[range.clone()].iter().map(|&r| r as PetscInt));
             let col = j as PetscInt;
-            check(
-                ffi::MatSetValues(
-                    mat,
-                    rows.len() as PetscInt,
-                    rows.as_ptr(),
-                    1,
-                    &col,
-                    val[range].as_ptr(),
-                    ffi::ADD_VALUES,
-                ),
-                "MatSetValues",
-            )?;
+            let m = rows.len() as PetscInt;
+            let code = if symmetric {
+                // Row j of a symmetric part is its column j.
+                ffi::MatSetValues(mat, 1, &col, m, rows.as_ptr(), val[range].as_ptr(), ffi::ADD_VALUES)
+            } else {
+                ffi::MatSetValues(mat, m, rows.as_ptr(), 1, &col, val[range].as_ptr(), ffi::ADD_VALUES)
+            };
+            check(code, "MatSetValues")?;
         }
         check(ffi::MatAssemblyBegin(mat, ffi::MAT_FINAL_ASSEMBLY), "MatAssemblyBegin")?;
         check(ffi::MatAssemblyEnd(mat, ffi::MAT_FINAL_ASSEMBLY), "MatAssemblyEnd")
@@ -503,7 +519,7 @@ impl PetscSolver {
                         ffi::MatMPIAIJSetPreallocation(state.mat, 0, d_nnz.as_ptr(), 0, o_nnz.as_ptr()),
                         "MatMPIAIJSetPreallocation",
                     )?;
-                    Self::add_part(state.mat, k)?;
+                    Self::add_part(state.mat, k, state.symmetric_parts)?;
                 }
             }
             check(ffi::VecCreateMPI(comm, local, n_petsc, &mut state.b), "VecCreateMPI")?;
@@ -624,7 +640,10 @@ impl PetscSolver {
     unsafe fn update_matrix(state: &mut State, k: SparseColMatRef<'_, u32, f64>) -> Result<(), PetscError> {
         if state.local_entries.is_some() {
             check(ffi::MatZeroEntries(state.mat), "MatZeroEntries")?;
-            return Self::add_part(state.mat, k);
+            let clock = std::time::Instant::now();
+            let added = Self::add_part(state.mat, k, state.symmetric_parts);
+            log::debug!("PETSc: K's parts added in {:.2} s", clock.elapsed().as_secs_f64());
+            return added;
         }
         let val = k.val();
         for local_row in 0..state.end - state.start {
@@ -664,7 +683,20 @@ impl PetscSolver {
         ksp: ffi::KSP,
         b: &[f64],
         reuse: bool,
+        tolerance: Option<(f64, usize)>,
     ) -> Result<(Vec<f64>, usize, i32, f64), PetscError> {
+        if let Some((rtol, max_iterations)) = tolerance {
+            check(
+                ffi::KSPSetTolerances(
+                    ksp,
+                    rtol,
+                    0.0,
+                    ffi::PETSC_DEFAULT_REAL,
+                    petsc_int(max_iterations, "max_iterations")?,
+                ),
+                "KSPSetTolerances",
+            )?;
+        }
         let mut a: *mut f64 = std::ptr::null_mut();
         check(ffi::VecGetArray(state.b, &mut a), "VecGetArray")?;
         // SAFETY: the owned part of b, `end − start` entries.
@@ -778,6 +810,15 @@ impl PetscSolver {
         if !b.iter().all(|v| v.is_finite()) {
             return Err(PetscError::Input("b has a non-finite entry".into()));
         }
+        // The forcing term loosens this solve only (up to MAX_FORCING), never tightens it.
+        let rtol = self
+            .forcing
+            .take()
+            .map_or(self.config.rtol, |eta| eta.max(self.config.rtol));
+        let tolerance = Some((rtol, self.config.max_iterations));
+        // Iterations are compared per decade of residual reduction, so that solves to
+        // different tolerances judge the kept preconditioner alike.
+        let decades = (-rtol.log10()).max(1.0);
         let _guard = lock();
         let fits = self.state.as_ref().is_some_and(|s| {
             s.n == k.nrows()
@@ -802,7 +843,7 @@ impl PetscSolver {
         if state.consecutive_fallbacks >= MAX_FALLBACKS && self.config.preconditioner != Preconditioner::Mumps {
             // Indefinite tangents in a row: MUMPS straight away, as AutoSolver stays with LBLᵀ.
             // SAFETY: under the lock; the fallback exists after a fallback.
-            let solved = unsafe { Self::ksp_solve(state, state.fallback, b, false) };
+            let solved = unsafe { Self::ksp_solve(state, state.fallback, b, false, None) };
             let (x, iterations, reason, residual) = solved.inspect_err(|_| state.poisoned = true)?;
             if reason < 0 {
                 return Err(PetscError::Diverged {
@@ -821,17 +862,17 @@ impl PetscSolver {
         }
         let mut reuse = !fresh && state.reuse_next && self.config.reuse_factor > 0.0;
         // SAFETY: under the lock.
-        let solved = unsafe { Self::ksp_solve(state, state.ksp, b, reuse) };
+        let solved = unsafe { Self::ksp_solve(state, state.ksp, b, reuse, tolerance) };
         let (mut x, mut iterations, mut reason, mut residual) = solved.inspect_err(|_| state.poisoned = true)?;
         if reuse && reason < 0 {
             log::debug!("PETSc: no convergence with the kept preconditioner (reason {reason}): setting it up afresh");
             // SAFETY: as above.
-            let solved = unsafe { Self::ksp_solve(state, state.ksp, b, false) };
+            let solved = unsafe { Self::ksp_solve(state, state.ksp, b, false, tolerance) };
             (x, iterations, reason, residual) = solved.inspect_err(|_| state.poisoned = true)?;
-            state.fresh_iterations = Some(iterations);
+            state.fresh_rate = Some(iterations as f64 / decades);
             reuse = false;
         } else if !reuse {
-            state.fresh_iterations = Some(iterations);
+            state.fresh_rate = Some(iterations as f64 / decades);
         }
         // CG meets an indefinite K (or preconditioner): growth under near incompressibility
         // passes through such tangents. That system is solved by MUMPS's LDLᵀ instead, as
@@ -847,7 +888,7 @@ impl PetscSolver {
                     Self::create_fallback(state, self.config.rtol, self.config.max_iterations)
                         .inspect_err(|_| state.poisoned = true)?;
                 }
-                Self::ksp_solve(state, state.fallback, b, false)
+                Self::ksp_solve(state, state.fallback, b, false, None)
             };
             (x, iterations, reason, residual) = solved.inspect_err(|_| state.poisoned = true)?;
             state.fallbacks += 1;
@@ -872,11 +913,11 @@ impl PetscSolver {
             });
         }
         let limit = state
-            .fresh_iterations
-            .map_or(usize::MAX, |f| (self.config.reuse_factor * f as f64) as usize + 5);
+            .fresh_rate
+            .map_or(usize::MAX, |f| (self.config.reuse_factor * f * decades) as usize + 5);
         state.reuse_next = iterations <= limit;
         log::debug!(
-            "PETSc {}: {iterations} iterations (reason {reason}, residual {residual:.3e}, preconditioner {})",
+            "PETSc {}: {iterations} iterations to rtol {rtol:.1e} (reason {reason}, residual {residual:.3e}, preconditioner {})",
             self.config.preconditioner.name(),
             if reuse { "kept" } else { "set up" }
         );
@@ -895,6 +936,9 @@ impl LinearSolver for PetscSolver {
     }
     fn solve(&mut self, k: SparseColMatRef<'_, u32, f64>, b: &[f64]) -> Result<LinearSolution, SolverError> {
         Ok(self.solve_petsc(k, b)?)
+    }
+    fn set_forcing(&mut self, eta: f64) {
+        self.forcing = (!eta.is_nan()).then(|| eta.min(immergrow_solver::linear::MAX_FORCING));
     }
     fn reset(&mut self) {
         let _guard = lock();

@@ -159,3 +159,30 @@ fn an_indefinite_system_falls_back_to_mumps() {
         assert!(rel <= 1.01e-10, "residual {rel:e}");
     });
 }
+
+/// The forcing term loosens one solve to η (true residual ≤ η ‖b‖, in fewer iterations) and
+/// never tightens rtol; the next solve without it is back at rtol.
+#[test]
+fn the_forcing_term_loosens_one_solve() {
+    with_system(1, 10.0, |s, k| {
+        let mut petsc = PetscSolver::new(PetscConfig::default(), Some(s.coordinates.clone())).unwrap();
+        let relative = |x: &[f64]| {
+            let r: Vec<f64> = matvec(k, x).iter().zip(&s.rhs).map(|(a, b)| b - a).collect();
+            norm(&r) / norm(&s.rhs)
+        };
+        let tight = petsc.solve(k, &s.rhs).unwrap();
+        assert!(relative(&tight.x) <= 1.01e-10);
+        petsc.set_forcing(1e-3);
+        let loose = petsc.solve(k, &s.rhs).unwrap();
+        // η is clamped to MAX_FORCING = 1e-4.
+        let rel = relative(&loose.x);
+        assert!(rel <= 1.01e-4 && rel > 1e-10, "forced solve: residual {rel:e}");
+        assert!(loose.iterations < tight.iterations, "{:?}", petsc.history);
+        // A forcing below rtol does not tighten it (a fresh set-up: 1e-10 as before).
+        petsc.set_forcing(1e-14);
+        let again = petsc.solve(k, &s.rhs).unwrap();
+        assert!(relative(&again.x) <= 1.01e-10);
+        let after = petsc.solve(k, &s.rhs).unwrap();
+        assert!(relative(&after.x) <= 1.01e-10, "forcing lasts one solve");
+    });
+}

@@ -228,7 +228,15 @@ fn newton_step<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
         drop(values);
         let clock = std::time::Instant::now();
         record.factorisations.push(solution.method);
-        let du = solution.x;
+        // An iterative solve leaves round-off-sized values at the constrained dofs (their
+        // rows are decoupled, with unit diagonal and zero right-hand side); the residual does
+        // not see them, so they are zeroed here rather than left to drift.
+        let mut du = solution.x;
+        for (d, value) in du.iter_mut().enumerate() {
+            if problem.dofs.is_constrained(d) {
+                *value = 0.0;
+            }
+        }
         let tolerance = (options.relative_tolerance * r0).max(options.absolute_tolerance);
         let full_step_tangent = !expect_convergence(&record.residuals, tolerance);
         let searched = match options.line_search {

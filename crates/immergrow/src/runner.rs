@@ -330,7 +330,7 @@ fn linear_solver(
             Box::new(cholesky)
         }
         LinearMethod::Cg => Box::new(CgSolver::default()),
-        LinearMethod::Petsc => petsc_solver(scene, space, dofs, row_starts)?,
+        LinearMethod::Petsc => petsc_solver(scene, space, dofs, row_starts, symmetric)?,
     })
 }
 
@@ -342,6 +342,7 @@ fn petsc_solver(
     space: &LagrangeSpace<3>,
     dofs: &DofMap,
     row_starts: Option<Vec<usize>>,
+    symmetric: bool,
 ) -> Result<Box<dyn LinearSolver>, RunError> {
     use crate::scene::PetscPreconditioner;
     use immergrow_petsc::{PetscConfig, PetscSolver, Preconditioner};
@@ -359,7 +360,7 @@ fn petsc_solver(
     };
     let coordinates = dofs.active_nodes().iter().map(|&n| space.node_coords(n)).collect();
     let solver = match row_starts {
-        Some(starts) => PetscSolver::distributed(config, Some(coordinates), starts),
+        Some(starts) => PetscSolver::distributed(config, Some(coordinates), starts, symmetric),
         None => PetscSolver::new(config, Some(coordinates)),
     }
     .map_err(|e| RunError::Unsupported {
@@ -386,6 +387,37 @@ fn distribution(scene: &Scene) -> Result<Option<Box<dyn Communicator>>, RunError
 #[cfg(not(feature = "petsc"))]
 fn distribution(_: &Scene) -> Result<Option<Box<dyn Communicator>>, RunError> {
     Ok(None)
+}
+
+/// The classification of every cell in a distributed run: each process classifies an equal
+/// share of the cell layers, and the shares are summed (as codes 0 outside, 1 inside, 2 cut).
+fn distributed_classification(
+    scene: &Scene,
+    body: &BodyLevelSet,
+    grid: &immergrow_mesh::Grid<3>,
+    comm: &dyn Communicator,
+) -> Result<Vec<CellKind>, RunError> {
+    let [nx, ny, nz] = grid.cells_per_axis();
+    let (rank, size) = (comm.rank(), comm.size());
+    let layers = rank * nz / size..(rank + 1) * nz / size;
+    let cells = layers.start * nx * ny..layers.end * nx * ny;
+    let mut codes = vec![0.0; grid.n_cells()];
+    for (code, kind) in codes[cells.clone()].iter_mut().zip(scene.cell_kinds_in(body, cells)?) {
+        *code = match kind {
+            CellKind::Outside => 0.0,
+            CellKind::Inside => 1.0,
+            CellKind::Cut => 2.0,
+        };
+    }
+    comm.sum(&mut codes)?;
+    Ok(codes
+        .iter()
+        .map(|&c| match c as u8 {
+            1 => CellKind::Inside,
+            2 => CellKind::Cut,
+            _ => CellKind::Outside,
+        })
+        .collect())
 }
 
 /// The active cells of a distributed run: inside cells, and the cut cells whose rule is not
@@ -434,6 +466,7 @@ fn petsc_solver(
     _: &LagrangeSpace<3>,
     _: &DofMap,
     _: Option<Vec<usize>>,
+    _: bool,
 ) -> Result<Box<dyn LinearSolver>, RunError> {
     Err(RunError::Unsupported {
         key: "solver.linear",
@@ -792,9 +825,10 @@ fn run_with<H: Hyperelastic + Sync + Send + Clone + 'static>(
                 None,
             ),
             Some(c) => {
-                let kinds = scene.cell_kinds(&body)?;
+                let kinds = distributed_classification(scene, &body, space.grid(), c)?;
                 let partition = SlabPartition::balanced(space.grid(), &kinds, c.rank(), c.size())?;
-                let rules = scene.cell_rules_in(&body, method.as_ref(), scene.needs_surface(), partition.cells())?;
+                let cells = partition.cells();
+                let rules = scene.cell_rules_from_kinds(&body, method.as_ref(), scene.needs_surface(), kinds, cells)?;
                 (rules, Some(partition))
             }
         };

@@ -83,6 +83,13 @@ fn petsc_reproduces_the_direct_solver_on_one_and_two_ranks() {
         };
         let direct = run_in_process("auto");
         let one_rank = run_in_process("petsc");
+        // The probe (1, 0, 0) lies on the symmetry planes y = 0 and z = 0: its u_y and u_z
+        // are exactly zero when the constrained dofs are, also after inexact Krylov solves.
+        assert_eq!(
+            (one_rank[0][1], one_rank[0][2]),
+            (0.0, 0.0),
+            "Q{degree}, 1 rank: constrained dofs drifted"
+        );
         let d1 = max_difference(&direct, &one_rank);
         assert!(d1 < PROBE_TOLERANCE, "Q{degree}, 1 rank: probes differ by {d1:e}");
         // Two ranks: the program under mpirun.
@@ -112,6 +119,11 @@ fn petsc_reproduces_the_direct_solver_on_one_and_two_ranks() {
             String::from_utf8_lossy(&output.stderr)
         );
         let two_ranks = probes(&dir.join("summary.json"));
+        assert_eq!(
+            (two_ranks[0][1], two_ranks[0][2]),
+            (0.0, 0.0),
+            "Q{degree}, 2 ranks: constrained dofs drifted"
+        );
         let d2 = max_difference(&direct, &two_ranks);
         eprintln!("Q{degree}: 1 rank {d1:e}, 2 ranks {d2:e}");
         assert!(d2 < PROBE_TOLERANCE, "Q{degree}, 2 ranks: probes differ by {d2:e}");

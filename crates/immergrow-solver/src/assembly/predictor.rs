@@ -81,8 +81,15 @@ impl<H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'_, H, L> {
             solution.method.name(),
             solution.iterations
         );
+        // Exactly zero at the constrained dofs, also after an iterative solve.
+        let mut displacement = solution.x;
+        for (d, value) in displacement.iter_mut().enumerate() {
+            if self.dofs.is_constrained(d) {
+                *value = 0.0;
+            }
+        }
         Ok(Some(GrowthPrediction {
-            displacement: solution.x,
+            displacement,
             assembly_seconds,
             solve_seconds,
         }))

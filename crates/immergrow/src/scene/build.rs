@@ -7,8 +7,8 @@ use super::{LevelSetMethod, Quadrature, Scene, SceneError, Shape};
 use immergrow_contact::{LevelSetObstacle, Obstacle, PlaneObstacle, SphereObstacle};
 use immergrow_geometry::image::{read_nifti, VoxelImage};
 use immergrow_geometry::{
-    classify_cells, AxisBox, CellKind, CellRules, Cylinder, Difference, DiscreteLevelSet, DynLevelSet, Ellipsoid,
-    GeometryError, HalfSpace, Intersection, LevelSet, RuleOptions, Sphere, Torus, Union,
+    classify_cells, classify_cells_in, AxisBox, CellKind, CellRules, Cylinder, Difference, DiscreteLevelSet,
+    DynLevelSet, Ellipsoid, GeometryError, HalfSpace, Intersection, LevelSet, RuleOptions, Sphere, Torus, Union,
 };
 use immergrow_mesh::{BoxFace, Grid, LagrangeSpace};
 use immergrow_quadrature::bernstein::Bernstein;
@@ -365,13 +365,15 @@ impl Scene {
             .map_err(|e| self.error(Problem::invalid("quadrature", e.to_string())))
     }
 
-    /// The classification of every cell and the cut-cell rules of `cells` only (one
-    /// process's slab of a distributed run; see [`CellRules::build_in`]).
-    pub fn cell_rules_in(
+    /// The rules of a distributed run's process: the classification `kinds` of every cell
+    /// (gathered from the processes) and the cut-cell rules of `cells` only (its slab; see
+    /// [`CellRules::from_kinds`]).
+    pub fn cell_rules_from_kinds(
         &self,
         body: &BodyLevelSet,
         method: &dyn CutQuadrature,
         surface: bool,
+        kinds: Vec<CellKind>,
         cells: std::ops::Range<usize>,
     ) -> Result<CellRules<3>, SceneError> {
         let grid = self.grid()?;
@@ -379,13 +381,19 @@ impl Scene {
             surface,
             ..self.rule_options()
         };
-        CellRules::build_in(&grid, body, method, options, Some(cells))
+        CellRules::from_kinds(&grid, body, method, options, kinds, Some(cells))
             .map_err(|e| self.error(Problem::invalid("quadrature", e.to_string())))
     }
 
-    /// The classification of every cell of the scene's grid for `body` (no quadrature).
-    pub fn cell_kinds(&self, body: &BodyLevelSet) -> Result<Vec<CellKind>, SceneError> {
-        self.classify(body).map_err(|p| self.error(p))
+    /// The classification of the cells `cells` of the scene's grid for `body` (no quadrature).
+    pub fn cell_kinds_in(
+        &self,
+        body: &BodyLevelSet,
+        cells: std::ops::Range<usize>,
+    ) -> Result<Vec<CellKind>, SceneError> {
+        let grid = self.grid()?;
+        classify_cells_in(&grid, body, self.geometry_degree(), cells)
+            .map_err(|e| self.error(Problem::invalid("geometry", e.to_string())))
     }
 
     /// Cell and unknown counts of the scene on its mesh (classification only, no quadrature).
