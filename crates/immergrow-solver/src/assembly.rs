@@ -425,6 +425,16 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
         material: &'a GrowthMaterial<H, L>,
     ) -> Result<Self, SolverError> {
         let pattern = SparsityPattern::new(space, dofs, std::iter::empty())?;
+        Self::with_pattern(space, rules, dofs, material, pattern)
+    }
+
+    fn with_pattern(
+        space: &'a LagrangeSpace<3>,
+        rules: &'a CellRules<3>,
+        dofs: &'a DofMap,
+        material: &'a GrowthMaterial<H, L>,
+        pattern: SparsityPattern,
+    ) -> Result<Self, SolverError> {
         let surface_offsets = if rules.has_surface() {
             let mut offsets = Vec::with_capacity(dofs.active_cells().len() + 1);
             offsets.push(0);
@@ -457,28 +467,29 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
         })
     }
 
-    /// Makes this the part of a distributed problem assembled by one process: the active
-    /// cells of the process's slab in `partition`. Residuals, the growth predictor's
+    /// The part of a distributed problem assembled by one process: the active cells of the
+    /// process's slab in `partition` (its pattern holds only their couplings). Residuals, the growth predictor's
     /// right-hand side, cell fields, probes and L² errors are then summed over the processes
     /// of `comm` (every process gets the whole vector), while the tangent holds only this
     /// process's contributions, in the global numbering, to be summed by a distributed linear
     /// solver. A failure on one process is a failure on all.
     ///
-    /// Call it before [`Problem::with_constant_form`] (whose form must then hold this
-    /// process's part only); surface loads and staged growth (a reference map) are not
-    /// supported in a distributed run.
-    pub fn with_partition(
-        mut self,
+    /// A constant form added later ([`Problem::with_constant_form`]) must hold this process's
+    /// part only; surface loads and staged growth (a reference map) are not supported in a
+    /// distributed run.
+    pub fn new_partitioned(
+        space: &'a LagrangeSpace<3>,
+        rules: &'a CellRules<3>,
+        dofs: &'a DofMap,
+        material: &'a GrowthMaterial<H, L>,
         partition: &SlabPartition,
         comm: &'a dyn Communicator,
     ) -> Result<Self, SolverError> {
-        if self.constant.is_some() || !self.surface_loads.is_empty() || self.reference.is_some() {
-            return Err(SolverError::Inconsistent(
-                "with_partition comes before the constant form; surface loads and reference maps are not \
-                 supported in a distributed run"
-                    .into(),
-            ));
-        }
+        let empty = SparsityPattern::for_cells(space, dofs, &[], std::iter::empty())?;
+        Self::with_pattern(space, rules, dofs, material, empty)?.partitioned(partition, comm)
+    }
+
+    fn partitioned(mut self, partition: &SlabPartition, comm: &'a dyn Communicator) -> Result<Self, SolverError> {
         if partition.size() != comm.size() || partition.rank() != comm.rank() {
             return Err(SolverError::Inconsistent(format!(
                 "partition of rank {} of {} used on rank {} of {}",
@@ -527,7 +538,7 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
     }
 
     /// The active cells this problem assembles: all, or a process's own in a distributed run
-    /// ([`Problem::with_partition`]).
+    /// ([`Problem::new_partitioned`]).
     pub fn cells(&self) -> &[usize] {
         self.own_cells.as_deref().unwrap_or(self.dofs.active_cells())
     }
@@ -682,6 +693,11 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
     /// add up. The rules need surface rules. The loads' couplings stay within cells, so the
     /// pattern is kept.
     pub fn with_surface_load(mut self, load: &'a dyn SurfaceLoad) -> Result<Self, SolverError> {
+        if self.comm.is_some() {
+            return Err(SolverError::Inconsistent(
+                "surface loads are not supported in a distributed run".into(),
+            ));
+        }
         if !self.rules.has_surface() {
             return Err(SolverError::Inconsistent(
                 "a surface load needs surface rules (RuleOptions::surface)".into(),
@@ -699,6 +715,11 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
     /// A_iJkL = A_total_iMkN F_acc_JM F_acc_LN / J_acc. Cell fields and probes report the
     /// total J and the Cauchy stress of F_total.
     pub fn with_reference_map(mut self, map: &'a ReferenceMap) -> Result<Self, SolverError> {
+        if self.comm.is_some() {
+            return Err(SolverError::Inconsistent(
+                "staged growth (a reference map) is not supported in a distributed run".into(),
+            ));
+        }
         if map.space().n_nodes() != self.space.n_nodes() || map.space().degree() != self.space.degree() {
             return Err(SolverError::Inconsistent(
                 "the reference map lives on another space than the displacement".into(),
@@ -853,7 +874,7 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
     /// parameter `t` ∈ [0, 1]; `dt` is the load increment handed to the growth law.
     ///
     /// In a distributed run the residual is the sum over the processes and the tangent this
-    /// process's part (see [`Problem::with_partition`]).
+    /// process's part (see [`Problem::new_partitioned`]).
     pub fn assemble(&self, u: &[f64], t: f64, dt: f64, with_tangent: bool) -> Result<Assembled, SolverError> {
         let local = self.assemble_local(u, t, dt, with_tangent);
         if self.comm.is_none() {

@@ -1,4 +1,4 @@
-//! Distributed assembly (`Problem::with_partition`) checked in one process: threads stand in
+//! Distributed assembly (`Problem::new_partitioned`) checked in one process: threads stand in
 //! for the processes, with a communicator that sums through shared memory. The parts of every
 //! slab partition must add up to the serial problem: residual, tangent, growth predictor,
 //! cell fields, probes and L² error.
@@ -112,13 +112,14 @@ fn evaluate(
     part: Option<(&SlabPartition, &dyn Communicator)>,
     u: &[f64],
 ) -> Outcome {
-    let mut problem = Problem::new(space, rules, dofs, material)
-        .unwrap()
-        .with_dilatation(Dilatation::Projected);
-    if let Some((partition, comm)) = part {
-        problem = problem.with_partition(partition, comm).unwrap();
+    let problem = match part {
+        Some((partition, comm)) => Problem::new_partitioned(space, rules, dofs, material, partition, comm),
+        None => Problem::new(space, rules, dofs, material),
     }
-    let problem = problem.with_constant_form(penalty).unwrap();
+    .unwrap()
+    .with_dilatation(Dilatation::Projected)
+    .with_constant_form(penalty)
+    .unwrap();
     let assembled = problem.assemble(u, 1.0, 1.0, true).unwrap();
     let values = assembled.tangent.unwrap();
     let tangent = entries(problem.matrix(&values).unwrap());
@@ -343,10 +344,7 @@ fn a_failure_on_one_process_fails_all() {
                 scope.spawn(move || {
                     let partition = SlabPartition::balanced(grid, kinds, rank, 2).unwrap();
                     let own = CellRules::build_in(grid, ball, saye, options, Some(partition.cells())).unwrap();
-                    let problem = Problem::new(space, &own, dofs, material)
-                        .unwrap()
-                        .with_partition(&partition, &comm)
-                        .unwrap();
+                    let problem = Problem::new_partitioned(space, &own, dofs, material, &partition, &comm).unwrap();
                     problem.assemble(u, 1.0, 1.0, true).unwrap_err()
                 })
             })

@@ -825,10 +825,19 @@ fn run_with<H: Hyperelastic + Sync + Send + Clone + 'static>(
                 None,
             ),
             Some(c) => {
+                let clock = Instant::now();
                 let kinds = distributed_classification(scene, &body, space.grid(), c)?;
                 let partition = SlabPartition::balanced(space.grid(), &kinds, c.rank(), c.size())?;
+                log::debug!(
+                    "rank {}: classified in {:.2} s, slab layers {:?}",
+                    c.rank(),
+                    clock.elapsed().as_secs_f64(),
+                    partition.layers_of(c.rank())
+                );
                 let cells = partition.cells();
+                let clock = Instant::now();
                 let rules = scene.cell_rules_from_kinds(&body, method.as_ref(), scene.needs_surface(), kinds, cells)?;
+                log::debug!("rank {}: rules in {:.2} s", c.rank(), clock.elapsed().as_secs_f64());
                 (rules, Some(partition))
             }
         };
@@ -847,6 +856,10 @@ fn run_with<H: Hyperelastic + Sync + Send + Clone + 'static>(
             _ => DofMap::new(&space, &rules, &symmetry)?,
         };
         dofs.fix_faces(&space, &fixed)?;
+        log::debug!(
+            "stage {stage}: rules and dofs after {:.2} s",
+            stage_start.elapsed().as_secs_f64()
+        );
         let growth = scene.growth.clone();
         // Stage k runs the load parameter of the whole growth from its start to its end
         // ((k − 1)/N to k/N, or the scene's targets).
@@ -872,11 +885,11 @@ fn run_with<H: Hyperelastic + Sync + Send + Clone + 'static>(
             let e = c.displacement.clone();
             move |x: [f64; 3], t: f64| [e[0].eval(x, t), e[1].eval(x, t), e[2].eval(x, t)]
         });
-        let mut problem =
-            Problem::new(&space, &rules, &dofs, &material)?.with_dilatation(scene.mesh.dilatation.solver());
-        if let (Some(p), Some(c)) = (&partition, comm) {
-            problem = problem.with_partition(p, c)?;
+        let mut problem = match (&partition, comm) {
+            (Some(p), Some(c)) => Problem::new_partitioned(&space, &rules, &dofs, &material, p, c)?,
+            _ => Problem::new(&space, &rules, &dofs, &material)?,
         }
+        .with_dilatation(scene.mesh.dilatation.solver());
         if stage > 1 {
             problem = problem.with_reference_map(&map)?;
         }
@@ -931,6 +944,10 @@ fn run_with<H: Hyperelastic + Sync + Send + Clone + 'static>(
         if let Some(c) = contact.as_ref() {
             problem = problem.with_surface_load(c)?;
         }
+        log::debug!(
+            "stage {stage}: problem after {:.2} s",
+            stage_start.elapsed().as_secs_f64()
+        );
         let row_starts = partition.as_ref().map(|p| p.row_starts(&space, &dofs));
         let mut linear = linear_solver(
             scene,
