@@ -378,7 +378,6 @@ impl PetscSolver {
         let (start, end) = (row_starts[rank], row_starts[rank + 1]);
         let n_petsc = petsc_int(n, "the number of unknowns")?;
         let local = petsc_int(end - start, "the number of local rows")?;
-        petsc_int(k.val().len(), "the number of local entries")?;
         let owner = |r: usize| row_starts.partition_point(|&s| s <= r) - 1;
         let mut counts = vec![0.0; 2 * n];
         let (col_ptr, row_idx) = (k.col_ptr(), k.row_idx());
@@ -827,6 +826,16 @@ impl PetscSolver {
                     None => s.positions.iter().all(|&p| p < k.val().len()),
                 }
         });
+        // Every rank must take the same branch (set-up and update are collective).
+        let fits = match (&self.row_starts, self.state.as_ref()) {
+            (Some(starts), Some(_)) => {
+                let size = starts.len() - 1;
+                let mut all = [f64::from(u8::from(fits))];
+                crate::communicator::sum_unlocked(size, &mut all)?;
+                all[0] == size as f64
+            }
+            _ => fits,
+        };
         let fresh = if fits {
             let state = self.state.as_mut().expect("checked");
             // SAFETY: under the lock, same pattern.

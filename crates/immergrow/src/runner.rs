@@ -389,6 +389,34 @@ fn distribution(_: &Scene) -> Result<Option<Box<dyn Communicator>>, RunError> {
     Ok(None)
 }
 
+/// The finite cell's fictitious-part rules of the cut cells (of a process's slab in a
+/// distributed run).
+fn fictitious_rules(
+    scene: &Scene,
+    body: &BodyLevelSet,
+    method: &dyn immergrow_quadrature::CutQuadrature,
+    rules: &mut CellRules<3>,
+) -> Result<(), RunError> {
+    rules
+        .build_fictitious(body, method, scene.geometry_degree())
+        .map_err(|e| RunError::Unsupported {
+            key: "stabilization",
+            reason: format!("fictitious-domain rules: {e}"),
+        })
+}
+
+/// A rank-local result made collective: when any rank failed, every rank fails, with its
+/// own error or with [`SolverError::OtherProcess`], so that no rank goes on alone into a
+/// collective call.
+fn agree<T>(comm: &dyn Communicator, result: Result<T, RunError>) -> Result<T, RunError> {
+    let mut failed = [f64::from(u8::from(result.is_err()))];
+    comm.sum(&mut failed)?;
+    match result {
+        Ok(_) if failed[0] > 0.0 => Err(SolverError::OtherProcess { smaller_step: false }.into()),
+        other => other,
+    }
+}
+
 /// The classification of every cell in a distributed run: each process classifies an equal
 /// share of the cell layers, and the shares are summed (as codes 0 outside, 1 inside, 2 cut).
 fn distributed_classification(
@@ -402,7 +430,8 @@ fn distributed_classification(
     let layers = rank * nz / size..(rank + 1) * nz / size;
     let cells = layers.start * nx * ny..layers.end * nx * ny;
     let mut codes = vec![0.0; grid.n_cells()];
-    for (code, kind) in codes[cells.clone()].iter_mut().zip(scene.cell_kinds_in(body, cells)?) {
+    let own = agree(comm, scene.cell_kinds_in(body, cells.clone()).map_err(RunError::from))?;
+    for (code, kind) in codes[cells].iter_mut().zip(own) {
         *code = match kind {
             CellKind::Outside => 0.0,
             CellKind::Inside => 1.0,
@@ -836,18 +865,21 @@ fn run_with<H: Hyperelastic + Sync + Send + Clone + 'static>(
                 );
                 let cells = partition.cells();
                 let clock = Instant::now();
-                let rules = scene.cell_rules_from_kinds(&body, method.as_ref(), scene.needs_surface(), kinds, cells)?;
+                let mut rules = scene
+                    .cell_rules_from_kinds(&body, method.as_ref(), scene.needs_surface(), kinds, cells)
+                    .map_err(RunError::from);
+                if let (Ok(r), Stabilization::Alpha { .. }) = (rules.as_mut(), &scene.stabilization) {
+                    if let Err(e) = fictitious_rules(scene, &body, method.as_ref(), r) {
+                        rules = Err(e);
+                    }
+                }
+                let rules = agree(c, rules)?;
                 log::debug!("rank {}: rules in {:.2} s", c.rank(), clock.elapsed().as_secs_f64());
                 (rules, Some(partition))
             }
         };
-        if let Stabilization::Alpha { .. } = scene.stabilization {
-            rules
-                .build_fictitious(&body, method.as_ref(), scene.geometry_degree())
-                .map_err(|e| RunError::Unsupported {
-                    key: "stabilization",
-                    reason: format!("fictitious-domain rules: {e}"),
-                })?;
+        if let (None, Stabilization::Alpha { .. }) = (comm, &scene.stabilization) {
+            fictitious_rules(scene, &body, method.as_ref(), &mut rules)?;
         }
         let mut dofs = match (&partition, comm) {
             (Some(p), Some(c)) => {
@@ -1005,7 +1037,9 @@ fn run_with<H: Hyperelastic + Sync + Send + Clone + 'static>(
             step.t = t_global;
             step.stage = stage;
             summary.steps.push(step);
-            if scene.output.vtk && output_error.is_none() {
+            // In a distributed run the cell fields are a collective sum: every rank takes part
+            // in every step's output, even after a write failed on rank 0.
+            if scene.output.vtk && (output_error.is_none() || comm.is_some()) {
                 let clock = Instant::now();
                 let index = summary.steps.len();
                 let written = output
@@ -1015,7 +1049,7 @@ fn run_with<H: Hyperelastic + Sync + Send + Clone + 'static>(
                         None => Ok(()),
                     });
                 if let Err(e) = written {
-                    output_error = Some(e);
+                    output_error.get_or_insert(e);
                 }
                 stage_output_seconds += clock.elapsed().as_secs_f64();
             }
@@ -1065,6 +1099,10 @@ fn run_with<H: Hyperelastic + Sync + Send + Clone + 'static>(
         summary.timings.newton += newton_seconds;
         summary.timings.assembly = summary.steps.iter().map(|s| s.assembly_seconds).sum();
         summary.timings.solve = summary.steps.iter().map(|s| s.solve_seconds).sum();
+        if let Some(c) = comm {
+            // An output failure on one rank ends the run on all of them together.
+            output_error = agree(c, output_error.map_or(Ok(()), Err)).err();
+        }
         if let Some(e) = output_error {
             return Err(e);
         }
@@ -1079,6 +1117,11 @@ fn run_with<H: Hyperelastic + Sync + Send + Clone + 'static>(
                         output.collection.write(out_dir.join("steps.pvd"))?;
                     }
                     write_summary(out_dir, &summary)?;
+                }
+                if let Some(c) = comm {
+                    // Newton fails on every rank together; the others wait here until rank 0
+                    // has written the summary, since a failing rank ends the whole job.
+                    c.sum(&mut [0.0])?;
                 }
                 return Err(e.into());
             }

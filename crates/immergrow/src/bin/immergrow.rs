@@ -352,9 +352,16 @@ fn secondary_rank(_: &Scene) -> Result<Option<usize>, Box<dyn Error>> {
 
 /// A rank other than 0 takes part in every collective step of the distributed run (its own
 /// cells, its rows of the solve) and writes only its piece of the quadrature points; it
-/// prints nothing.
+/// prints nothing but its own error.
 fn run_secondary(scene: Scene, out_dir: &Path) -> Result<(), Box<dyn Error>> {
     let result = immergrow::runner::run(&scene, out_dir, &mut |_| {});
+    if let Err(e) = &result {
+        // Its own message, in case this rank's failure ends the job before rank 0 reports.
+        eprintln!(
+            "immergrow (rank {}): {e}",
+            secondary_rank(&scene).ok().flatten().unwrap_or(0)
+        );
+    }
     let result = result.map(|_| ()).map_err(Into::into);
     abort_job_on_failure(&scene, &result);
     result
