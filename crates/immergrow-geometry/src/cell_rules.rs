@@ -8,7 +8,7 @@
 //! physical (length^D for volumes, length^(D−1) for surfaces); normals are physical unit
 //! vectors pointing out of the body.
 
-use crate::{classify_polynomial, CellKind, GeometryError, LevelSet};
+use crate::{CellKind, GeometryError, LevelSet};
 use immergrow_mesh::Grid;
 use immergrow_quadrature::cut::tensor_gauss_into;
 use immergrow_quadrature::gauss::gauss_legendre;
@@ -157,23 +157,7 @@ impl<const D: usize> CellRules<D> {
         options: RuleOptions,
         cells: Option<std::ops::Range<usize>>,
     ) -> Result<Self, GeometryError> {
-        if options.interior_order == 0 {
-            return Err(GeometryError::InvalidParameter {
-                name: "interior_order",
-                reason: "at least one Gauss point per axis is needed".into(),
-            });
-        }
-        let kinds: Vec<CellKind> = (0..grid.n_cells())
-            .into_par_iter()
-            .map(|cell| {
-                let (lo, hi) = grid.cell_box(cell);
-                Ok(classify_polynomial(&level_set.restrict(
-                    lo,
-                    hi,
-                    options.geometry_degree,
-                )?))
-            })
-            .collect::<Result<_, GeometryError>>()?;
+        let kinds = crate::classify_cells(grid, level_set, options.geometry_degree)?;
         Self::from_kinds(grid, level_set, method, options, kinds, cells)
     }
 

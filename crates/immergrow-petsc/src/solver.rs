@@ -132,6 +132,35 @@ struct State {
     poisoned: bool,
 }
 
+impl State {
+    /// Rows `[start, end)` of an n × n system, no PETSc objects yet, nothing stored.
+    fn empty(n: usize, start: usize, end: usize) -> Self {
+        Self {
+            n,
+            start,
+            end,
+            mat: std::ptr::null_mut(),
+            ksp: std::ptr::null_mut(),
+            b: std::ptr::null_mut(),
+            x: std::ptr::null_mut(),
+            scatter: std::ptr::null_mut(),
+            all: std::ptr::null_mut(),
+            row_ptr: Vec::new(),
+            cols: Vec::new(),
+            positions: Vec::new(),
+            row_values: Vec::new(),
+            fresh_rate: None,
+            reuse_next: false,
+            poisoned: false,
+            fallback: std::ptr::null_mut(),
+            fallbacks: 0,
+            consecutive_fallbacks: 0,
+            local_entries: None,
+            symmetric_parts: false,
+        }
+    }
+}
+
 /// PETSc as a [`LinearSolver`] (see the module documentation).
 pub struct PetscSolver {
     config: PetscConfig,
@@ -327,27 +356,11 @@ impl PetscSolver {
         let longest = longest_row(&row_ptr);
         let comm = world();
         let mut state = State {
-            n,
-            start,
-            end,
-            mat: std::ptr::null_mut(),
-            ksp: std::ptr::null_mut(),
-            b: std::ptr::null_mut(),
-            x: std::ptr::null_mut(),
-            scatter: std::ptr::null_mut(),
-            all: std::ptr::null_mut(),
             row_ptr,
             cols,
             positions,
             row_values: Vec::with_capacity(longest),
-            fresh_rate: None,
-            reuse_next: false,
-            poisoned: false,
-            fallback: std::ptr::null_mut(),
-            fallbacks: 0,
-            consecutive_fallbacks: 0,
-            local_entries: None,
-            symmetric_parts: false,
+            ..State::empty(n, start, end)
         };
         // SAFETY: sizes and indices validated above; every handle is created before use and
         // destroyed in `destroy` (also when a step fails), under the lock held by the caller.
@@ -399,27 +412,9 @@ impl PetscSolver {
             .collect();
         drop(counts);
         let mut state = State {
-            n,
-            start,
-            end,
-            mat: std::ptr::null_mut(),
-            ksp: std::ptr::null_mut(),
-            b: std::ptr::null_mut(),
-            x: std::ptr::null_mut(),
-            scatter: std::ptr::null_mut(),
-            all: std::ptr::null_mut(),
-            row_ptr: Vec::new(),
-            cols: Vec::new(),
-            positions: Vec::new(),
-            row_values: Vec::new(),
-            fresh_rate: None,
-            reuse_next: false,
-            poisoned: false,
-            fallback: std::ptr::null_mut(),
-            fallbacks: 0,
-            consecutive_fallbacks: 0,
             local_entries: Some(k.val().len()),
             symmetric_parts: self.symmetric_parts,
+            ..State::empty(n, start, end)
         };
         let fill = Fill::Parts {
             d_nnz: &d_nnz,
