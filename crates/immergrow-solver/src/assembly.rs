@@ -55,6 +55,33 @@ pub trait ConstantForm: Sync {
     /// Calls `f(row, col, value)` for every entry of G outside constrained rows and columns
     /// (entries may repeat; they are summed).
     fn for_each_entry(&self, f: &mut dyn FnMut(usize, usize, f64));
+
+    /// Calls `f(a, b)` for pairs of node ranks whose dofs G couples, each pair beyond those
+    /// of a common cell of the problem at least once in one of its two orders (the pattern
+    /// adds both). Derived from [`ConstantForm::for_each_entry`] unless a form knows better.
+    fn for_each_coupling(&self, f: &mut dyn FnMut(usize, usize)) {
+        let mut last = None;
+        self.for_each_entry(&mut |r, c, _| {
+            let pair = (r / 3, c / 3);
+            if last != Some(pair) {
+                last = Some(pair);
+                f(pair.0, pair.1);
+            }
+        });
+    }
+
+    /// Adds G to `values` on `pattern`; errors with the first entry (row, col) outside it.
+    /// Derived from [`ConstantForm::for_each_entry`] unless a form knows better.
+    fn add_to_values(&self, pattern: &SparsityPattern, values: &mut [f64]) -> Result<(), (usize, usize)> {
+        let mut outside = None;
+        self.for_each_entry(&mut |r, c, v| match pattern.position(r, c) {
+            Some(pos) => values[pos] += v,
+            None => {
+                outside.get_or_insert((r, c));
+            }
+        });
+        outside.map_or(Ok(()), Err)
+    }
 }
 
 /// How an embedded Dirichlet condition is imposed.
@@ -202,7 +229,7 @@ impl ProjectedCell {
 
     /// Adds residual and (with `with_tangent`) the tangent of the module docs of
     /// [`crate::dilatation`] to the element arrays.
-    fn add_to(&self, with_tangent: bool, residual: &mut [f64], matrix: &mut [f64]) {
+    fn add_to(&self, with_tangent: bool, residual: &mut [f64], matrix: &mut [f64], upper: &mut [f64]) {
         for (q, p) in self.points.iter().enumerate() {
             let tangent = with_tangent.then(|| p.terms.effective_tangent(self.pressure_at(&p.n)));
             add_volume_point(
@@ -210,8 +237,11 @@ impl ProjectedCell {
                 &p.grads,
                 &self.effective_stress(q),
                 tangent.as_ref(),
-                residual,
-                matrix,
+                VolumeOut {
+                    residual: &mut *residual,
+                    matrix: &mut *matrix,
+                    upper: &mut *upper,
+                },
             );
         }
         if !with_tangent || self.points.is_empty() {
@@ -626,32 +656,18 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
     /// Adds a constant linear form (the ghost penalty) and extends the pattern by its
     /// couplings.
     pub fn with_constant_form(mut self, form: &'a dyn ConstantForm) -> Result<Self, SolverError> {
-        // Couplings first (consecutive repeats skipped as they come), then the entries summed
-        // per pattern position: the form's entries repeat for every face that shares a dof
-        // pair, and a list of them all would outweigh the tangent itself.
+        // Couplings first, then the entries summed per pattern position: the form's entries
+        // repeat for every face that shares a dof pair, and a list of them all would outweigh
+        // the tangent itself.
         let mut couplings = Vec::new();
-        form.for_each_entry(&mut |r, c, _| {
-            let pair = (r / 3, c / 3);
-            if couplings.last() != Some(&pair) {
-                couplings.push(pair);
-            }
-        });
+        form.for_each_coupling(&mut |a, b| couplings.push((a.min(b), a.max(b))));
         couplings.sort_unstable();
         couplings.dedup();
         self.pattern = SparsityPattern::for_cells(self.space, self.dofs, self.cells(), couplings.iter().copied())?;
         let mut summed = vec![0.0; self.pattern.nnz()];
-        let mut outside = None;
-        form.for_each_entry(&mut |r, c, v| match self.pattern.position(r, c) {
-            Some(pos) => summed[pos] += v,
-            None => {
-                outside.get_or_insert((r, c));
-            }
-        });
-        if let Some((r, c)) = outside {
-            return Err(SolverError::Inconsistent(format!(
-                "constant-form entry ({r}, {c}) outside the pattern"
-            )));
-        }
+        form.add_to_values(&self.pattern, &mut summed).map_err(|(r, c)| {
+            SolverError::Inconsistent(format!("constant-form entry ({r}, {c}) outside the pattern"))
+        })?;
         let positioned: Vec<(usize, f64)> = summed
             .iter()
             .enumerate()
@@ -954,19 +970,27 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
         if !with_tangent {
             return Ok(());
         }
-        for (c, &dc) in e.dofs.iter().enumerate() {
-            if self.dofs.is_constrained(dc) {
-                continue;
-            }
-            for (r, &dr) in e.dofs.iter().enumerate() {
-                if self.dofs.is_constrained(dr) {
-                    continue;
+        // Node block by node block (the element's dofs are the three of each of its nodes in
+        // turn): one pattern search per pair of nodes.
+        let free: Vec<bool> = e.dofs.iter().map(|&d| !self.dofs.is_constrained(d)).collect();
+        for b in 0..m / 3 {
+            let col_node = e.dofs[3 * b] / 3;
+            for a in 0..m / 3 {
+                let row_node = e.dofs[3 * a] / 3;
+                let (base, len) = self.pattern.node_block(row_node, col_node).ok_or_else(|| {
+                    SolverError::Inconsistent(format!("node block ({row_node}, {col_node}) outside the pattern"))
+                })?;
+                for k in 0..3 {
+                    if !free[3 * b + k] {
+                        continue;
+                    }
+                    let column = base + k * len;
+                    for i in 0..3 {
+                        if free[3 * a + i] {
+                            values[column + i] += e.matrix[(3 * a + i) * m + 3 * b + k];
+                        }
+                    }
                 }
-                let pos = self
-                    .pattern
-                    .position(dr, dc)
-                    .ok_or_else(|| SolverError::Inconsistent(format!("entry ({dr}, {dc}) outside the pattern")))?;
-                values[pos] += e.matrix[r * m + c];
             }
         }
         Ok(())
@@ -1168,6 +1192,7 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
         let m = 3 * nl;
         let mut residual = vec![0.0; m];
         let mut matrix = if with_tangent { vec![0.0; m * m] } else { Vec::new() };
+        let mut upper = if with_tangent { vec![0.0; m * m] } else { Vec::new() };
         let mut shape = Shape {
             values: vec![0.0; nl],
             grads: vec![[0.0; 3]; nl],
@@ -1178,7 +1203,8 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
                                weights: &[f64],
                                scale: f64,
                                residual: &mut [f64],
-                               matrix: &mut [f64]|
+                               matrix: &mut [f64],
+                               upper: &mut [f64]|
          -> Result<(), SolverError> {
             for (q, &w_ref) in weights.iter().enumerate() {
                 let xi = point3(points, q);
@@ -1192,18 +1218,28 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
                     &shape.grads,
                     &resp.first_piola_kirchhoff,
                     with_tangent.then_some(&resp.first_elasticity),
-                    residual,
-                    matrix,
+                    VolumeOut {
+                        residual: &mut *residual,
+                        matrix: &mut *matrix,
+                        upper: &mut *upper,
+                    },
                 );
             }
             Ok(())
         };
         let rule = self.rules.volume(cell);
         match self.dilatation {
-            Dilatation::Pointwise => volume_part(rule.points, rule.weights, rule.scale, &mut residual, &mut matrix)?,
+            Dilatation::Pointwise => volume_part(
+                rule.points,
+                rule.weights,
+                rule.scale,
+                &mut residual,
+                &mut matrix,
+                &mut upper,
+            )?,
             Dilatation::Projected => {
                 let projected = self.projected_cell(cell, &ue, originals.as_deref(), t, dt, with_tangent)?;
-                projected.add_to(with_tangent, &mut residual, &mut matrix);
+                projected.add_to(with_tangent, &mut residual, &mut matrix, &mut upper);
             }
         }
         if let Some(alpha) = self.alpha {
@@ -1214,7 +1250,11 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
                 alpha * fict.scale,
                 &mut residual,
                 &mut matrix,
+                &mut upper,
             )?;
+        }
+        if with_tangent {
+            fold_upper_blocks(&upper, &mut matrix, m);
         }
         if let Some(condition) = self.dirichlet {
             let surface = self.rules.surface(cell);
@@ -1491,14 +1531,16 @@ fn point3(packed: &[f64], q: usize) -> [f64; 3] {
 }
 
 /// Adds one volume point: R_{ai} += w P_iJ ∂_J N_a, K += w ∂_J N_a A_iJkL ∂_L N_b.
-fn add_volume_point(
-    w: f64,
-    grads: &[[f64; 3]],
-    p: &Matrix3<f64>,
-    aa: Option<&Tensor4>,
-    residual: &mut [f64],
-    matrix: &mut [f64],
-) {
+///
+/// With a major-symmetric A (A_iJkL = A_kLiJ, every hyperelastic law; checked to round-off)
+/// only the node blocks b ≥ a are computed, into `upper`, to be mirrored by
+/// [`fold_upper_blocks`]; otherwise the whole matrix goes into `matrix`.
+fn add_volume_point(w: f64, grads: &[[f64; 3]], p: &Matrix3<f64>, aa: Option<&Tensor4>, out: VolumeOut<'_>) {
+    let VolumeOut {
+        residual,
+        matrix,
+        upper,
+    } = out;
     let m = 3 * grads.len();
     for (a, ga) in grads.iter().enumerate() {
         for i in 0..3 {
@@ -1506,21 +1548,54 @@ fn add_volume_point(
         }
     }
     let Some(aa) = aa else { return };
+    let symmetric = is_major_symmetric(aa);
+    let target: &mut [f64] = if symmetric { upper } else { matrix };
     for (a, ga) in grads.iter().enumerate() {
+        let first = if symmetric { a } else { 0 };
         for i in 0..3 {
-            // c_kL = Σ_J ∇N_a,J A_iJkL
+            // c_kL = w Σ_J ∇N_a,J A_iJkL
             let mut c = [[0.0; 3]; 3];
             for (k, ck) in c.iter_mut().enumerate() {
                 for (l, ckl) in ck.iter_mut().enumerate() {
-                    *ckl = (0..3).map(|j| ga[j] * aa[(3 * i + j, 3 * k + l)]).sum::<f64>();
+                    *ckl = w * (0..3).map(|j| ga[j] * aa[(3 * i + j, 3 * k + l)]).sum::<f64>();
                 }
             }
             let row = (3 * a + i) * m;
-            for (b, gb) in grads.iter().enumerate() {
-                for (k, ck) in c.iter().enumerate() {
-                    matrix[row + 3 * b + k] += w * (ck[0] * gb[0] + ck[1] * gb[1] + ck[2] * gb[2]);
+            let entries = &mut target[row + 3 * first..row + m];
+            for (block, gb) in entries.chunks_exact_mut(3).zip(&grads[first..]) {
+                for (entry, ck) in block.iter_mut().zip(&c) {
+                    *entry += ck[0] * gb[0] + ck[1] * gb[1] + ck[2] * gb[2];
                 }
             }
+        }
+    }
+}
+
+/// The element arrays a volume point adds to: the residual, the full matrix and the node
+/// blocks b ≥ a of the symmetric points (row-major (3 n_local)² each).
+struct VolumeOut<'a> {
+    residual: &'a mut [f64],
+    matrix: &'a mut [f64],
+    upper: &'a mut [f64],
+}
+
+/// Whether A_iJkL = A_kLiJ to round-off (relative 1e-13 of the largest entry).
+fn is_major_symmetric(aa: &Tensor4) -> bool {
+    let scale = aa.amax();
+    (0..9).all(|r| (r + 1..9).all(|s| (aa[(r, s)] - aa[(s, r)]).abs() <= 1e-13 * scale))
+}
+
+/// Adds the node blocks b ≥ a of `upper` to `matrix` and their transposes to the blocks
+/// b < a (`m` element dofs, three per node).
+fn fold_upper_blocks(upper: &[f64], matrix: &mut [f64], m: usize) {
+    for r in 0..m {
+        for c in 0..m {
+            let v = if c / 3 >= r / 3 {
+                upper[r * m + c]
+            } else {
+                upper[c * m + r]
+            };
+            matrix[r * m + c] += v;
         }
     }
 }

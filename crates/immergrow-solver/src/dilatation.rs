@@ -54,8 +54,9 @@ pub enum Dilatation {
     /// J at every quadrature point: the standard displacement element.
     #[default]
     Pointwise,
-    /// J replaced by its L² projection onto polynomials of degree k − 1 over the cell's part
-    /// of the body (P0 for Q1, P1 for Q2); see the module docs.
+    /// J replaced by its L² projection onto polynomials of degree min(k − 1, 1) over the
+    /// cell's part of the body (P0 for Q1, P1 for Q2; also P1 for Q3, a pair whose J̄ is only
+    /// second-order accurate, so that the scene layer refuses it); see the module docs.
     Projected,
 }
 

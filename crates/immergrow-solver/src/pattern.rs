@@ -112,6 +112,22 @@ impl SparsityPattern {
         rows.binary_search(&(row as u32)).ok().map(|k| start + k)
     }
 
+    /// The node block of row node `row_node` and column node `col_node` (node ranks): the
+    /// position `base` of entry (3 row_node, 3 col_node) and the length `len` of the columns
+    /// of `col_node`, so that entry (3 row_node + i, 3 col_node + k) sits at `base + k len + i`
+    /// (every column of a node holds the same node blocks, 3 rows each). `None` outside the
+    /// pattern.
+    #[inline]
+    pub fn node_block(&self, row_node: usize, col_node: usize) -> Option<(usize, usize)> {
+        let col_ptr = self.symbolic.col_ptr();
+        let start = col_ptr[3 * col_node] as usize;
+        let len = col_ptr[3 * col_node + 1] as usize - start;
+        let rows = &self.symbolic.row_idx()[start..start + len];
+        rows.binary_search(&((3 * row_node) as u32))
+            .ok()
+            .map(|k| (start + k, len))
+    }
+
     /// The symbolic structure.
     pub fn symbolic(&self) -> SymbolicSparseColMatRef<'_, u32> {
         self.symbolic.as_ref()

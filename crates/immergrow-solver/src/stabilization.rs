@@ -45,6 +45,7 @@
 //! 1 on their diagonal.
 
 use crate::assembly::ConstantForm;
+use crate::pattern::SparsityPattern;
 use crate::{DofMap, SolverError};
 use faer::sparse::{SparseColMat, SparseColMatRef, Triplet};
 use immergrow_geometry::{CellKind, CellRules};
@@ -61,6 +62,8 @@ pub struct GhostPenalty {
     patch_ranks: Vec<usize>,
     /// Number of patch nodes, `(2p+1)(p+1)²`.
     patch_len: usize,
+    /// Per face axis, the patch nodes of the upper cell off the face (`m[axis] > p`).
+    upper_only: [Vec<usize>; 3],
     /// Per face axis, the scalar patch matrix (row-major `patch_len²`, including `γ μ`).
     matrices: [Vec<f64>; 3],
     /// Constraint flag of every dof (copied from the [`DofMap`]).
@@ -142,11 +145,19 @@ impl GhostPenalty {
         }
         let h = grid.cell_size();
         let matrices = [0, 1, 2].map(|axis| patch_matrix(p, axis, h, gamma * mu));
+        let upper_only = [0, 1, 2].map(|axis| {
+            patch_multi_indices(p, axis)
+                .enumerate()
+                .filter(|(_, m)| m[axis] > p)
+                .map(|(k, _)| k)
+                .collect()
+        });
         let constrained = (0..dofs.n_dofs()).map(|d| dofs.is_constrained(d)).collect();
         Ok(Self {
             faces,
             patch_ranks,
             patch_len,
+            upper_only,
             matrices,
             constrained,
             gamma,
@@ -327,6 +338,48 @@ impl ConstantForm for GhostPenalty {
 
     fn for_each_entry(&self, f: &mut dyn FnMut(usize, usize, f64)) {
         GhostPenalty::for_each_entry(self, f);
+    }
+
+    /// Per face, every pair with a node of the upper cell that is not on the face and with
+    /// a component free at both nodes (the entries of [`GhostPenalty::for_each_entry`]): the
+    /// pairs within the lower cell are those of a cell the problem assembles (in a
+    /// distributed run the face belongs to the process of its lower cell, see
+    /// [`GhostPenalty::restricted_to`]), but the upper cell may belong to another process.
+    fn for_each_coupling(&self, f: &mut dyn FnMut(usize, usize)) {
+        let np = self.patch_len;
+        let free = |r: usize, k: usize| !self.constrained[3 * r + k];
+        for (face, ranks) in self.faces.iter().zip(self.patch_ranks.chunks_exact(np)) {
+            for &a in &self.upper_only[face.axis] {
+                let ra = ranks[a];
+                for &rb in ranks {
+                    if (0..3).any(|k| free(ra, k) && free(rb, k)) {
+                        f(ra, rb);
+                    }
+                }
+            }
+        }
+    }
+
+    /// Node pair by node pair: one pattern search per pair, the three (equal) component
+    /// entries from the node block.
+    fn add_to_values(&self, pattern: &SparsityPattern, values: &mut [f64]) -> Result<(), (usize, usize)> {
+        let np = self.patch_len;
+        for (face, ranks) in self.faces.iter().zip(self.patch_ranks.chunks_exact(np)) {
+            let m = &self.matrices[face.axis];
+            for (row, &ra) in m.chunks_exact(np).zip(ranks) {
+                for (&g, &rb) in row.iter().zip(ranks) {
+                    let free = [0, 1, 2].map(|k| !self.constrained[3 * ra + k] && !self.constrained[3 * rb + k]);
+                    let Some(first) = free.iter().position(|&f| f) else {
+                        continue;
+                    };
+                    let (base, len) = pattern.node_block(ra, rb).ok_or((3 * ra + first, 3 * rb + first))?;
+                    for (k, _) in free.iter().enumerate().filter(|(_, &f)| f) {
+                        values[base + k * len + k] += g;
+                    }
+                }
+            }
+        }
+        Ok(())
     }
 }
 

@@ -65,7 +65,7 @@ fn max_nodal_error(s: &Setup, u: &[f64], exact: impl Fn([f64; 3]) -> [f64; 3]) -
 fn constant_growth_is_exact_with_ghost_penalty_and_alpha_method() {
     // ϑ = 1.5 everywhere: u = 0.5 X is stress free; the ghost penalty vanishes on it (jumps of
     // derivatives of a linear field are zero) and the fictitious material is stress free too.
-    for degree in [1, 2] {
+    for degree in [1, 2, 3] {
         let s = setup(4, degree, false, true);
         let mat = material(10.0, 1.0, |_| 1.5);
         let ghost = GhostPenalty::new(&s.space, &s.dofs, &s.rules, 0.1, 1.0).unwrap();

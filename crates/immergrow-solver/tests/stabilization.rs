@@ -7,7 +7,7 @@ use immergrow_mesh::{Grid, LagrangeSpace};
 use immergrow_quadrature::Saye;
 use immergrow_solver::condition::{estimate_condition_number, estimate_condition_number_with, ConditionOptions};
 use immergrow_solver::stabilization::GhostPenalty;
-use immergrow_solver::{DofMap, Problem, SolverError};
+use immergrow_solver::{ConstantForm, DofMap, Problem, SolverError};
 
 struct Setup {
     space: LagrangeSpace<3>,
@@ -85,7 +85,7 @@ fn q_polynomial(p: usize, seed: u64) -> impl Fn([f64; 3]) -> f64 {
 
 #[test]
 fn ghost_penalty_annihilates_global_polynomials_of_degree_p() {
-    for degree in [1, 2] {
+    for degree in [1, 2, 3] {
         let s = eighth_ball(4, degree, 1.25, 1.0, &[]);
         let g = GhostPenalty::new(&s.space, &s.dofs, &s.rules, 0.1, 1.0).unwrap();
         assert!(g.faces() > 0);
@@ -508,4 +508,58 @@ fn ghost_penalty_bounds_the_condition_number_of_tiny_cuts_q1() {
 #[test]
 fn ghost_penalty_bounds_the_condition_number_of_tiny_cuts_q2() {
     check_condition_bounded(2);
+}
+
+/// The ghost penalty seen only through `for_each_entry`: the trait's derived couplings and
+/// value summation, against which the penalty's own node-block versions are checked.
+struct EntriesOnly<'a>(&'a GhostPenalty);
+
+impl ConstantForm for EntriesOnly<'_> {
+    fn add_residual(&self, u: &[f64], residual: &mut [f64]) {
+        self.0.add_to_residual(u, residual).unwrap();
+    }
+
+    fn for_each_entry(&self, f: &mut dyn FnMut(usize, usize, f64)) {
+        self.0.for_each_entry(f);
+    }
+}
+
+#[test]
+fn node_block_couplings_and_values_equal_the_entry_by_entry_ones() {
+    // Q1–Q3 with symmetry planes (constrained dofs in the patches): the same pattern and,
+    // face by face in the same order, bitwise the same tangent.
+    for degree in [1, 2, 3] {
+        let s = eighth_ball(3, degree, 1.25, 1.0, &["x_min", "y_min", "z_min"]);
+        let material = material(1.0);
+        let g = GhostPenalty::new(&s.space, &s.dofs, &s.rules, 0.1, 1.0).unwrap();
+        let entries = EntriesOnly(&g);
+        let fast = Problem::new(&s.space, &s.rules, &s.dofs, &material)
+            .unwrap()
+            .with_constant_form(&g)
+            .unwrap();
+        let slow = Problem::new(&s.space, &s.rules, &s.dofs, &material)
+            .unwrap()
+            .with_constant_form(&entries)
+            .unwrap();
+        assert_eq!(
+            fast.pattern().symbolic().col_ptr(),
+            slow.pattern().symbolic().col_ptr(),
+            "Q{degree}"
+        );
+        assert_eq!(
+            fast.pattern().symbolic().row_idx(),
+            slow.pattern().symbolic().row_idx(),
+            "Q{degree}"
+        );
+        let u = interpolate(&s, |x| {
+            [0.01 * x[1] * x[1], -0.02 * x[0] * x[2], 0.03 * x[0] * x[1] * x[2]]
+        });
+        let a = fast.assemble(&u, 0.5, 0.5, true).unwrap();
+        let b = slow.assemble(&u, 0.5, 0.5, true).unwrap();
+        assert_eq!(a.tangent, b.tangent, "Q{degree}");
+        assert_eq!(a.residual, b.residual, "Q{degree}");
+        // The penalty does add couplings beyond the cells'.
+        let plain = Problem::new(&s.space, &s.rules, &s.dofs, &material).unwrap();
+        assert!(fast.pattern().nnz() > plain.pattern().nnz(), "Q{degree}");
+    }
 }

@@ -53,6 +53,11 @@ fn tangent_matches_finite_differences_q2() {
 }
 
 #[test]
+fn tangent_matches_finite_differences_q3() {
+    check(3);
+}
+
+#[test]
 fn assembly_is_independent_of_thread_count() {
     let setup = eighth_ball(3, 2, 1.25, &["x_min", "y_min", "z_min"]);
     let mat = material(10.0, 1.0, |x| 1.0 + 0.3 * radial(x));

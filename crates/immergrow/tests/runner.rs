@@ -59,6 +59,15 @@ fn l2_error_converges_at_the_optimal_rates_with_the_nodal_level_set() {
     assert!(q2 > 2.7, "Q2 rate {q2}");
 }
 
+#[test]
+fn q3_converges_at_rate_four() {
+    // Theory: O(h⁴) for Q3 with the nodal level set. Measured (release, this scene): 3.0e-5
+    // (n = 4), 5.3e-6 (n = 6), 1.8e-6 (n = 8), rates 4.28 (4 → 6) and 3.84 (6 → 8); asserted
+    // 0.3 below 4 for pre-asymptotic wobble, well above Q2's 3.
+    let rate = (l2(4, 3) / l2(6, 3)).ln() / 1.5f64.ln();
+    assert!(rate > 3.7, "Q3 rate {rate}");
+}
+
 fn relative_l2(n: usize, degree: usize, dilatation: &str, lambda: f64) -> f64 {
     let dir = std::env::temp_dir().join(format!(
         "immergrow-runner-dilatation-{n}-{degree}-{dilatation}-{lambda}-{}",

@@ -149,44 +149,64 @@ impl<H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'_, H, L> {
         }
         let mut rhs = vec![0.0; m];
         let mut matrix = vec![0.0; m * m];
+        let mut upper = vec![0.0; m * m];
         let mut shape = Shape {
             values: vec![0.0; nl],
             grads: vec![[0.0; 3]; nl],
         };
         let grid = self.space.grid();
         let identity = Matrix3::identity();
-        let mut volume = |points: &[f64], weights: &[f64], scale: f64, rhs: &mut [f64], matrix: &mut [f64]| {
-            for (q, &w_ref) in weights.iter().enumerate() {
-                let xi = super::point3(points, q);
-                let x = grid.to_physical(cell, xi);
-                self.shape(xi, &mut shape);
-                let growth = self.point(cell, &identity, x, None, t, t)?.state.growth_tensor.tensor();
-                let grown = self.point(cell, &growth, x, None, t, t)?;
-                let a = &grown.first_elasticity;
-                let target = growth - identity;
-                let mut stress = Matrix3::zeros();
-                for i in 0..3 {
-                    for j in 0..3 {
-                        for k in 0..3 {
-                            for l in 0..3 {
-                                stress[(i, j)] += a[(3 * i + j, 3 * k + l)] * target[(k, l)];
+        let mut volume =
+            |points: &[f64], weights: &[f64], scale: f64, rhs: &mut [f64], matrix: &mut [f64], upper: &mut [f64]| {
+                for (q, &w_ref) in weights.iter().enumerate() {
+                    let xi = super::point3(points, q);
+                    let x = grid.to_physical(cell, xi);
+                    self.shape(xi, &mut shape);
+                    let growth = self.point(cell, &identity, x, None, t, t)?.state.growth_tensor.tensor();
+                    let grown = self.point(cell, &growth, x, None, t, t)?;
+                    let a = &grown.first_elasticity;
+                    let target = growth - identity;
+                    let mut stress = Matrix3::zeros();
+                    for i in 0..3 {
+                        for j in 0..3 {
+                            for k in 0..3 {
+                                for l in 0..3 {
+                                    stress[(i, j)] += a[(3 * i + j, 3 * k + l)] * target[(k, l)];
+                                }
                             }
                         }
                     }
+                    super::add_volume_point(
+                        scale * w_ref,
+                        &shape.grads,
+                        &stress,
+                        Some(a),
+                        super::VolumeOut {
+                            residual: &mut *rhs,
+                            matrix: &mut *matrix,
+                            upper: &mut *upper,
+                        },
+                    );
                 }
-                super::add_volume_point(scale * w_ref, &shape.grads, &stress, Some(a), rhs, matrix);
-            }
-            Ok::<(), SolverError>(())
-        };
+                Ok::<(), SolverError>(())
+            };
         let rule = self.rules.volume(cell);
         match self.dilatation {
-            Dilatation::Pointwise => volume(rule.points, rule.weights, rule.scale, &mut rhs, &mut matrix)?,
-            Dilatation::Projected => self.projected_predictor(cell, t, &mut rhs, &mut matrix)?,
+            Dilatation::Pointwise => volume(rule.points, rule.weights, rule.scale, &mut rhs, &mut matrix, &mut upper)?,
+            Dilatation::Projected => self.projected_predictor(cell, t, &mut rhs, &mut matrix, &mut upper)?,
         }
         if let Some(alpha) = self.alpha {
             let fict = self.rules.fictitious_volume(cell);
-            volume(fict.points, fict.weights, alpha * fict.scale, &mut rhs, &mut matrix)?;
+            volume(
+                fict.points,
+                fict.weights,
+                alpha * fict.scale,
+                &mut rhs,
+                &mut matrix,
+                &mut upper,
+            )?;
         }
+        super::fold_upper_blocks(&upper, &mut matrix, m);
         if let Some(condition) = self.dirichlet {
             let surface = self.rules.surface(cell);
             let h_min = grid.cell_size().iter().cloned().fold(f64::INFINITY, f64::min);
@@ -216,7 +236,14 @@ impl<H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'_, H, L> {
     /// side K·(F_g − I) − R(F_g), the tangent applied to the point field F_g − I minus the
     /// internal force there (zero where J_g is in the projection space, as for constant
     /// growth, where the system is then solved by u = (ϑ − 1)X).
-    fn projected_predictor(&self, cell: usize, t: f64, rhs: &mut [f64], matrix: &mut [f64]) -> Result<(), SolverError> {
+    fn projected_predictor(
+        &self,
+        cell: usize,
+        t: f64,
+        rhs: &mut [f64],
+        matrix: &mut [f64],
+        upper: &mut [f64],
+    ) -> Result<(), SolverError> {
         let nl = self.space.basis().n_local();
         let grid = self.space.grid();
         let rule = self.rules.volume(cell);
@@ -241,7 +268,7 @@ impl<H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'_, H, L> {
         }
         let projected = self.projected_cell_at(cell, &xs, &ws, points, t, t, true)?;
         let mut internal = vec![0.0; rhs.len()];
-        projected.add_to(true, &mut internal, matrix);
+        projected.add_to(true, &mut internal, matrix, upper);
         let action = projected.tangent_action(&increments, rhs.len());
         for ((r, a), f) in rhs.iter_mut().zip(&action).zip(&internal) {
             *r += a - f;

@@ -150,7 +150,7 @@ impl Scene {
         Grid::new(self.mesh.min, self.mesh.max, self.mesh.cells).map_err(|e| Problem::invalid("mesh", e.to_string()))
     }
 
-    /// The displacement space: continuous Q1 or Q2 (`mesh.degree`) on [`Scene::grid`].
+    /// The displacement space: continuous Q1, Q2 or Q3 (`mesh.degree`) on [`Scene::grid`].
     pub fn space(&self) -> Result<LagrangeSpace<3>, SceneError> {
         self.space_problem().map_err(|p| self.error(p))
     }
