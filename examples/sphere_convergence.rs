@@ -1,7 +1,8 @@
 //! Convergence of the growing-sphere benchmark against the radial reference solution
 //! (the paper's Fig. 4) and the speed/accuracy trade: L² error of u and wall time for
-//! n = 4..N cells per axis, Q1 and Q2, level set nodal (eq 22) and average (eq 10 with the
-//! indicator of eq 20), and two Saye quadrature orders (degree + 1 and degree + 2).
+//! n = 4..N cells per axis for Q1 and Q2 and n = 4..N/2 for Q3, level set nodal (eq 22) and
+//! average (eq 10 with the indicator of eq 20), and two Saye quadrature orders (degree + 1 and
+//! degree + 2).
 //! Every run goes through the scene runner (λ = 10, μ = 1, energy per reference volume,
 //! ghost penalty γ = 0.1, 2 load steps, no VTK).
 //!
@@ -142,10 +143,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     };
     let mut rows = Vec::new();
     for levelset in ["nodal", "average"] {
-        for degree in [1usize, 2] {
+        for degree in [1usize, 2, 3] {
+            // Q3 costs about what Q2 costs at twice the cells per axis.
+            let top = if degree == 3 { max_n / 2 } else { max_n };
             for order in [degree + 1, degree + 2] {
                 let mut n = 4;
-                while n <= max_n {
+                while n <= top {
                     let s = scene(levelset, degree, order, n)?;
                     let dir = std::env::temp_dir().join(format!("immergrow-convergence-{}", std::process::id()));
                     let summary = run(&s, &dir, &mut |_| {})?;

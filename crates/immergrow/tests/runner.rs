@@ -215,6 +215,9 @@ symmetry = ["x_min", "y_min", "z_min"]
 [solver]
 load_steps = 4
 line_search = "{line_search}"
+# What `auto` picks with contact; set here so that a scene without contact takes the same
+# Newton path and can be compared bit for bit.
+predictor = "none"
 [output]
 vtk = true
 probes = [[0.0, 0.0, 1.0], [1.0, 0.0, 0.0]]
