@@ -622,9 +622,17 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
     }
 
     /// Uses the projected-dilatation element (J replaced by its L² projection onto
-    /// P_{k−1} per cell, [`crate::dilatation`]) or the standard pointwise one (the default).
-    /// The finite cell's fictitious part, when present, stays pointwise.
+    /// P_{min(k−1, 1)} per cell, [`crate::dilatation`]) or the standard pointwise one (the
+    /// default). The finite cell's fictitious part, when present, stays pointwise. For Q3 the
+    /// projection is onto P1 only, which limits J̄ to second order (a warning is logged).
     pub fn with_dilatation(mut self, dilatation: Dilatation) -> Self {
+        if dilatation == Dilatation::Projected && self.space.degree() >= 3 {
+            log::warn!(
+                "projected dilatation with Q{}: J is projected onto P1 only (second-order J̄); \
+                 the pointwise element is more accurate unless λ/μ is large",
+                self.space.degree()
+            );
+        }
         self.dilatation = dilatation;
         self
     }
@@ -666,7 +674,13 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
         self.pattern = SparsityPattern::for_cells(self.space, self.dofs, self.cells(), couplings.iter().copied())?;
         let mut summed = vec![0.0; self.pattern.nnz()];
         form.add_to_values(&self.pattern, &mut summed).map_err(|(r, c)| {
-            SolverError::Inconsistent(format!("constant-form entry ({r}, {c}) outside the pattern"))
+            let hint = if self.comm.is_some() {
+                " (in a distributed run, restrict the ghost penalty to this process's faces: \
+                 GhostPenalty::restricted_to)"
+            } else {
+                ""
+            };
+            SolverError::Inconsistent(format!("constant-form entry ({r}, {c}) outside the pattern{hint}"))
         })?;
         let positioned: Vec<(usize, f64)> = summed
             .iter()
@@ -856,7 +870,9 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
         }
     }
 
-    /// Node-rank pairs coupled by the constant form beyond the cells (ghost penalty).
+    /// Node-rank pairs (a ≤ b, sorted) coupled by the constant form (ghost penalty): every
+    /// pair it couples beyond those of a common cell is among them, each in one order; pairs
+    /// within a cell may or may not be.
     pub fn extra_couplings(&self) -> &[(usize, usize)] {
         &self.couplings
     }
