@@ -32,7 +32,9 @@
 mod predictor;
 pub use predictor::GrowthPrediction;
 
-use crate::dilatation::{projected_gradient, Dilatation, PointTerms, ProjectionBasis, Vector9};
+use crate::dilatation::{
+    projected_gradient, Dilatation, ModeMatrix, ModeVector, PointTerms, ProjectionBasis, Vector9, MODES,
+};
 use crate::mapping::{Accumulated, ReferenceMap};
 use crate::partition::{Communicator, SlabPartition};
 use crate::pattern::SparsityPattern;
@@ -42,7 +44,7 @@ use faer::sparse::SparseColMatRef;
 use immergrow_geometry::CellRules;
 use immergrow_material::{GrowthLaw, GrowthMaterial, GrowthState, Hyperelastic, MaterialPointResponse, Tensor4};
 use immergrow_mesh::LagrangeSpace;
-use nalgebra::{Matrix3, Matrix4, Vector4};
+use nalgebra::Matrix3;
 use rayon::prelude::*;
 
 /// Cells per parallel chunk of element computations.
@@ -197,7 +199,7 @@ struct ProjectedPoint {
     /// Physical shape gradients.
     grads: Vec<[f64; 3]>,
     /// Projection basis N(X).
-    n: Vector4<f64>,
+    n: ModeVector,
     /// The material response at F̄.
     response: MaterialPointResponse,
     terms: PointTerms,
@@ -208,16 +210,16 @@ struct ProjectedPoint {
 struct ProjectedCell {
     points: Vec<ProjectedPoint>,
     basis: ProjectionBasis,
-    inverse_mass: Matrix4<f64>,
+    inverse_mass: ModeMatrix,
     /// Coefficients of J̄.
-    dilatation: Vector4<f64>,
+    dilatation: ModeVector,
     /// Coefficients of π.
-    pressure: Vector4<f64>,
+    pressure: ModeVector,
 }
 
 impl ProjectedCell {
     /// π at a point with basis values `n`.
-    fn pressure_at(&self, n: &Vector4<f64>) -> f64 {
+    fn pressure_at(&self, n: &ModeVector) -> f64 {
         n.dot(&self.pressure)
     }
 
@@ -248,17 +250,18 @@ impl ProjectedCell {
             return;
         }
         let m = residual.len();
+        let modes = self.basis.size();
         let (g, l, s) = self.couplings(m);
         for r in 0..m {
             // (Gᵀ S)_r
-            let mut gs = [0.0; 4];
-            for (k, gsk) in gs.iter_mut().enumerate() {
-                *gsk = (0..4).map(|j| g[r][j] * s[(j, k)]).sum();
+            let mut gs = [0.0; MODES];
+            for (k, gsk) in gs.iter_mut().enumerate().take(modes) {
+                *gsk = (0..modes).map(|j| g[r][j] * s[(j, k)]).sum();
             }
             let row = &mut matrix[r * m..(r + 1) * m];
             for c in 0..m {
                 let mut v = 0.0;
-                for k in 0..4 {
+                for k in 0..modes {
                     v += l[r][k] * g[c][k] + g[r][k] * l[c][k] + gs[k] * g[c][k];
                 }
                 row[c] += v;
@@ -270,10 +273,10 @@ impl ProjectedCell {
 impl ProjectedCell {
     /// The cell-coupling factors of the tangent (module docs of [`crate::dilatation`]) for
     /// `m` element dofs: G and L transposed (`[dof][k]`) and S.
-    fn couplings(&self, m: usize) -> (Vec<[f64; 4]>, Vec<[f64; 4]>, Matrix4<f64>) {
-        let mut g = vec![[0.0; 4]; m];
-        let mut l = vec![[0.0; 4]; m];
-        let mut h = Matrix4::zeros();
+    fn couplings(&self, m: usize) -> (Vec<[f64; MODES]>, Vec<[f64; MODES]>, ModeMatrix) {
+        let mut g = vec![[0.0; MODES]; m];
+        let mut l = vec![[0.0; MODES]; m];
+        let mut h = ModeMatrix::zeros();
         let mut buf = vec![0.0; m];
         for p in &self.points {
             let y = p.terms.cof * p.terms.jac;
@@ -302,8 +305,8 @@ impl ProjectedCell {
     /// For δF_q = B_q u it is the element tangent times u. Needs the tangent terms.
     fn tangent_action(&self, increments: &[Vector9], m: usize) -> Vec<f64> {
         let mut out = vec![0.0; m];
-        let mut g_df = Vector4::zeros();
-        let mut l_df = Vector4::zeros();
+        let mut g_df = ModeVector::zeros();
+        let mut l_df = ModeVector::zeros();
         let mut buf = vec![0.0; m];
         for (p, df) in self.points.iter().zip(increments) {
             let a = p.terms.effective_tangent(self.pressure_at(&p.n));
@@ -318,7 +321,7 @@ impl ProjectedCell {
         let (g, l, s) = self.couplings(m);
         let s_g_df = s * g_df;
         for (r, o) in out.iter_mut().enumerate() {
-            for k in 0..4 {
+            for k in 0..self.basis.size() {
                 *o += l[r][k] * g_df[k] + g[r][k] * l_df[k] + g[r][k] * s_g_df[k];
             }
         }
@@ -622,17 +625,9 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
     }
 
     /// Uses the projected-dilatation element (J replaced by its L² projection onto
-    /// P_{min(k−1, 1)} per cell, [`crate::dilatation`]) or the standard pointwise one (the
-    /// default). The finite cell's fictitious part, when present, stays pointwise. For Q3 the
-    /// projection is onto P1 only, which limits J̄ to second order (a warning is logged).
+    /// P_{min(k−1, 2)} per cell, [`crate::dilatation`]) or the standard pointwise one (the
+    /// default). The finite cell's fictitious part, when present, stays pointwise.
     pub fn with_dilatation(mut self, dilatation: Dilatation) -> Self {
-        if dilatation == Dilatation::Projected && self.space.degree() >= 3 {
-            log::warn!(
-                "projected dilatation with Q{}: J is projected onto P1 only (second-order J̄); \
-                 the pointwise element is more accurate unless λ/μ is large",
-                self.space.degree()
-            );
-        }
         self.dilatation = dilatation;
         self
     }
@@ -1146,16 +1141,16 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
     ) -> Result<ProjectedCell, SolverError> {
         let grid = self.space.grid();
         let nq = ws.len();
-        let degree = self.space.degree().saturating_sub(1).min(1);
+        let degree = self.space.degree().saturating_sub(1).min(2);
         let basis = ProjectionBasis::new(degree, xs, ws, grid.cell_size());
-        let inverse_mass = basis.inverse_mass(xs, ws).unwrap_or_else(Matrix4::zeros);
-        let mut moment = Vector4::zeros();
+        let inverse_mass = basis.inverse_mass(xs, ws).unwrap_or_else(ModeMatrix::zeros);
+        let mut moment = ModeVector::zeros();
         for (q, x) in xs.iter().enumerate() {
             moment += basis.values(*x) * (ws[q] * first[q].2);
         }
         let coefficients = inverse_mass * moment;
         let mut points = Vec::with_capacity(nq);
-        let mut pressure_moment = Vector4::zeros();
+        let mut pressure_moment = ModeVector::zeros();
         for (q, (grads, f, j, acc)) in first.into_iter().enumerate() {
             let n = basis.values(xs[q]);
             let j_bar = n.dot(&coefficients);

@@ -7,13 +7,13 @@
 //! discrete solution pays for that with a large error, concentrated at free surfaces (the
 //! growing ball at λ/μ = 10 with Q2: 1.4e-4 at the surface against 3e-6 at λ/μ = 1, on the
 //! same grid). Projecting J onto P_{k−1} per cell (P0 for Q1: the mean dilatation of
-//! Nagtegaal, Parks & Rice; P1 for Q2: the Q2/P1 pair) relaxes the constraint to one per
+//! Nagtegaal, Parks & Rice; P1 for Q2: the Q2/P1 pair; P2 for Q3) relaxes the constraint to one per
 //! pressure mode. It is the energy form of the three-field Hu–Washizu element with the
 //! pressure and dilatation condensed cell by cell (Simo, Taylor & Pister 1985).
 //!
 //! **The discrete energy.** With the cell's body part Ω_c, its quadrature points X_q,
-//! weights w_q and the basis N(X) = [1, (X − X̄)/h, (Y − Ȳ)/h, (Z − Z̄)/h] (X̄ the centroid
-//! of Ω_c; only the 1 for Q1):
+//! weights w_q and the basis N(X) = [1, ξ, η, ζ] with (ξ, η, ζ) = (X − X̄)/h (X̄ the
+//! centroid of Ω_c; only the 1 for Q1; for Q3 also the six products ξ², ξη, ξζ, η², ηζ, ζ²):
 //!
 //! M = Σ_q w_q N_q N_qᵀ,  J̄(X) = N(X)ᵀ M⁻¹ Σ_q w_q N_q J_q,
 //! F̄ = (J̄/J)^{1/3} F,  Π = Σ_q w_q W(F̄_q).
@@ -40,13 +40,24 @@
 //! **Tiny cuts.** The projection is an orthogonal projector in the weighted inner product of
 //! the cell's points, so J̄ at the points is bounded by J whatever the cut. When the cell's
 //! part of the body is so thin that a linear mode is not resolved (a normalised second
-//! moment below [`THIN_CUT`]), the cell falls back to the mean (P0).
+//! moment below [`THIN_CUT`]), the cell falls back to the mean (P0); a Q3 cell whose quadratic
+//! modes are not resolved (the smallest eigenvalue of its normalised P2 mass matrix below
+//! [`THIN_CUT`]) falls back to P1.
 
 use immergrow_material::Tensor4;
-use nalgebra::{Matrix3, Matrix4, SVector, Vector4};
+use nalgebra::{Matrix3, SMatrix, SVector};
 
 /// A 3×3 tensor flattened row by row (`M_iJ` at `3i + J`), as the rows of [`Tensor4`].
 pub(crate) type Vector9 = SVector<f64, 9>;
+
+/// Most projection modes of a cell: the 10 of P2.
+pub(crate) const MODES: usize = 10;
+
+/// Coefficients or values of the projection modes (entries beyond the basis size are zero).
+pub(crate) type ModeVector = SVector<f64, MODES>;
+
+/// A matrix on the projection modes.
+pub(crate) type ModeMatrix = SMatrix<f64, MODES, MODES>;
 
 /// How the volume ratio J = det F enters the strain energy (scene key `[mesh] dilatation`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -54,9 +65,8 @@ pub enum Dilatation {
     /// J at every quadrature point: the standard displacement element.
     #[default]
     Pointwise,
-    /// J replaced by its L² projection onto polynomials of degree min(k − 1, 1) over the
-    /// cell's part of the body (P0 for Q1, P1 for Q2; also P1 for Q3, a pair whose J̄ is only
-    /// second-order accurate, so that the scene layer refuses it); see the module docs.
+    /// J replaced by its L² projection onto polynomials of degree min(k − 1, 2) over the
+    /// cell's part of the body (P0 for Q1, P1 for Q2, P2 for Q3); see the module docs.
     Projected,
 }
 
@@ -74,9 +84,10 @@ impl Dilatation {
 /// cell keeps its linear projection modes; below it the cell uses the mean only.
 pub const THIN_CUT: f64 = 1e-10;
 
-/// The projection basis of one cell: N(X) = [1, (X − X̄)/h, ...] with `size` entries used (1
-/// or 4); unused entries are zero, and the mass matrix carries 1 on their diagonal so that
-/// it stays invertible and they decouple.
+/// The projection basis of one cell: N(X) = [1, ξ, η, ζ, ξ², ξη, ξζ, η², ηζ, ζ²] with
+/// (ξ, η, ζ) = (X − X̄)/h and `size` entries used (1, 4 or 10: P0, P1, P2); unused entries
+/// are zero, and the mass matrix carries 1 on their diagonal so that it stays invertible and
+/// they decouple.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct ProjectionBasis {
     size: usize,
@@ -85,8 +96,9 @@ pub(crate) struct ProjectionBasis {
 }
 
 impl ProjectionBasis {
-    /// The basis of degree `degree` (0 or 1) for points `x` with weights `w` (a cell's body
-    /// part), cell size `h`; falls back to degree 0 for thin cuts (see [`THIN_CUT`]).
+    /// The basis of degree `degree` (0, 1 or 2) for points `x` with weights `w` (a cell's
+    /// body part), cell size `h`; falls back to a lower degree for thin cuts (see
+    /// [`THIN_CUT`]).
     pub(crate) fn new(degree: usize, x: &[[f64; 3]], w: &[f64], h: [f64; 3]) -> Self {
         let volume: f64 = w.iter().sum();
         let mut centre = [0.0; 3];
@@ -117,34 +129,57 @@ impl ProjectionBasis {
                 basis.size = 1;
             }
         }
+        if degree >= 2 && basis.size == 4 {
+            // The quadratic modes are resolved when the normalised mass matrix of all ten is
+            // well away from singular.
+            basis.size = MODES;
+            let mut m = ModeMatrix::zeros();
+            for (xq, wq) in x.iter().zip(w) {
+                let n = basis.values(*xq);
+                m += n * n.transpose() * (*wq / volume);
+            }
+            let smallest = m.symmetric_eigenvalues().min();
+            if smallest.is_nan() || smallest <= THIN_CUT {
+                basis.size = 4;
+            }
+        }
         basis
     }
 
-    /// Number of basis functions in use (1 or 4).
-    #[cfg(test)]
+    /// Number of basis functions in use (1, 4 or 10).
     pub(crate) fn size(&self) -> usize {
         self.size
     }
 
     /// N(X); entries beyond [`ProjectionBasis::size`] are zero.
-    pub(crate) fn values(&self, x: [f64; 3]) -> Vector4<f64> {
-        let mut n = Vector4::new(1.0, 0.0, 0.0, 0.0);
-        if self.size == 4 {
-            for k in 0..3 {
-                n[k + 1] = (x[k] - self.centre[k]) * self.inv_h[k];
+    pub(crate) fn values(&self, x: [f64; 3]) -> ModeVector {
+        let mut n = ModeVector::zeros();
+        n[0] = 1.0;
+        if self.size >= 4 {
+            let xi = [0, 1, 2].map(|k| (x[k] - self.centre[k]) * self.inv_h[k]);
+            n[1] = xi[0];
+            n[2] = xi[1];
+            n[3] = xi[2];
+            if self.size == MODES {
+                n[4] = xi[0] * xi[0];
+                n[5] = xi[0] * xi[1];
+                n[6] = xi[0] * xi[2];
+                n[7] = xi[1] * xi[1];
+                n[8] = xi[1] * xi[2];
+                n[9] = xi[2] * xi[2];
             }
         }
         n
     }
 
     /// The inverse mass matrix M⁻¹ of the points, or `None` if it is singular (no volume).
-    pub(crate) fn inverse_mass(&self, x: &[[f64; 3]], w: &[f64]) -> Option<Matrix4<f64>> {
-        let mut m = Matrix4::zeros();
+    pub(crate) fn inverse_mass(&self, x: &[[f64; 3]], w: &[f64]) -> Option<ModeMatrix> {
+        let mut m = ModeMatrix::zeros();
         for (xq, wq) in x.iter().zip(w) {
             let n = self.values(*xq);
             m += n * n.transpose() * *wq;
         }
-        for a in self.size..4 {
+        for a in self.size..MODES {
             m[(a, a)] = 1.0;
         }
         m.cholesky().map(|c| c.inverse())
@@ -331,5 +366,47 @@ mod tests {
         assert_eq!(basis.size(), 4);
         assert!(basis.inverse_mass(&x, &w).is_some());
         assert_eq!(ProjectionBasis::new(0, &x, &w, h).size(), 1);
+    }
+
+    #[test]
+    fn quadratic_modes_need_a_resolved_cut() {
+        let h = [0.1; 3];
+        // A 3³ tensor rule with positive weights on the whole cell: P2 is resolved.
+        let g = [
+            0.5 - 0.5 / 3f64.sqrt() * 1.5f64.sqrt(),
+            0.5,
+            0.5 + 0.5 / 3f64.sqrt() * 1.5f64.sqrt(),
+        ];
+        let gw = [5.0 / 18.0, 8.0 / 18.0, 5.0 / 18.0];
+        let mut x = Vec::new();
+        let mut w = Vec::new();
+        for (a, wa) in g.iter().zip(gw) {
+            for (b, wb) in g.iter().zip(gw) {
+                for (c, wc) in g.iter().zip(gw) {
+                    x.push([0.1 * a, 0.1 * b, 0.1 * c]);
+                    w.push(wa * wb * wc * 1e-3);
+                }
+            }
+        }
+        let basis = ProjectionBasis::new(2, &x, &w, h);
+        assert_eq!(basis.size(), MODES);
+        let m_inv = basis.inverse_mass(&x, &w).unwrap();
+        // The projection reproduces a quadratic exactly.
+        let f = |p: [f64; 3]| 1.0 + 2.0 * p[0] - p[1] * p[2] * 30.0 + 40.0 * p[0] * p[0];
+        let mut moment = ModeVector::zeros();
+        for (xq, wq) in x.iter().zip(&w) {
+            moment += basis.values(*xq) * (wq * f(*xq));
+        }
+        let c = m_inv * moment;
+        for xq in &x {
+            assert!((basis.values(*xq).dot(&c) - f(*xq)).abs() < 1e-10);
+        }
+        // Two points per axis (a 2³ rule) cannot carry ξ² and ζ² independently of 1: P1.
+        let x2: Vec<[f64; 3]> = (0..8)
+            .map(|i| [0.1 * (i & 1) as f64, 0.1 * ((i >> 1) & 1) as f64, 0.1 * (i >> 2) as f64])
+            .collect();
+        let w2 = [1.25e-4; 8];
+        assert_eq!(ProjectionBasis::new(2, &x2, &w2, h).size(), 4);
+        assert_eq!(ProjectionBasis::new(1, &x, &w, h).size(), 4);
     }
 }

@@ -156,7 +156,7 @@ fn growth_predictor_is_exact_for_constant_growth() {
     for (degree, dilatation) in [1, 2]
         .into_iter()
         .flat_map(|d| [(d, Dilatation::Pointwise), (d, Dilatation::Projected)])
-        .chain([(3, Dilatation::Pointwise)])
+        .chain([(3, Dilatation::Pointwise), (3, Dilatation::Projected)])
     {
         let setup = eighth_ball(4, degree, 1.25, &SYMMETRY);
         let mat = material(10.0, 1.0, |_| 1.5);

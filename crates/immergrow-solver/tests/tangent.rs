@@ -58,6 +58,11 @@ fn tangent_matches_finite_differences_q3() {
 }
 
 #[test]
+fn projected_dilatation_tangent_matches_finite_differences_q3() {
+    check_with(3, Dilatation::Projected);
+}
+
+#[test]
 fn assembly_is_independent_of_thread_count() {
     let setup = eighth_ball(3, 2, 1.25, &["x_min", "y_min", "z_min"]);
     let mat = material(10.0, 1.0, |x| 1.0 + 0.3 * radial(x));

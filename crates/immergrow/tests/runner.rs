@@ -98,6 +98,21 @@ fn projected_dilatation_converges_optimally_and_does_not_lock() {
             "Q{degree} n = {n}: relative error {at_1000:e} at λ/μ = 1000 against {at_10:e} at 10"
         );
     }
+    // Q3/P2 (n = 4): as free of locking; the pointwise Q3 element is not.
+    let (q3_10, q3_1000) = (
+        relative_l2(4, 3, "projected", 10.0),
+        relative_l2(4, 3, "projected", 1000.0),
+    );
+    let q3_locked = relative_l2(4, 3, "pointwise", 1000.0);
+    eprintln!("Q3 n = 4: projected {q3_10:e} (λ/μ = 10), {q3_1000:e} (1000); pointwise {q3_locked:e} (1000)");
+    assert!(
+        q3_1000 < 2.0 * q3_10,
+        "Q3 projected: {q3_1000:e} at λ/μ = 1000 against {q3_10:e} at 10"
+    );
+    assert!(
+        q3_locked > 3.0 * q3_1000,
+        "Q3 at λ/μ = 1000: pointwise {q3_locked:e}, projected {q3_1000:e}"
+    );
     // The pointwise element on the same Q1 grid locks: its error at λ/μ = 1000 exceeds the
     // projected one by more than a factor of 10.
     let locked = relative_l2(8, 1, "pointwise", 1000.0);

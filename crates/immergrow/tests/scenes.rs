@@ -323,12 +323,6 @@ fn out_of_range_values_name_their_key() {
         ("[mesh]\nmin = [0, 0, 0]\nmax = [1, 0, 1]\n", "mesh.max", 3, "on axis y"),
         ("[mesh]\ncells = [8, 0, 8]\n", "mesh.cells", 2, "at least 1 cell"),
         ("[mesh]\ndegree = 4\n", "mesh.degree", 2, "1 (Q1), 2 (Q2) or 3 (Q3)"),
-        (
-            "[mesh]\ndegree = 3\ndilatation = \"projected\"\n",
-            "mesh.dilatation",
-            3,
-            "Q3 needs a P2 projection",
-        ),
         ("[quadrature]\norder = 0\n", "quadrature.order", 2, "at least 1"),
         ("[quadrature]\nmethod = \"octree\"\ndepth = 20\n", "quadrature.depth", 3, "exceeds the maximum"),
         ("[material]\nlambda = -1\n", "material.lambda", 2, "≥ 0"),

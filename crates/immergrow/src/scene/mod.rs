@@ -126,11 +126,11 @@ pub struct Mesh {
     /// Cells per axis, each ≥ 1. Default `[8, 8, 8]`.
     pub cells: [usize; 3],
     /// Lagrange degree of the displacement (and of the discrete level set): 1 (Q1), 2 (Q2)
-    /// or 3 (Q3; only with the pointwise dilatation). Default 1.
+    /// or 3 (Q3). Default 1.
     pub degree: usize,
     /// How J = det F enters the energy: `pointwise` (the standard displacement element,
     /// default) or `projected` (J projected onto P_{k−1} per cell: the mean dilatation for
-    /// Q1, Q2/P1 for Q2; not available for Q3; for λ/μ ≳ 10, see docs/solver.md).
+    /// Q1, Q2/P1 for Q2, Q3/P2 for Q3; for λ/μ ≳ 10, see docs/solver.md).
     pub dilatation: DilatationMethod,
 }
 

@@ -4,7 +4,7 @@
 use super::build::{active_nodes, quadrature_of, BodyLevelSet};
 use super::error::SceneErrorKind;
 use super::locate::{child, element, Problem, Written};
-use super::{DilatationMethod, GrowthKind, LevelSetMethod, MaterialModel, Scene, Shape, Stabilization};
+use super::{GrowthKind, LevelSetMethod, MaterialModel, Scene, Shape, Stabilization};
 use immergrow_geometry::{CellKind, LevelSet};
 use immergrow_mesh::{BoxFace, LagrangeSpace};
 use immergrow_quadrature::bernstein::MAX_DEGREE;
@@ -134,14 +134,6 @@ fn mesh(scene: &Scene) -> Result<(), Problem> {
         return Err(
             Problem::invalid("mesh.degree", "the degree must be 1 (Q1), 2 (Q2) or 3 (Q3)").with_value(m.degree),
         );
-    }
-    if m.degree == 3 && m.dilatation == DilatationMethod::Projected {
-        return Err(Problem::invalid(
-            "mesh.dilatation",
-            "the projected dilatation is implemented for Q1 (P0) and Q2 (P1); Q3 needs a P2 projection, \
-             which is not implemented: use dilatation = \"pointwise\" with Q3 (Q3 locks little at moderate λ/μ)",
-        )
-        .with_value("projected"));
     }
     scene.space_problem().map(|_| ())
 }
