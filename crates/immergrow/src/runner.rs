@@ -1002,9 +1002,7 @@ fn run_with<H: Hyperelastic + Sync + Send + Clone + 'static>(
             summary.volume.reference = stage_reference_volume;
         }
         let stage_setup = stage_start.elapsed().as_secs_f64();
-        if stage > 1 {
-            summary.timings.setup += stage_setup;
-        }
+        summary.timings.setup += stage_setup;
         output.interface = None;
 
         events(RunEvent::Phase("newton"));

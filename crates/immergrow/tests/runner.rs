@@ -125,6 +125,16 @@ fn projected_dilatation_converges_optimally_and_does_not_lock() {
 fn summary_and_vtk_files_are_written_and_outside_probes_reported() {
     let dir = std::env::temp_dir().join(format!("immergrow-runner-files-{}", std::process::id()));
     let summary = run(&scene(4, 1, true), &dir, &mut |_| {}).unwrap();
+    // The set-up phase holds every stage's set-up (rules, dofs, stabilisation, pattern), and
+    // the phases fit in the total.
+    let t = &summary.timings;
+    let staged: f64 = summary.stages.iter().map(|s| s.timings.setup).sum();
+    assert!(
+        t.setup >= staged && staged > 0.0,
+        "setup {} against the stages' {staged}",
+        t.setup
+    );
+    assert!(t.setup + t.newton + t.mapping + t.output <= t.total, "{t:?}");
     let text = std::fs::read_to_string(dir.join("summary.json")).unwrap();
     let json: serde_json::Value = serde_json::from_str(&text).unwrap();
     assert_eq!(json["dofs"].as_u64().unwrap() as usize, summary.dofs);
