@@ -143,13 +143,19 @@ impl Obstacle for SphereObstacle {
 }
 
 /// The inside {f > 0} of a level set f of immergrow-geometry (positive inside, the
-/// library's convention) as an obstacle: d = −f, ∇d = −∇f, and ∇∇d by central differences
-/// of ∇f with step δ (length; default 1e-5 · max(1, |x|)), whose error O(δ²) enters only the
-/// curvature term of the tangent, multiplied by the small penetration.
+/// library's convention) as an obstacle, with the first-order distance
+/// d = −f/|∇f| as the gap: a length whatever the unit of f, exact for a signed distance
+/// (|∇f| = 1) and for any other f in error by O(d² κ) at distance d from the surface, κ the
+/// curvature of its level surfaces. Its gradient
+/// ∇d = −∇f/|∇f| + f (∇∇f ∇f)/|∇f|³
+/// uses ∇∇f by central differences of ∇f (step δ, length; default 1e-5 · max(1, |x|),
+/// error O(δ²), multiplied by f, which is small at a contact point), and ∇∇d comes from
+/// central differences of ∇d with step 10 δ; both enter only through the traction p ∇d and
+/// its tangent.
 ///
-/// d is a distance only when f is one (every analytic shape of the geometry crate is, and CSG
-/// of them is exact away from edges); for another f the gap is measured in f's units, so
-/// scale the penalty accordingly.
+/// Without the normalisation a level set such as the ellipsoid's 1 − Σ (xᵢ/aᵢ)² would
+/// measure the gap in its own units (|∇f| = 2/a on a ball of radius a), and the penalty
+/// force would be off by that factor.
 #[derive(Clone)]
 pub struct LevelSetObstacle<L> {
     level_set: L,
@@ -162,7 +168,7 @@ impl<L: LevelSet<3>> LevelSetObstacle<L> {
         Self { level_set, step: None }
     }
 
-    /// Sets the difference step δ (length) of the Hessian.
+    /// Sets the difference step δ (length) of ∇∇f (∇∇d uses 10 δ).
     pub fn with_hessian_step(mut self, step: f64) -> Result<Self, ContactError> {
         self.step = Some(check_positive("hessian_step", step)?);
         Ok(self)
@@ -172,6 +178,36 @@ impl<L: LevelSet<3>> LevelSetObstacle<L> {
     pub fn level_set(&self) -> &L {
         &self.level_set
     }
+
+    fn step_at(&self, x: [f64; 3]) -> f64 {
+        self.step.unwrap_or_else(|| 1e-5 * dot(x, x).sqrt().max(1.0))
+    }
+
+    /// ∇d at x (see the type's docs), with the step `delta` for ∇∇f; `None` where ∇f
+    /// vanishes or is not finite.
+    fn distance_gradient(&self, x: [f64; 3], delta: f64) -> Option<[f64; 3]> {
+        let f = self.level_set.value(x);
+        let g = self.level_set.gradient(x);
+        let s = dot(g, g).sqrt();
+        if !(s > 0.0 && s.is_finite()) {
+            return None;
+        }
+        let hf = central_differences(|y| self.level_set.gradient(y), x, delta);
+        let hg: [f64; 3] = std::array::from_fn(|i| 0.5 * (0..3).map(|j| (hf[i][j] + hf[j][i]) * g[j]).sum::<f64>());
+        Some(std::array::from_fn(|i| -g[i] / s + f * hg[i] / (s * s * s)))
+    }
+}
+
+/// The matrix ∂v_i/∂x_j of a vector field by central differences with step `delta`.
+fn central_differences(v: impl Fn([f64; 3]) -> [f64; 3], x: [f64; 3], delta: f64) -> [[f64; 3]; 3] {
+    let columns: [[f64; 3]; 3] = std::array::from_fn(|j| {
+        let (mut xp, mut xm) = (x, x);
+        xp[j] += delta;
+        xm[j] -= delta;
+        let (vp, vm) = (v(xp), v(xm));
+        std::array::from_fn(|i| (vp[i] - vm[i]) / (2.0 * delta))
+    });
+    std::array::from_fn(|i| std::array::from_fn(|j| columns[j][i]))
 }
 
 impl<L> std::fmt::Debug for LevelSetObstacle<L> {
@@ -184,25 +220,34 @@ impl<L> std::fmt::Debug for LevelSetObstacle<L> {
 
 impl<L: LevelSet<3>> Obstacle for LevelSetObstacle<L> {
     fn evaluate(&self, x: [f64; 3]) -> ObstacleGeometry {
-        let g = self.level_set.gradient(x);
-        let delta = self.step.unwrap_or_else(|| 1e-5 * dot(x, x).sqrt().max(1.0));
-        // Columns ∂(∇f)/∂x_j by central differences, then the symmetric part.
-        let columns: [[f64; 3]; 3] = std::array::from_fn(|j| {
-            let (mut xp, mut xm) = (x, x);
-            xp[j] += delta;
-            xm[j] -= delta;
-            let (gp, gm) = (self.level_set.gradient(xp), self.level_set.gradient(xm));
-            std::array::from_fn(|i| (gp[i] - gm[i]) / (2.0 * delta))
-        });
-        let hessian = std::array::from_fn(|i| std::array::from_fn(|j| -0.5 * (columns[j][i] + columns[i][j])));
+        let delta = self.step_at(x);
+        let Some(gradient) = self.distance_gradient(x, delta) else {
+            // No normal (a critical point of f, far inside the obstacle): a point there has
+            // failed anyway; e_z keeps the numbers finite.
+            return ObstacleGeometry {
+                distance: -self.level_set.value(x),
+                gradient: [0.0, 0.0, 1.0],
+                hessian: [[0.0; 3]; 3],
+            };
+        };
+        let outer = 10.0 * delta;
+        let h = central_differences(|y| self.distance_gradient(y, delta).unwrap_or(gradient), x, outer);
+        let hessian = std::array::from_fn(|i| std::array::from_fn(|j| 0.5 * (h[i][j] + h[j][i])));
         ObstacleGeometry {
-            distance: -self.level_set.value(x),
-            gradient: g.map(|c| -c),
+            distance: self.distance(x),
+            gradient,
             hessian,
         }
     }
     fn distance(&self, x: [f64; 3]) -> f64 {
-        -self.level_set.value(x)
+        let f = self.level_set.value(x);
+        let g = self.level_set.gradient(x);
+        let s = dot(g, g).sqrt();
+        if s > 0.0 && s.is_finite() {
+            -f / s
+        } else {
+            -f
+        }
     }
 }
 

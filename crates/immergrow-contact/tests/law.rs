@@ -61,9 +61,12 @@ proptest! {
         let (a, b) = (exact.evaluate(x), from_level_set.evaluate(x));
         prop_assert!((a.distance - b.distance).abs() < 1e-14);
         for i in 0..3 {
-            prop_assert!((a.gradient[i] - b.gradient[i]).abs() < 1e-14);
+            // ∇d = −∇f/|∇f| + f ∇∇f ∇f/|∇f|³ with ∇∇f by central differences (δ = 1e-5): for a
+            // distance ∇∇f ∇f = 0, so only the difference error δ²|∇⁴f| ≈ 1e-10/r³ (r ≥ 0.7)
+            // times |f| ≤ 0.3 remains, plus round-off ε/δ · |f| ≈ 1e-11.
+            prop_assert!((a.gradient[i] - b.gradient[i]).abs() < 1e-9);
             for j in 0..3 {
-                // Central differences of an exact gradient with δ = 1e-5: O(δ²|∇³d|) ≈ 1e-9.
+                // Central differences of ∇d with 10 δ = 1e-4: (10δ)²/6 |∇³n| ≈ 1e-8 · 6/(6 r³) ≤ 3e-8.
                 prop_assert!((a.hessian[i][j] - b.hessian[i][j]).abs() < 1e-7);
             }
         }
@@ -80,6 +83,43 @@ fn level_set_obstacle_tangent_on_an_ellipsoid() {
         let e = stiffness_error(&obstacle, &law, x, 0.0);
         assert!(e < 1e-6, "{x:?}: {e:e}");
     }
+}
+
+#[test]
+fn level_set_obstacle_gap_is_a_first_order_distance() {
+    // The ellipsoid's level set c (1 − Σ (xᵢ/aᵢ)²) is no distance: −f alone would measure
+    // a gap of about 2δ/a at distance δ. At x = p + δ n (p on the surface, n the unit normal
+    // out of the obstacle) the true distance is δ for |δ| below the smallest radius of
+    // curvature; −f/|∇f| is within O(δ² κ) of it.
+    let semi_axes = [1.0, 0.7, 0.5];
+    let obstacle = LevelSetObstacle::new(Ellipsoid::new([0.0; 3], semi_axes).unwrap());
+    let mut worst = [0.0_f64; 2];
+    for (k, delta) in [1e-2, 1e-3].into_iter().enumerate() {
+        for (theta, phi) in [(0.3, 0.2), (1.1, 2.0), (2.5, -1.0), (0.8, 4.0)] {
+            let p = [
+                semi_axes[0] * f64::sin(theta) * f64::cos(phi),
+                semi_axes[1] * f64::sin(theta) * f64::sin(phi),
+                semi_axes[2] * f64::cos(theta),
+            ];
+            let mut n = [0, 1, 2].map(|i| p[i] / (semi_axes[i] * semi_axes[i]));
+            let len = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+            n.iter_mut().for_each(|c| *c /= len);
+            for sign in [1.0, -1.0] {
+                let x = [0, 1, 2].map(|i| p[i] + sign * delta * n[i]);
+                let d = obstacle.distance(x);
+                worst[k] = worst[k].max((d - sign * delta).abs());
+                // The gradient is the unit normal to O(δ).
+                let g = obstacle.evaluate(x).gradient;
+                for i in 0..3 {
+                    assert!((g[i] - n[i]).abs() < 20.0 * delta, "{x:?}: ∇d {g:?}, n {n:?}");
+                }
+            }
+        }
+    }
+    // Second order: κ ≤ a_max/a_min² = 4, so |d − δ| ≤ κ δ² ≈ 4e-4 at δ = 1e-2, and the
+    // error falls by 100 for a tenth of δ (measured ratio asserted above 50).
+    assert!(worst[0] < 4.0 * 1e-4, "{worst:?}");
+    assert!(worst[0] / worst[1] > 50.0, "{worst:?}");
 }
 
 #[test]

@@ -15,12 +15,15 @@
 //!   form with constant matrix G adds G u to R and G to K, and its couplings to the pattern;
 //! - **embedded Dirichlet condition** u = g on Γ = {ψ = 0} ([`Problem::with_embedded_dirichlet`]),
 //!   with the surface rules of the cut cells (reference normal N out of the body, weight w_Γ):
-//!   penalty: R_{ai} += w_Γ β_h (u − g)_i N_a with β_h = β μ₀ / h_min;
+//!   penalty: R_{ai} += w_Γ β_h (u − g)_i N_a with β_h = β E₀ / h_min;
 //!   Nitsche: additionally R_{ai} −= w_Γ (P N)_i N_a + w_Γ (A₀ : (e_i ⊗ ∇N_a)) N · (u − g),
-//!   where A₀ is the material's elasticity at F = I and t = 0 and μ₀ = A₀_{0101} its shear
-//!   modulus. The symmetric term uses A₀ rather than A(F): it multiplies u − g, which vanishes
-//!   for the exact solution, so consistency is kept and no second derivative of P is needed;
-//!   the tangent is then not symmetric (LU is used);
+//!   where A₀ is the material's elasticity at F = I and t = 0 and E₀ = max_i A₀_{iiii} its
+//!   largest normal stiffness (λ + 2μ for an isotropic law). P is the bulk's stress: the
+//!   material's P(F) for the pointwise element, P_eff with the cell's projected J̄ and π for
+//!   the projected dilatation (whose tangent then couples the whole cell). The symmetric term
+//!   uses A₀ rather than A(F): it multiplies u − g, which vanishes for the exact solution, so
+//!   consistency is kept and no second derivative of P is needed; the tangent is then not
+//!   symmetric (LU is used);
 //! - **surface loads** ([`Problem::with_surface_load`]): a traction t on Γ₀ per unit reference
 //!   area (contact, pressure; see [`crate::surface_load`]): R_{ai} −= w_Γ t_i N_a.
 //!
@@ -217,6 +220,40 @@ struct ProjectedCell {
     pressure: ModeVector,
 }
 
+/// What the bulk stress at a surface point of a cell is computed from: the cell and, for the
+/// projected dilatation, its projected fields and (for the tangent) their couplings.
+struct SurfaceBulk<'c> {
+    cell: usize,
+    projected: Option<&'c ProjectedCell>,
+    couplings: Option<&'c Couplings>,
+}
+
+/// G and L transposed (`[dof][k]`) and S of a projected cell (see [`ProjectedCell::couplings`]).
+type Couplings = (Vec<[f64; MODES]>, Vec<[f64; MODES]>, ModeMatrix);
+
+/// The bulk's stress at a surface point (the flux of Nitsche's consistency term).
+struct SurfaceFlux {
+    /// First Piola–Kirchhoff stress P (stress).
+    stress: Matrix3<f64>,
+    /// ∂P/∂F at the point (stress), the cell-wide fields held fixed.
+    tangent: Tensor4,
+    /// The projected dilatation's dependence on every dof of the cell, with the tangent.
+    cell: Option<CellCoupling>,
+}
+
+/// δP at a surface point through the cell's projected fields:
+/// δP = ∂P/∂J̄ δJ̄(x) + ∂P/∂π δπ(x), δJ̄(x) = Σ_c `d_jbar_dofs`[c] δu_c, likewise for π.
+struct CellCoupling {
+    /// ∂P/∂J̄ = g_Fj, flattened row by row.
+    d_stress_d_jbar: Vector9,
+    /// ∂J̄(x)/∂u_c over the element's dofs c.
+    d_jbar_dofs: Vec<f64>,
+    /// ∂P/∂π = J F⁻ᵀ, flattened row by row.
+    d_stress_d_pi: Vector9,
+    /// ∂π(x)/∂u_c over the element's dofs c.
+    d_pi_dofs: Vec<f64>,
+}
+
 impl ProjectedCell {
     /// π at a point with basis values `n`.
     fn pressure_at(&self, n: &ModeVector) -> f64 {
@@ -273,7 +310,7 @@ impl ProjectedCell {
 impl ProjectedCell {
     /// The cell-coupling factors of the tangent (module docs of [`crate::dilatation`]) for
     /// `m` element dofs: G and L transposed (`[dof][k]`) and S.
-    fn couplings(&self, m: usize) -> (Vec<[f64; MODES]>, Vec<[f64; MODES]>, ModeMatrix) {
+    fn couplings(&self, m: usize) -> Couplings {
         let mut g = vec![[0.0; MODES]; m];
         let mut l = vec![[0.0; MODES]; m];
         let mut h = ModeMatrix::zeros();
@@ -823,8 +860,11 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
         Ok(per_cell.into_iter().flatten().collect())
     }
 
-    /// The penalty β μ₀ / h_min of an embedded Dirichlet condition at the surface point `x`
-    /// (μ₀ = A₀₁₀₁ at F = I, the small-strain shear modulus), and A at F = I.
+    /// The penalty β E₀ / h_min of an embedded Dirichlet condition at the surface point `x`,
+    /// and A₀ = A at F = I. E₀ = max_i A₀_iiii is the material's largest normal stiffness
+    /// (λ + 2μ, the P-wave modulus, for an isotropic law; κ + 4μ/3 for the nearly
+    /// incompressible one): Nitsche's symmetric term carries A₀, λ included, so a penalty
+    /// scaled with μ alone stops being coercive as λ/μ grows.
     fn dirichlet_penalty(
         &self,
         condition: &EmbeddedDirichlet<'_>,
@@ -836,7 +876,7 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
         let a0 = self
             .point(cell, &Matrix3::identity(), x, acc, 0.0, 0.0)?
             .first_elasticity;
-        Ok((condition.penalty * a0[(1, 1)] / h_min, a0))
+        Ok((condition.penalty * normal_stiffness(&a0) / h_min, a0))
     }
 
     /// Surface point `q` of `cell` (global index `index`); fills `shape` at it.
@@ -1189,6 +1229,78 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
         })
     }
 
+    /// The bulk's stress at the surface point `x` (deformation gradient `f` there), the flux
+    /// of Nitsche's consistency term: P(F) for the pointwise element; for the projected
+    /// dilatation the cell's P_eff = g_F(F, J̄(x)) + π(x) J F⁻ᵀ, with J̄ and π the cell's
+    /// projected fields evaluated at x, and (with the tangent) the derivatives through J̄ and
+    /// π, which depend on every dof of the cell (module docs of [`crate::dilatation`]).
+    #[allow(clippy::too_many_arguments)]
+    fn surface_flux(
+        &self,
+        bulk: &SurfaceBulk<'_>,
+        f: &Matrix3<f64>,
+        x: [f64; 3],
+        acc: Option<&Accumulated>,
+        t: f64,
+        dt: f64,
+        with_tangent: bool,
+    ) -> Result<SurfaceFlux, SolverError> {
+        let cell = bulk.cell;
+        let Some(pc) = bulk.projected else {
+            let resp = self.point(cell, f, x, acc, t, dt)?;
+            return Ok(SurfaceFlux {
+                stress: resp.first_piola_kirchhoff,
+                tangent: resp.first_elasticity,
+                cell: None,
+            });
+        };
+        let n = pc.basis.values(x);
+        let (j, j_bar) = (f.determinant(), n.dot(&pc.dilatation));
+        if j.is_nan() || j <= 0.0 || j_bar.is_nan() || j_bar <= 0.0 {
+            return Err(SolverError::Material {
+                cell,
+                source: immergrow_material::MaterialError::NonPositiveJacobian {
+                    name: if j.is_nan() || j <= 0.0 { "J" } else { "J_bar" },
+                    value: if j.is_nan() || j <= 0.0 { j } else { j_bar },
+                },
+            });
+        }
+        let resp = self.point(cell, &projected_gradient(f, j, j_bar), x, acc, t, dt)?;
+        let terms = PointTerms::new(
+            f,
+            j_bar,
+            &resp.first_piola_kirchhoff,
+            with_tangent.then_some(&resp.first_elasticity),
+        );
+        let pi = pc.pressure_at(&n);
+        let coupling = bulk.couplings.map(|(g, l, s)| {
+            // δJ̄(x) = N(x)ᵀ M⁻¹ G δu, δπ(x) = N(x)ᵀ (Lᵀ + S G) δu.
+            let mn = pc.inverse_mass * n;
+            let modes = pc.basis.size();
+            let d_jbar_dofs = g.iter().map(|gr| (0..modes).map(|k| mn[k] * gr[k]).sum()).collect();
+            let d_pi_dofs = g
+                .iter()
+                .zip(l)
+                .map(|(gr, lr)| {
+                    (0..modes)
+                        .map(|k| n[k] * (lr[k] + (0..modes).map(|j| s[(k, j)] * gr[j]).sum::<f64>()))
+                        .sum()
+                })
+                .collect();
+            CellCoupling {
+                d_stress_d_jbar: terms.g_fj,
+                d_jbar_dofs,
+                d_stress_d_pi: terms.cof * terms.jac,
+                d_pi_dofs,
+            }
+        });
+        Ok(SurfaceFlux {
+            stress: terms.effective_stress(pi),
+            tangent: terms.effective_tangent(pi),
+            cell: coupling,
+        })
+    }
+
     fn element(
         &self,
         cell: usize,
@@ -1239,20 +1351,24 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
             Ok(())
         };
         let rule = self.rules.volume(cell);
-        match self.dilatation {
-            Dilatation::Pointwise => volume_part(
-                rule.points,
-                rule.weights,
-                rule.scale,
-                &mut residual,
-                &mut matrix,
-                &mut upper,
-            )?,
+        let projected = match self.dilatation {
+            Dilatation::Pointwise => {
+                volume_part(
+                    rule.points,
+                    rule.weights,
+                    rule.scale,
+                    &mut residual,
+                    &mut matrix,
+                    &mut upper,
+                )?;
+                None
+            }
             Dilatation::Projected => {
                 let projected = self.projected_cell(cell, &ue, originals.as_deref(), t, dt, with_tangent)?;
                 projected.add_to(with_tangent, &mut residual, &mut matrix, &mut upper);
+                Some(projected)
             }
-        }
+        };
         if let Some(alpha) = self.alpha {
             let fict = self.rules.fictitious_volume(cell);
             volume_part(
@@ -1270,6 +1386,12 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
         if let Some(condition) = self.dirichlet {
             let surface = self.rules.surface(cell);
             let h_min = grid.cell_size().iter().cloned().fold(f64::INFINITY, f64::min);
+            let nitsche = condition.method == DirichletMethod::Nitsche;
+            // The projected element's cell-wide couplings (through J̄ and π) of the flux.
+            let couplings = match (&projected, nitsche && with_tangent && !surface.is_empty()) {
+                (Some(pc), true) => Some(pc.couplings(m)),
+                _ => None,
+            };
             for (q, &w) in surface.weights.iter().enumerate() {
                 let xi = point3(surface.points, q);
                 let normal = point3(surface.normals, q);
@@ -1288,8 +1410,13 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
                 for k in 0..3 {
                     gap[k] -= g[k];
                 }
-                let nitsche = if condition.method == DirichletMethod::Nitsche {
-                    Some((self.point(cell, &f, x, acc.as_ref(), t, dt)?, &a0))
+                let flux = if nitsche {
+                    let bulk = SurfaceBulk {
+                        cell,
+                        projected: projected.as_ref(),
+                        couplings: couplings.as_ref(),
+                    };
+                    Some(self.surface_flux(&bulk, &f, x, acc.as_ref(), t, dt, with_tangent)?)
                 } else {
                     None
                 };
@@ -1299,7 +1426,7 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
                     normal,
                     gap,
                     &shape,
-                    nitsche,
+                    flux.as_ref().map(|flux| (flux, &a0)),
                     with_tangent,
                     &mut residual,
                     &mut matrix,
@@ -1536,6 +1663,12 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
     }
 }
 
+/// The largest normal stiffness max_i A_iiii of an elasticity tensor (stress): λ + 2μ for
+/// an isotropic law at F = I.
+fn normal_stiffness(a: &Tensor4) -> f64 {
+    (0..3).map(|i| a[(4 * i, 4 * i)]).fold(f64::NEG_INFINITY, f64::max)
+}
+
 /// Point (or vector) `q` of a packed array of 3-vectors.
 fn point3(packed: &[f64], q: usize) -> [f64; 3] {
     [packed[3 * q], packed[3 * q + 1], packed[3 * q + 2]]
@@ -1612,7 +1745,7 @@ fn fold_upper_blocks(upper: &[f64], matrix: &mut [f64], m: usize) {
 }
 
 /// Adds one surface point of the embedded Dirichlet condition (see the module docs).
-/// `nitsche` carries the response at the current F and A₀.
+/// `nitsche` carries the bulk's stress at the point and A₀.
 #[allow(clippy::too_many_arguments)]
 fn add_surface_point(
     w: f64,
@@ -1620,7 +1753,7 @@ fn add_surface_point(
     normal: [f64; 3],
     gap: [f64; 3],
     shape: &Shape,
-    nitsche: Option<(MaterialPointResponse, &Tensor4)>,
+    nitsche: Option<(&SurfaceFlux, &Tensor4)>,
     with_tangent: bool,
     residual: &mut [f64],
     matrix: &mut [f64],
@@ -1642,9 +1775,9 @@ fn add_surface_point(
             }
         }
     }
-    let Some((resp, a0)) = nitsche else { return };
-    let p = resp.first_piola_kirchhoff;
-    let aa = &resp.first_elasticity;
+    let Some((flux, a0)) = nitsche else { return };
+    let p = flux.stress;
+    let aa = &flux.tangent;
     // t0[a][i][k] = Σ_{J,L} A0_{kL iJ} ∂_J N_a N_L: traction of the test field e_i N_a, component k.
     let mut t0 = vec![[[0.0; 3]; 3]; nl];
     for (a, ga) in shape.grads.iter().enumerate() {
@@ -1683,6 +1816,23 @@ fn add_surface_point(
                         }
                     }
                     matrix[row + 3 * b + k] -= w * (na * c + nb * t0[a][i][k]);
+                }
+            }
+        }
+    }
+    if let Some(coupling) = &flux.cell {
+        // (∂P/∂J̄ N)_i and (∂P/∂π N)_i times the cell-wide derivatives of J̄(x) and π(x).
+        let along_normal =
+            |v: &Vector9, i: usize| v[3 * i] * normal[0] + v[3 * i + 1] * normal[1] + v[3 * i + 2] * normal[2];
+        for (a, &na) in shape.values.iter().enumerate() {
+            for i in 0..3 {
+                let (dj, dp) = (
+                    along_normal(&coupling.d_stress_d_jbar, i),
+                    along_normal(&coupling.d_stress_d_pi, i),
+                );
+                let row = &mut matrix[(3 * a + i) * m..(3 * a + i + 1) * m];
+                for ((entry, jc), pc) in row.iter_mut().zip(&coupling.d_jbar_dofs).zip(&coupling.d_pi_dofs) {
+                    *entry -= w * na * (dj * jc + dp * pc);
                 }
             }
         }

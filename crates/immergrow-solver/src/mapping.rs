@@ -25,8 +25,8 @@ use immergrow_mesh::LagrangeSpace;
 use nalgebra::Matrix3;
 use rayon::prelude::*;
 
-/// Local nodes of a cell at most (Q2: 27).
-const MAX_LOCAL_NODES: usize = 27;
+/// Local nodes of a cell at most (Q3: 64).
+const MAX_LOCAL_NODES: usize = 64;
 /// Newton iterations of a cell-map inversion.
 const NEWTON_STEPS: usize = 30;
 /// A pre-image with local coordinates within this distance of the unit cell counts as inside.
@@ -77,7 +77,7 @@ impl<'a> DeformedMesh<'a> {
         if nl > MAX_LOCAL_NODES {
             return Err(SolverError::InvalidParameter {
                 name: "degree",
-                reason: format!("the mapping supports Q1 and Q2 cells, not {nl} nodes per cell"),
+                reason: format!("the mapping supports Q1 to Q3 cells, not {nl} nodes per cell"),
             });
         }
         let nodal = dofs.nodal_displacements(u);
@@ -99,7 +99,7 @@ impl<'a> DeformedMesh<'a> {
                 }
                 positions.push(y);
             }
-            // A Q2 cell bulges beyond the hull of its nodes: pad its box by a quarter.
+            // A Q2 or Q3 cell bulges beyond the hull of its nodes: pad its box by a quarter.
             let pad = if space.degree() > 1 { 0.25 } else { 1e-9 };
             for k in 0..3 {
                 let e = (chi[k] - clo[k]) * pad + 1e-12;

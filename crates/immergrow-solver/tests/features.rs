@@ -13,7 +13,7 @@ use immergrow_solver::linear::matvec;
 use immergrow_solver::ordering::{nested_dissection, nested_dissection_with};
 use immergrow_solver::stabilization::GhostPenalty;
 use immergrow_solver::{
-    solve, solve_from, AutoSolver, CgSolver, CholeskySolver, DirichletMethod, DofMap, EmbeddedDirichlet,
+    solve, solve_from, AutoSolver, CgSolver, CholeskySolver, Dilatation, DirichletMethod, DofMap, EmbeddedDirichlet,
     FactorPrecision, Factorisation, LinearSolver, LuSolver, NewtonOptions, Ordering, Problem,
 };
 
@@ -97,11 +97,22 @@ fn homogeneous(x: [f64; 3], t: f64) -> [f64; 3] {
 }
 
 fn dirichlet_error(method: DirichletMethod, penalty: f64, degree: usize, order: usize) -> f64 {
+    dirichlet_error_with(method, penalty, degree, order, Dilatation::Pointwise)
+}
+
+fn dirichlet_error_with(
+    method: DirichletMethod,
+    penalty: f64,
+    degree: usize,
+    order: usize,
+    dilatation: Dilatation,
+) -> f64 {
     let s = setup_with_order(4, degree, true, false, order);
     let mat = material(10.0, 1.0, |_| 1.0);
     let ghost = GhostPenalty::new(&s.space, &s.dofs, &s.rules, 0.1, 1.0).unwrap();
     let problem = Problem::new(&s.space, &s.rules, &s.dofs, &mat)
         .unwrap()
+        .with_dilatation(dilatation)
         .with_constant_form(&ghost)
         .unwrap()
         .with_embedded_dirichlet(EmbeddedDirichlet {
@@ -139,6 +150,12 @@ fn nitsche_reproduces_a_homogeneous_deformation() {
         dirichlet_error(DirichletMethod::Nitsche, 100.0, 1, 5),
     );
     assert!(q5 < 1e-3 * q3, "{q3:e} {q5:e}");
+    // With the projected dilatation the flux is P_eff, which for a homogeneous F (J̄ = J,
+    // π = the pressure of F) is P(F): the same patch test holds to the same quadrature error.
+    for (degree, order, bound) in [(1, 8, 1e-12), (2, 12, 1e-11)] {
+        let e = dirichlet_error_with(DirichletMethod::Nitsche, 100.0, degree, order, Dilatation::Projected);
+        assert!(e < bound, "projected Q{degree}: {e:e}");
+    }
 }
 
 #[test]
@@ -159,12 +176,25 @@ fn penalty_error_falls_with_beta() {
 
 #[test]
 fn nitsche_penalty_and_alpha_tangents_match_finite_differences() {
-    let s = setup(2, 1, true, true);
+    for (degree, dilatation) in [
+        (1, Dilatation::Pointwise),
+        (1, Dilatation::Projected),
+        (2, Dilatation::Projected),
+    ] {
+        nitsche_tangent_check(degree, dilatation);
+    }
+}
+
+/// The tangent with ghost penalty, α-method and either embedded condition against finite
+/// differences; with the projected dilatation Nitsche's flux couples the whole cell.
+fn nitsche_tangent_check(degree: usize, dilatation: Dilatation) {
+    let s = setup(2, degree, true, true);
     let mat = material(10.0, 1.0, |x| 1.0 + 0.3 * radial(x));
     let ghost = GhostPenalty::new(&s.space, &s.dofs, &s.rules, 0.1, 1.0).unwrap();
     for method in [DirichletMethod::Nitsche, DirichletMethod::Penalty] {
         let problem = Problem::new(&s.space, &s.rules, &s.dofs, &mat)
             .unwrap()
+            .with_dilatation(dilatation)
             .with_constant_form(&ghost)
             .unwrap()
             .with_fictitious_material(1e-2)
@@ -190,7 +220,7 @@ fn nitsche_penalty_and_alpha_tangents_match_finite_differences() {
         let rel = common::relative_tangent_error(&problem, &u, t, dt);
         // Central differences: truncation ~ eps² |R'''| and round-off ~ ε_mach |R| / eps,
         // both ≲ 1e-9 relative here; 1e-6 leaves margin.
-        assert!(rel <= 1e-6, "{method:?}: {rel:e}");
+        assert!(rel <= 1e-6, "Q{degree} {dilatation:?} {method:?}: {rel:e}");
     }
 }
 

@@ -564,6 +564,16 @@ fn sphere_reference(scene: &Scene) -> Option<crate::benchmarks::growing_sphere::
     }
 }
 
+/// The load parameter of a step twice: as the stage's problem sees it (its material maps it to
+/// the whole growth) and of the whole growth (what the output series is indexed by).
+#[derive(Debug, Clone, Copy)]
+struct StepLoad {
+    /// t ∈ (0, 1] of the stage.
+    stage: f64,
+    /// t0 + span · stage, of the whole growth.
+    global: f64,
+}
+
 struct Output<'a> {
     dir: &'a Path,
     collection: Collection,
@@ -580,13 +590,15 @@ impl Output<'_> {
         problem: &Problem<'_, H, L>,
         body: &BodyLevelSet,
         u: &[f64],
-        t: f64,
+        load: StepLoad,
         index: usize,
     ) -> Result<(), RunError> {
         let space = problem.space;
         let cells = problem.dofs.active_cells();
-        // Collective in a distributed run: every process takes part, rank 0 writes.
-        let fields = problem.cell_fields(u, t)?;
+        let t = load.global;
+        // Collective in a distributed run: every process takes part, rank 0 writes. The
+        // problem's material maps its own (stage) load parameter to the whole growth.
+        let fields = problem.cell_fields(u, load.stage)?;
         if !self.is_root {
             return Ok(());
         }
@@ -1041,7 +1053,16 @@ fn run_with<H: Hyperelastic + Sync + Send + Clone + 'static>(
                 let clock = Instant::now();
                 let index = summary.steps.len();
                 let written = output
-                    .write_step(&problem, &body, u, t_global, index)
+                    .write_step(
+                        &problem,
+                        &body,
+                        u,
+                        StepLoad {
+                            stage: record.t,
+                            global: t_global,
+                        },
+                        index,
+                    )
                     .and_then(|()| match &report {
                         Some(r) => output.write_contact(r, t_global, index),
                         None => Ok(()),

@@ -1,0 +1,76 @@
+//! Defects found in review, each checked through the runner on what it writes.
+
+use immergrow::runner::run;
+use immergrow::scene::Scene;
+use std::path::{Path, PathBuf};
+
+/// A scratch directory removed when dropped.
+struct Scratch(PathBuf);
+
+impl Scratch {
+    fn new(name: &str) -> Self {
+        static RUNS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+        let id = RUNS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let dir = std::env::temp_dir().join(format!("immergrow-review-{name}-{}-{id}", std::process::id()));
+        std::fs::remove_dir_all(&dir).ok();
+        Self(dir)
+    }
+}
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        std::fs::remove_dir_all(&self.0).ok();
+    }
+}
+
+/// The numbers of the ASCII `DataArray` named `name` in a VTK XML file.
+fn data_array(path: &Path, name: &str) -> Vec<f64> {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let tag = format!("Name=\"{name}\"");
+    let start = text
+        .find(&tag)
+        .unwrap_or_else(|| panic!("{}: no array {name}", path.display()));
+    let body = &text[start..];
+    let open = body.find('>').unwrap() + 1;
+    let close = body.find("</DataArray>").unwrap();
+    body[open..close]
+        .split_whitespace()
+        .map(|v| v.parse().unwrap())
+        .collect()
+}
+
+#[test]
+fn staged_cell_fields_are_written_at_the_growth_of_their_step() {
+    // ϑ = 1.6 uniform in 2 stages of 2 load steps: the steps end at ϑ = 1.15, 1.3, 1.45, 1.6.
+    // Compatible growth: stress-free, J = J_g = ϑ³, Jₑ = 1 in every cell.
+    let dir = Scratch::new("staged-fields");
+    let scene = Scene::from_toml_str(
+        "[mesh]\ncells = [6, 6, 6]\n[geometry]\nradius = 0.5\n[growth]\ntheta = \"1.6\"\n\
+         [boundary]\nsymmetry = [\"x_min\", \"y_min\", \"z_min\"]\n[solver]\nload_steps = 2\n\
+         [stages]\ncount = 2\n[output]\nvtk = true\n",
+        "staged fields",
+    )
+    .unwrap();
+    let summary = run(&scene, &dir.0, &mut |_| {}).unwrap();
+    assert_eq!(summary.steps.len(), 4);
+    for (index, theta) in [(1, 1.15), (2, 1.3), (3, 1.45), (4, 1.6)] {
+        let file = dir.0.join(format!("cells_{index:04}.vtu"));
+        let cells = data_array(&file, "theta");
+        assert!(!cells.is_empty());
+        // ϑ is evaluated, not solved for: exact to round-off of the cell average.
+        for v in &cells {
+            assert!((v - theta).abs() < 1e-12, "step {index}: theta {v}, expected {theta}");
+        }
+        let jg = data_array(&file, "J_g");
+        for v in &jg {
+            assert!((v - theta * theta * theta).abs() < 1e-11, "step {index}: J_g {v}");
+        }
+        // Stress-free to the round-off of Newton and the mapping (O(1e-9) in the displacement).
+        for v in data_array(&file, "J_e") {
+            assert!((v - 1.0).abs() < 1e-8, "step {index}: J_e {v}");
+        }
+        for v in data_array(&file, "von_mises") {
+            assert!(v.abs() < 1e-7, "step {index}: von Mises {v}");
+        }
+    }
+}
