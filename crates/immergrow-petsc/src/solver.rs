@@ -950,6 +950,15 @@ impl LinearSolver for PetscSolver {
             Self::destroy(&mut old);
         }
     }
+    /// The next solve sets its preconditioner up afresh and measures its own iterations (the
+    /// matrix, its layout and the fallback's objects are kept).
+    fn restart(&mut self) {
+        if let Some(state) = self.state.as_mut() {
+            state.reuse_next = false;
+            state.fresh_rate = None;
+            state.consecutive_fallbacks = 0;
+        }
+    }
 }
 
 impl Drop for PetscSolver {

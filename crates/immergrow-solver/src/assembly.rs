@@ -179,9 +179,27 @@ impl<H, L> std::fmt::Debug for Problem<'_, H, L> {
 pub struct Assembled {
     /// The residual, one entry per dof (zero at constrained dofs).
     pub residual: Vec<f64>,
+    /// The internal force scale S = ‖s‖₂, s_i = Σ_e |R^e_i| over every term's element
+    /// contributions to the unconstrained dof i (the constant form's row (G u)_i counted as
+    /// one contribution), unit stress·length²: the size of the forces that balance in R, the
+    /// scale of Newton's residual criterion ‖R‖ ≤ rtol S.
+    pub force_scale: f64,
     /// The tangent dR/du as values on [`Problem::pattern`] (1 on the diagonal of
     /// constrained dofs, 0 elsewhere in their rows and columns), if requested.
     pub tangent: Option<Vec<f64>>,
+}
+
+/// One process's assembly: the residual, the per-dof sums of |contributions| (see
+/// [`Assembled::force_scale`]) and the tangent values.
+struct LocalAssembly {
+    residual: Vec<f64>,
+    magnitudes: Vec<f64>,
+    tangent: Option<Vec<f64>>,
+}
+
+/// ‖v‖₂.
+fn norm(v: &[f64]) -> f64 {
+    v.iter().map(|x| x * x).sum::<f64>().sqrt()
 }
 
 /// The element contribution of one cell.
@@ -945,17 +963,32 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
     pub fn assemble(&self, u: &[f64], t: f64, dt: f64, with_tangent: bool) -> Result<Assembled, SolverError> {
         let local = self.assemble_local(u, t, dt, with_tangent);
         if self.comm.is_none() {
-            return local;
+            return local.map(|a| Assembled {
+                force_scale: norm(&a.magnitudes),
+                residual: a.residual,
+                tangent: a.tangent,
+            });
         }
-        let (residual, tangent) = match local {
-            Ok(a) => (Ok(a.residual), a.tangent),
+        // The residual and the per-dof sums of |contributions| summed in one call.
+        let n = self.dofs.n_dofs();
+        let (packed, tangent) = match local {
+            Ok(a) => {
+                let mut packed = a.residual;
+                packed.extend(a.magnitudes);
+                (Ok(packed), a.tangent)
+            }
             Err(e) => (Err(e), None),
         };
-        let residual = self.sum_over_processes(residual, self.dofs.n_dofs())?;
-        Ok(Assembled { residual, tangent })
+        let mut packed = self.sum_over_processes(packed, 2 * n)?;
+        let magnitudes = packed.split_off(n);
+        Ok(Assembled {
+            residual: packed,
+            force_scale: norm(&magnitudes),
+            tangent,
+        })
     }
 
-    fn assemble_local(&self, u: &[f64], t: f64, dt: f64, with_tangent: bool) -> Result<Assembled, SolverError> {
+    fn assemble_local(&self, u: &[f64], t: f64, dt: f64, with_tangent: bool) -> Result<LocalAssembly, SolverError> {
         let n = self.dofs.n_dofs();
         if u.len() != n {
             return Err(SolverError::Inconsistent(format!(
@@ -965,6 +998,7 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
             )));
         }
         let mut residual = vec![0.0; n];
+        let mut magnitudes = vec![0.0; n];
         let mut values = if with_tangent {
             vec![0.0; self.pattern.nnz()]
         } else {
@@ -977,11 +1011,16 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
                 .map(|(i, &cell)| self.element(cell, c * CHUNK_CELLS + i, u, t, dt, with_tangent))
                 .collect::<Result<_, _>>()?;
             for e in &elements {
-                self.scatter(e, &mut residual, &mut values, with_tangent)?;
+                self.scatter(e, &mut residual, &mut magnitudes, &mut values, with_tangent)?;
             }
         }
         if let Some(form) = self.constant {
-            form.add_residual(u, &mut residual);
+            let mut gu = vec![0.0; n];
+            form.add_residual(u, &mut gu);
+            for ((r, m), g) in residual.iter_mut().zip(&mut magnitudes).zip(&gu) {
+                *r += g;
+                *m += g.abs();
+            }
             if with_tangent {
                 for &(pos, v) in &self.constant_entries {
                     values[pos] += v;
@@ -994,8 +1033,9 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
                 values[pos] = 1.0;
             }
         }
-        Ok(Assembled {
+        Ok(LocalAssembly {
             residual,
+            magnitudes,
             tangent: with_tangent.then_some(values),
         })
     }
@@ -1009,6 +1049,7 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
         &self,
         e: &Element,
         residual: &mut [f64],
+        magnitudes: &mut [f64],
         values: &mut [f64],
         with_tangent: bool,
     ) -> Result<(), SolverError> {
@@ -1016,6 +1057,7 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
         for (r, &dr) in e.dofs.iter().enumerate() {
             if !self.dofs.is_constrained(dr) {
                 residual[dr] += e.residual[r];
+                magnitudes[dr] += e.residual[r].abs();
             }
         }
         if !with_tangent {

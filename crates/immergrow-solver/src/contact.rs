@@ -87,6 +87,12 @@ impl ContactTerm {
         self.read().clone()
     }
 
+    /// Sets the multipliers λ (stress; as [`ContactTerm::multipliers`] gives them), e.g. from
+    /// a checkpoint; missing entries count as 0.
+    pub fn set_multipliers(&self, multipliers: Vec<f64>) {
+        *self.multipliers.write().unwrap_or_else(|e| e.into_inner()) = multipliers;
+    }
+
     /// Gap, pressure and force at every surface point of `problem` at the solution `u`.
     pub fn report<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
         &self,

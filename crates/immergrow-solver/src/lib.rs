@@ -77,8 +77,8 @@ pub use linear::{
     LuSolver, Ordering,
 };
 pub use newton::{
-    default_linear_solver, solve, solve_augmented, solve_from, solve_observed, Augmentation, LineSearch, NewtonOptions,
-    NewtonResult, Predictor, StepRecord,
+    default_linear_solver, solve, solve_augmented, solve_from, solve_from_position, solve_observed, Augmentation,
+    LineSearch, LoadPosition, NewtonOptions, NewtonResult, Predictor, StepObserver, StepRecord,
 };
 pub use partition::{Communicator, SlabPartition};
 pub use pattern::SparsityPattern;

@@ -18,12 +18,11 @@
 
 use crate::SolverError;
 use faer::dyn_stack::{MemBuffer, MemStack};
-use faer::linalg::solvers::Solve;
 use faer::perm::Perm;
 use faer::sparse::linalg::cholesky::{
     factorize_symbolic_cholesky, CholeskySymbolicParams, IntranodeLbltRef, LltRef, SymbolicCholesky, SymmetricOrdering,
 };
-use faer::sparse::linalg::solvers::{Lu, SymbolicLu};
+use faer::sparse::linalg::lu::{factorize_symbolic_lu, NumericLu, SymbolicLu};
 use faer::sparse::SparseColMatRef;
 use faer::{Conj, MatMut, Side};
 
@@ -88,6 +87,12 @@ pub trait LinearSolver: Send {
     fn solve(&mut self, k: SparseColMatRef<'_, u32, f64>, b: &[f64]) -> Result<LinearSolution, SolverError>;
     /// Forgets cached symbolic work.
     fn reset(&mut self) {}
+    /// Forgets what earlier solves left for later ones (a kept factor, a reused
+    /// preconditioner, a method chosen after failures), keeping the symbolic analysis of the
+    /// pattern: the next solve depends on its matrix alone. Newton calls it after every
+    /// converged load step, where a run may be continued from a checkpoint, so that the
+    /// continued run takes the same path bit for bit. Stateless solvers need nothing.
+    fn restart(&mut self) {}
     /// An inexact-Newton forcing term η for the next [`LinearSolver::solve`] only: a solver
     /// that iterates may stop once ‖b − K x‖ ≤ η ‖b‖. Implementations clamp η to
     /// [[`REUSE_TOLERANCE`], [`MAX_FORCING`]], so it only loosens their own tolerance up to
@@ -97,6 +102,19 @@ pub trait LinearSolver: Send {
 
 /// The loosest forcing term [`LinearSolver::set_forcing`] accepts.
 pub const MAX_FORCING: f64 = 1e-4;
+
+/// Tasks faer splits the dense kernels of a factorisation and its solves into, whatever the
+/// number of threads: the order of the floating-point sums then does not depend on the
+/// thread count, and factors and solutions are bitwise the same on 1 thread or many (with
+/// faer's default, one task per thread, they differed in the last digits). Eight tasks keep
+/// up to eight cores busy.
+pub const FACTOR_TASKS: usize = 8;
+
+/// faer's parallelism for factorisations and triangular solves: [`FACTOR_TASKS`] tasks on
+/// the current rayon pool.
+fn factor_parallelism() -> faer::Par {
+    faer::Par::rayon(FACTOR_TASKS)
+}
 
 /// η clamped to [[`REUSE_TOLERANCE`], [`MAX_FORCING`]] (NaN gives the tight end).
 fn clamp_forcing(eta: f64) -> f64 {
@@ -388,7 +406,7 @@ impl CholeskySolver {
         }
         self.symbolic(k)?;
         let symbolic = self.symbolic.as_ref().expect("computed above");
-        let par = faer::get_global_parallelism();
+        let par = factor_parallelism();
         self.values.resize(symbolic.len_val(), 0.0);
         let mut buffer = MemBuffer::try_new(symbolic.factorize_numeric_llt_scratch::<f64>(par, Default::default()))
             .map_err(|_| SolverError::LinearSolver("out of memory for the Cholesky workspace".into()))?;
@@ -438,7 +456,7 @@ impl CholeskySolver {
             return Ok(None);
         }
         let symbolic = self.symbolic.as_ref().expect("checked above");
-        let par = faer::get_global_parallelism();
+        let par = factor_parallelism();
         let x = match self.kept {
             KeptFactor::Double => {
                 let llt = LltRef::<'_, u32, f64>::new(symbolic, &self.values);
@@ -496,7 +514,7 @@ impl CholeskySolver {
     fn try_solve_single(&mut self, k: SparseColMatRef<'_, u32, f64>, b: &[f64]) -> Result<SingleOutcome, SolverError> {
         self.symbolic(k)?;
         let symbolic = self.symbolic.as_ref().expect("computed above");
-        let par = faer::get_global_parallelism();
+        let par = factor_parallelism();
         // Values scaled by the largest entry, so that f32 holds them whatever the units; the
         // factor is then of K / size, a scaling CG absorbs.
         let size = k.val().iter().fold(0.0f64, |m, x| m.max(x.abs()));
@@ -556,7 +574,7 @@ impl CholeskySolver {
         self.symbolic(k)?;
         let symbolic = self.symbolic.as_ref().expect("computed above");
         let n = k.nrows();
-        let par = faer::get_global_parallelism();
+        let par = factor_parallelism();
         self.values.resize(symbolic.len_val(), 0.0);
         self.kept = KeptFactor::None;
         let mut subdiag = vec![0.0; n];
@@ -609,6 +627,9 @@ impl LinearSolver for CholeskySolver {
         self.symbolic = None;
         self.kept = KeptFactor::None;
     }
+    fn restart(&mut self) {
+        self.kept = KeptFactor::None;
+    }
     /// Applies to the CG iterations with a single-precision factor; a double factor is
     /// used as a direct solve.
     fn set_forcing(&mut self, eta: f64) {
@@ -630,13 +651,21 @@ impl LinearSolver for LuSolver {
         check_sizes(k, b)?;
         if self.symbolic.is_none() {
             self.symbolic = Some(
-                SymbolicLu::try_new(k.symbolic())
+                factorize_symbolic_lu(k.symbolic(), Default::default())
                     .map_err(|e| SolverError::LinearSolver(format!("symbolic LU: {e:?}")))?,
             );
         }
-        let symbolic = self.symbolic.clone().expect("computed above");
-        let lu = Lu::try_new_with_symbolic(symbolic, k).map_err(|e| SolverError::LinearSolver(format!("LU: {e:?}")))?;
-        let apply = |m: MatMut<'_, f64>| lu.solve_in_place(m);
+        let symbolic = self.symbolic.as_ref().expect("computed above");
+        let par = factor_parallelism();
+        let mut numeric = NumericLu::new();
+        let mut buffer = MemBuffer::try_new(symbolic.factorize_numeric_lu_scratch::<f64>(par, Default::default()))
+            .map_err(|_| SolverError::LinearSolver("out of memory for the LU workspace".into()))?;
+        let lu = symbolic
+            .factorize_numeric_lu(&mut numeric, k, par, MemStack::new(&mut buffer), Default::default())
+            .map_err(|e| SolverError::LinearSolver(format!("LU: {e:?}")))?;
+        let mut solve_buffer = MemBuffer::new(symbolic.solve_in_place_scratch::<f64>(1, par));
+        let apply =
+            |m: MatMut<'_, f64>| lu.solve_in_place_with_conj(Conj::No, m, par, MemStack::new(&mut solve_buffer));
         refined(k, b, apply)
             .map(|(x, iterations)| LinearSolution {
                 x,
@@ -911,6 +940,11 @@ impl LinearSolver for AutoSolver {
         self.cholesky.reset();
         self.lu.reset();
         self.choice = None;
+    }
+    fn restart(&mut self) {
+        self.cholesky.restart();
+        self.choice = None;
+        self.cholesky_failures = 0;
     }
     /// Applies to CG with the kept or a single-precision factor, and to plain CG.
     fn set_forcing(&mut self, eta: f64) {

@@ -483,6 +483,22 @@ impl ReferenceMap {
         }
     }
 
+    /// The map with the original positions X₀ of the nodes of `space` (length), e.g. as a
+    /// checkpoint stored them ([`ReferenceMap::original_positions`]).
+    pub fn from_original_positions(space: &LagrangeSpace<3>, original: Vec<[f64; 3]>) -> Result<Self, SolverError> {
+        if original.len() != space.n_nodes() || original.iter().flatten().any(|c| !c.is_finite()) {
+            return Err(SolverError::Inconsistent(format!(
+                "the reference map needs a finite original position for each of the {} nodes, {} given",
+                space.n_nodes(),
+                original.len()
+            )));
+        }
+        Ok(Self {
+            space: space.clone(),
+            original,
+        })
+    }
+
     /// The space of the nodal field.
     pub fn space(&self) -> &LagrangeSpace<3> {
         &self.space

@@ -2,11 +2,18 @@
 //!
 //! The load parameter runs t_k = k / steps, k = 1..steps (growth ϑ(t) = 1 + t (ϑ − 1) is the
 //! material's business). In each step Newton solves K Δu = −R with a [`LinearSolver`] and
-//! stops when
-//! - ‖R‖₂ ≤ max(rtol · ‖R₀‖₂, atol), R₀ the residual at the start of the step (unit of R:
-//!   stress·length²), or
-//! - ‖Δu‖₂ ≤ `increment_tolerance` · ‖u‖₂ while ‖R‖₂ ≤ 10⁻⁶ ‖R₀‖₂ (round-off floor of badly
-//!   conditioned systems: the residual cannot fall further, the iterate no longer moves).
+//! stops when either criterion holds; neither takes its scale from the step's first
+//! residual, which a stiff penalty fills with its reaction to the predicted penetration:
+//! - the **residual** against the internal force scale: ‖R‖₂ ≤ max(rtol · S, atol), where
+//!   S = ‖s‖₂, s_i = Σ_e |R^e_i| sums the magnitudes of the element contributions that
+//!   balance in R_i ([`crate::Assembled::force_scale`]; unit stress·length²): R is then
+//!   rtol of the forces it is the imbalance of;
+//! - the **energy norm of the correction** against that of the step's increment:
+//!   ‖Δu_k‖_K ≤ rtol · ‖u_k − u_n‖_K, with ‖Δu_k‖²_K = |Δu_k · R_k| and
+//!   ‖d‖²_K = dᵀ K_k d (u_n the last converged state; only where dᵀ K_k d > 0). It weighs a
+//!   residual by the compliance K⁻¹: the round-off of a stiff penalty's reaction, which no
+//!   residual test can get below, lies in the stiff directions and moves u by nothing. It
+//!   also ends the steps of stress-free states (S at round-off) once Δu is round-off.
 //!
 //! A backtracking line search damps the update u ← u + s Δu: s = 1, ½, ¼, … (at most
 //! [`NewtonOptions::line_search_steps`] halvings) until ‖R(u + s Δu)‖₂ ≤ (1 − 10⁻⁴ s) ‖R(u)‖₂
@@ -24,7 +31,7 @@
 //! t_p = 1/steps, [`Problem::growth_predictor`]). When a predicted attempt fails, Newton is
 //! retried from u_n before cutting back.
 
-use crate::linear::{AutoSolver, Factorisation, LinearSolver, LuSolver, Ordering, MAX_FORCING};
+use crate::linear::{matvec, AutoSolver, Factorisation, LinearSolver, LuSolver, Ordering, MAX_FORCING};
 use crate::{Problem, SolverError};
 use immergrow_material::{GrowthLaw, Hyperelastic};
 
@@ -33,16 +40,16 @@ use immergrow_material::{GrowthLaw, Hyperelastic};
 pub struct NewtonOptions {
     /// Number of equal load steps to t = 1 (≥ 1).
     pub load_steps: usize,
-    /// Relative residual tolerance (to the step's initial residual).
+    /// Relative tolerance rtol of both convergence criteria (module docs): of the residual
+    /// to the internal force scale, and of the correction's energy norm to the step's.
     pub relative_tolerance: f64,
-    /// Absolute residual tolerance (stress·length²), for steps that start near equilibrium.
+    /// Absolute residual tolerance (stress·length²), for steps that start at equilibrium
+    /// with nothing to balance (S and the increment both zero).
     pub absolute_tolerance: f64,
     /// Newton iterations per (sub-)step.
     pub max_iterations: usize,
     /// Total load cut-backs allowed.
     pub max_cutbacks: usize,
-    /// Relative increment tolerance (see the module documentation).
-    pub increment_tolerance: f64,
     /// Halvings of the line search (0: plain Newton).
     pub line_search_steps: usize,
     /// Start each step from the linear extrapolation of the last two converged states.
@@ -94,7 +101,6 @@ impl Default for NewtonOptions {
             absolute_tolerance: 1e-12,
             max_iterations: 25,
             max_cutbacks: 8,
-            increment_tolerance: 1e-13,
             line_search_steps: 4,
             extrapolate: true,
             line_search: LineSearch::Residual,
@@ -117,8 +123,12 @@ pub struct StepRecord {
     pub factorisations: Vec<Factorisation>,
     /// Line-search step length s of each iteration.
     pub step_lengths: Vec<f64>,
-    /// Whether the step was accepted by the increment criterion (not the residual one).
+    /// Whether the step was accepted by the energy-norm criterion on the correction (not
+    /// the residual one).
     pub by_increment: bool,
+    /// The internal force scale S at the converged state (stress·length²; see
+    /// [`crate::Assembled::force_scale`]): the residual criterion is ‖R‖ ≤ rtol S.
+    pub force_scale: f64,
     /// Wall-clock seconds in assembly (residuals and tangents, line search included; the
     /// first step's include the growth predictor's).
     pub assembly_seconds: f64,
@@ -178,10 +188,25 @@ fn try_assemble<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
     }
 }
 
+/// ‖d‖²_K = dᵀ K d, summed over the processes of a distributed run (whose K is each
+/// process's part).
+fn energy_norm_squared<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
+    problem: &Problem<'_, H, L>,
+    k: faer::sparse::SparseColMatRef<'_, u32, f64>,
+    d: &[f64],
+) -> Result<f64, SolverError> {
+    let local = dot(d, &matvec(k, d));
+    Ok(problem.sum_over_processes(Ok(vec![local]), 1)?[0])
+}
+
+/// One Newton solve at load t from `u` (the predicted state); `start` is the last converged
+/// state u_n, the origin of the step's increment in the energy criterion.
+#[allow(clippy::too_many_arguments)]
 fn newton_step<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
     problem: &Problem<'_, H, L>,
     linear: &mut dyn LinearSolver,
     u: &mut Vec<f64>,
+    start: &[f64],
     t: f64,
     dt: f64,
     options: &NewtonOptions,
@@ -193,6 +218,7 @@ fn newton_step<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
         factorisations: Vec::new(),
         step_lengths: Vec::new(),
         by_increment: false,
+        force_scale: 0.0,
         assembly_seconds: 0.0,
         solve_seconds: 0.0,
         augmentations: Vec::new(),
@@ -206,9 +232,15 @@ fn newton_step<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
     let mut r = norm(&assembled.residual);
     record.residuals.push(r);
     let r0 = r;
-    log::debug!("t = {t:.6}: Newton 0, |R| = {r:.3e}");
+    let residual_tolerance =
+        |a: &crate::Assembled| (options.relative_tolerance * a.force_scale).max(options.absolute_tolerance);
+    log::debug!(
+        "t = {t:.6}: Newton 0, |R| = {r:.3e}, force scale {:.3e}",
+        assembled.force_scale
+    );
     for iteration in 1..=options.max_iterations {
-        if r <= (options.relative_tolerance * r0).max(options.absolute_tolerance) {
+        record.force_scale = assembled.force_scale;
+        if r <= residual_tolerance(&assembled) {
             return Ok(Attempt::Converged(record));
         }
         let values = assembled
@@ -223,6 +255,9 @@ fn newton_step<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
         }
         let solution = linear.solve(k, &minus_r)?;
         record.solve_seconds += clock.elapsed().as_secs_f64();
+        // ‖u_k − u_n‖²_K for the energy criterion, while K is at hand.
+        let increment: Vec<f64> = u.iter().zip(start).map(|(a, b)| a - b).collect();
+        let step_energy = energy_norm_squared(problem, k, &increment)?;
         // The tangent's values are not needed past the solve: freed before the line search
         // assembles the next tangent, so that two are never held at once.
         drop(values);
@@ -237,8 +272,11 @@ fn newton_step<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
                 *value = 0.0;
             }
         }
-        let tolerance = (options.relative_tolerance * r0).max(options.absolute_tolerance);
-        let full_step_tangent = !expect_convergence(&record.residuals, tolerance);
+        // ‖Δu‖_K ≤ rtol ‖u_k − u_n‖_K (module docs); |Δu · R| = Δuᵀ K Δu for an exact solve.
+        let correction_energy = dot(&du, &assembled.residual).abs();
+        let by_increment = step_energy > 0.0 && correction_energy <= options.relative_tolerance.powi(2) * step_energy;
+        let tolerance = residual_tolerance(&assembled);
+        let full_step_tangent = !by_increment && !expect_convergence(&record.residuals, tolerance);
         let searched = match options.line_search {
             LineSearch::Energy => {
                 energy_line_search(problem, u, &du, &assembled.residual, t, dt, full_step_tangent, options)?
@@ -259,12 +297,15 @@ fn newton_step<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
         record.residuals.push(r);
         record.step_lengths.push(s);
         log::debug!(
-            "t = {t:.6}: Newton {iteration}, |R| = {r:.3e}, |du| = {du_norm:.3e}, s = {s}, {} ({} refinement/CG its)",
+            "t = {t:.6}: Newton {iteration}, |R| = {r:.3e} (scale {:.3e}), |du| = {du_norm:.3e}, \
+             energy ratio {:.3e}, s = {s}, {} ({} refinement/CG its)",
+            assembled.force_scale,
+            (correction_energy / step_energy).sqrt(),
             solution.method.name(),
             solution.iterations
         );
-        let by_increment = du_norm <= options.increment_tolerance * norm(u) && r <= 1e-6 * r0;
-        if by_increment || r <= tolerance {
+        record.force_scale = assembled.force_scale;
+        if by_increment || r <= residual_tolerance(&assembled) {
             record.assembly_seconds += clock.elapsed().as_secs_f64();
             record.by_increment = by_increment;
             return Ok(Attempt::Converged(record));
@@ -277,7 +318,7 @@ fn newton_step<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
         }
         record.assembly_seconds += clock.elapsed().as_secs_f64();
     }
-    if r <= (options.relative_tolerance * r0).max(options.absolute_tolerance) {
+    if r <= residual_tolerance(&assembled) {
         return Ok(Attempt::Converged(record));
     }
     Ok(Attempt::Failed)
@@ -478,7 +519,73 @@ pub fn solve_observed<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
     linear: &mut dyn LinearSolver,
     observer: &mut dyn FnMut(&StepRecord, &[f64]),
 ) -> Result<NewtonResult, SolverError> {
-    load_stepping(problem, u0, options, linear, observer, None)
+    load_stepping(
+        problem,
+        u0,
+        LoadPosition::start(options),
+        options,
+        linear,
+        &mut |r, u, _| observer(r, u),
+        None,
+    )
+}
+
+/// Where a load stepping stands after a converged (sub-)step: everything that decides the
+/// rest of it, so that [`solve_from_position`] continues exactly as the uninterrupted run
+/// does (a checkpoint holds it together with u).
+#[derive(Debug, Clone, PartialEq)]
+pub struct LoadPosition {
+    /// Load parameter reached, in [0, 1].
+    pub t: f64,
+    /// Nominal steps completed (k of t_k = k / steps).
+    pub completed: usize,
+    /// The next load increment: 1/steps, or less after a cut-back.
+    pub increment: f64,
+    /// Cut-backs used so far.
+    pub cutbacks: usize,
+    /// The converged state before the last step and that step's increment, for the linear
+    /// extrapolation of the next step's first iterate; `None` at the start.
+    pub previous: Option<(Vec<f64>, f64)>,
+}
+
+impl LoadPosition {
+    /// The start of a load stepping with `options`: t = 0, nothing done.
+    pub fn start(options: &NewtonOptions) -> Self {
+        Self {
+            t: 0.0,
+            completed: 0,
+            increment: 1.0 / options.load_steps.max(1) as f64,
+            cutbacks: 0,
+            previous: None,
+        }
+    }
+
+    /// Whether this is the start (the growth predictor applies only there).
+    pub fn is_start(&self) -> bool {
+        self.t == 0.0 && self.previous.is_none()
+    }
+}
+
+/// What is called after every converged (sub-)step: the step's record, u and the position
+/// reached.
+pub type StepObserver<'f> = &'f mut dyn FnMut(&StepRecord, &[f64], &LoadPosition);
+
+/// The general load stepping: from the state `u` at `position` (the start, or one a
+/// previous run reached: u and the position of its last converged step), with the
+/// augmented-Lagrangian loop when `update` is given ([`solve_augmented`]). After every
+/// converged step the linear solver is [restarted](LinearSolver::restart), so that the
+/// rest of a run depends on u and the position alone: a run continued from any converged
+/// step takes the same path, bit for bit, as the one that went through it.
+pub fn solve_from_position<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
+    problem: &Problem<'_, H, L>,
+    u: Vec<f64>,
+    position: LoadPosition,
+    options: &NewtonOptions,
+    linear: &mut dyn LinearSolver,
+    observer: StepObserver<'_>,
+    update: Option<Augmentation<'_>>,
+) -> Result<NewtonResult, SolverError> {
+    load_stepping(problem, u, position, options, linear, observer, update)
 }
 
 /// A multiplier update between Newton solves: called with the converged u of a step, it
@@ -499,15 +606,24 @@ pub fn solve_augmented<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
     observer: &mut dyn FnMut(&StepRecord, &[f64]),
     update: Augmentation<'_>,
 ) -> Result<NewtonResult, SolverError> {
-    load_stepping(problem, u0, options, linear, observer, Some(update))
+    load_stepping(
+        problem,
+        u0,
+        LoadPosition::start(options),
+        options,
+        linear,
+        &mut |r, u, _| observer(r, u),
+        Some(update),
+    )
 }
 
 fn load_stepping<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
     problem: &Problem<'_, H, L>,
     u0: Vec<f64>,
+    position: LoadPosition,
     options: &NewtonOptions,
     linear: &mut dyn LinearSolver,
-    observer: &mut dyn FnMut(&StepRecord, &[f64]),
+    observer: StepObserver<'_>,
     mut augment: Option<Augmentation<'_>>,
 ) -> Result<NewtonResult, SolverError> {
     if options.load_steps == 0 {
@@ -525,18 +641,36 @@ fn load_stepping<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
     if u0.len() != problem.dofs.n_dofs() {
         return Err(SolverError::Inconsistent("initial guess has the wrong length".into()));
     }
+    let consistent = position.t.is_finite()
+        && (0.0..=1.0).contains(&position.t)
+        && position.completed <= options.load_steps
+        && position.increment > 0.0
+        && position
+            .previous
+            .as_ref()
+            .is_none_or(|(p, dt)| p.len() == u0.len() && *dt > 0.0);
+    if !consistent {
+        return Err(SolverError::InvalidParameter {
+            name: "position",
+            reason: format!("the load position does not fit the options or the problem: {position:?}"),
+        });
+    }
     let nominal = 1.0 / options.load_steps as f64;
+    let starting = position.is_start();
+    let LoadPosition {
+        mut t,
+        completed: mut k,
+        mut increment,
+        mut cutbacks,
+        mut previous,
+    } = position;
     let mut u = u0;
-    let mut t = 0.0_f64;
-    let mut k = 0usize; // nominal steps completed
-    let mut increment = nominal;
     let mut steps = Vec::new();
-    let mut cutbacks = 0;
-    let mut previous: Option<(Vec<f64>, f64)> = None;
     let mut just_cut = false;
     // The predictor's rate du/dt (for the first step only); its cost is added to the first
     // converged step's assembly and solve seconds.
     let (rate, mut predictor_cost) = match options.predictor {
+        _ if !starting => (None, None),
         Predictor::None => (None, None),
         Predictor::Growth => match problem.growth_predictor(nominal, linear)? {
             Some(p) => (
@@ -565,18 +699,18 @@ fn load_stepping<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
             (None, _, Some(rate)) if !just_cut => (u.iter().zip(rate).map(|(a, v)| a + dt * v).collect(), true),
             _ => (u.clone(), false),
         };
-        let mut outcome = newton_step(problem, linear, &mut trial, t_next, dt, options)?;
+        let mut outcome = newton_step(problem, linear, &mut trial, &u, t_next, dt, options)?;
         if matches!(outcome, Attempt::Failed) && predicted {
             log::debug!("Newton from the predicted state failed: retrying from the last state");
             trial = u.clone();
-            outcome = newton_step(problem, linear, &mut trial, t_next, dt, options)?;
+            outcome = newton_step(problem, linear, &mut trial, &u, t_next, dt, options)?;
         }
         match outcome {
             Attempt::Converged(mut record) => {
                 if let Some(update) = augment.as_mut() {
                     while update(&trial)? {
                         let mut again = trial.clone();
-                        match newton_step(problem, linear, &mut again, t_next, dt, options)? {
+                        match newton_step(problem, linear, &mut again, &u, t_next, dt, options)? {
                             Attempt::Converged(r) => {
                                 record.assembly_seconds += r.assembly_seconds;
                                 record.solve_seconds += r.solve_seconds;
@@ -602,12 +736,22 @@ fn load_stepping<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
                 previous = Some((std::mem::replace(&mut u, trial), dt));
                 just_cut = false;
                 t = t_next;
-                observer(&record, &u);
-                steps.push(record);
                 if t_next == target_nominal {
                     k += 1;
                     increment = nominal;
                 }
+                // What a kept factor or preconditioner carried over would differ in a run
+                // continued from here: the next step starts from u and the position alone.
+                linear.restart();
+                let reached = LoadPosition {
+                    t,
+                    completed: k,
+                    increment,
+                    cutbacks,
+                    previous: previous.clone(),
+                };
+                observer(&record, &u, &reached);
+                steps.push(record);
             }
             Attempt::Failed => {
                 if cutbacks == options.max_cutbacks {

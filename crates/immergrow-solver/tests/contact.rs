@@ -247,20 +247,32 @@ fn augmented_lagrangian_reaches_the_penetration_tolerance() {
 }
 
 #[test]
-fn stiff_penalty_stays_finite() {
-    // β = 1e10: the penetration is p/β ~ 1e-10 and Newton still converges. The residual at
-    // the start of a step is dominated by β × the predicted penetration (~1e9), so a
-    // relative tolerance would stop far too early: Newton runs to the increment criterion.
-    let (run, (_, c)) = confined_growth(1, 0.66, 1e10, ContactMethod::Penalty, f64::INFINITY, 0.0);
-    eprintln!(
-        "β = 1e10: penetration {:.3e}, node error {:.2e}, iterations {:?}",
-        run.penetration, run.max_node_error, run.iterations
-    );
-    assert!((c * 0.6 - 0.66).abs() < 1e-9);
-    assert!(run.report.force.iter().all(|f| f.is_finite()));
-    // Run to the increment criterion, the state is exact to the round-off of a converged
-    // Newton on O(1) data (measured 2e-16) despite the conditioning κ ~ β h/μ ~ 1e9.
-    assert!(run.max_node_error < 1e-9, "{:e}", run.max_node_error);
+fn stiff_penalties_reach_the_exact_state_with_the_default_tolerance() {
+    // β̂ = 1e4 … 1e10 (β = β̂ μ/h, h = 0.25): the penetration is p/β, down to 1e-11. The
+    // residual at the start of a step is β × the predicted penetration (1e9 at β̂ = 1e10),
+    // so a tolerance relative to it stopped Newton far too early; the criteria of the
+    // default options take their scale from the balanced forces and the energy norm. The
+    // state is then exact to the round-off of a converged Newton on O(1) data, whatever
+    // the conditioning κ ~ β h/μ (up to 1e10 here).
+    let rtol = NewtonOptions::default().relative_tolerance;
+    for beta_hat in [1e4, 1e6, 1e8, 1e10] {
+        let penalty = beta_hat * 1.0 / 0.25;
+        let (run, (_, c)) = confined_growth(1, 0.66, penalty, ContactMethod::Penalty, f64::INFINITY, rtol);
+        eprintln!(
+            "β̂ = {beta_hat:e}: penetration {:.3e} (exact {:.3e}), node error {:.2e}, iterations {:?}",
+            run.penetration,
+            c * 0.6 - 0.66,
+            run.max_node_error,
+            run.iterations
+        );
+        assert!(run.report.force.iter().all(|f| f.is_finite()));
+        assert!(
+            run.max_node_error < 1e-9,
+            "β̂ = {beta_hat:e}: node error {:e}",
+            run.max_node_error
+        );
+        assert!((run.penetration - (c * 0.6 - 0.66)).abs() < 1e-9);
+    }
 }
 
 #[test]

@@ -350,10 +350,11 @@ fn fixed_faces_clamp_every_component_and_the_solution_respects_them() {
     // without the clamp reproduces: constant_growth_is_exact_with_ghost_penalty_and_alpha_method).
     let u = dofs.displacement_at(&space, &r.displacement, [0.45, 0.0, 0.0]).unwrap();
     assert!((u[0] - 0.3 * 0.45).abs() > 0.1 * 0.3 * 0.45, "{u:?}");
+    // Every step converged by one of Newton's criteria.
     assert!(r
         .steps
         .iter()
-        .all(|s| *s.residuals.last().unwrap() <= 1e-10 * s.residuals[0]));
+        .all(|s| s.by_increment || *s.residuals.last().unwrap() <= 1e-10 * s.force_scale));
 }
 
 #[test]

@@ -28,6 +28,7 @@
 #![deny(missing_docs)]
 
 pub mod benchmarks;
+pub mod checkpoint;
 pub mod logging;
 pub mod runner;
 pub mod scene;

@@ -11,6 +11,7 @@
 //! F_g = I + (ϑ − 1) d₀ ⊗ d₀ along the scene's uniform fibre d₀.
 
 use crate::benchmarks::growing_sphere::{GrowingSphere, Growth as RadialGrowth};
+use crate::checkpoint::{self, Checkpoint, CheckpointError, CHECKPOINT_FILE};
 use crate::scene::{
     BodyLevelSet, ContactMethod, GrowthKind, LineSearchMethod, LinearMethod, MaterialModel, ProjectionMass, Scene,
     Shape, Stabilization, SurfaceMethod,
@@ -28,12 +29,12 @@ use immergrow_mesh::LagrangeSpace;
 use immergrow_solver::mapping::{project_level_set, DeformedMesh, MassMatrix, ProjectionOptions, ReferenceMap};
 use immergrow_solver::stabilization::GhostPenalty;
 use immergrow_solver::{
-    solve_augmented, solve_observed, AutoSolver, CgSolver, CholeskySolver, Communicator, ContactReport, ContactTerm,
-    DirichletMethod, DofMap, EmbeddedDirichlet, LineSearch, LinearSolver, LuSolver, NewtonOptions, Ordering, Problem,
-    SlabPartition, SolverError, StepRecord,
+    solve_from_position, AutoSolver, CgSolver, CholeskySolver, Communicator, ContactReport, ContactTerm,
+    DirichletMethod, DofMap, EmbeddedDirichlet, LineSearch, LinearSolver, LoadPosition, LuSolver, NewtonOptions,
+    Ordering, Problem, SlabPartition, SolverError, StepRecord,
 };
 use nalgebra::Vector3;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -78,6 +79,21 @@ pub enum RunError {
         /// The cause.
         source: std::io::Error,
     },
+    /// A run cannot be resumed from the checkpoint (missing, damaged, another scene).
+    #[error("{0}")]
+    Checkpoint(#[from] CheckpointError),
+}
+
+impl RunError {
+    /// Whether the input is at fault (the scene, a setting `run` does not support, the
+    /// checkpoint to resume from), rather than the run: the `immergrow` program exits with
+    /// 2 for these and 1 for a run that failed.
+    pub fn is_bad_input(&self) -> bool {
+        matches!(
+            self,
+            RunError::Scene(_) | RunError::Unsupported { .. } | RunError::Checkpoint(_)
+        )
+    }
 }
 
 /// What a run reports while it goes (for a progress bar or log lines).
@@ -96,9 +112,23 @@ pub enum RunEvent {
     },
 }
 
+/// Where a run stands (`summary.json`'s `status`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum RunStatus {
+    /// Going on: `steps` holds the converged steps so far.
+    Running,
+    /// Every step and the output done.
+    Complete,
+    /// Stopped by the error in `failure`; the converged steps before it are kept.
+    Failed,
+}
+
 /// `summary.json`.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Summary {
+    /// `running` (rewritten after every converged step), `complete` or `failed`.
+    pub status: RunStatus,
     /// The scene file (or source name).
     pub scene: String,
     /// Unknowns (3 per active node, constrained ones included).
@@ -134,8 +164,35 @@ pub struct Summary {
     pub files: Vec<String>,
 }
 
+impl Summary {
+    /// The summary of a run of `scene` on `processes` processes before its first step.
+    fn new(scene: &Scene, processes: usize) -> Self {
+        Self {
+            status: RunStatus::Running,
+            scene: scene.source_name().to_string(),
+            dofs: 0,
+            constrained_dofs: 0,
+            processes,
+            cells: CellCounts { active: 0, cut: 0 },
+            steps: Vec::new(),
+            stages: Vec::new(),
+            probes: Vec::new(),
+            volume: Volumes {
+                reference: 0.0,
+                deformed: 0.0,
+            },
+            timings: Timings::default(),
+            errors: None,
+            linear_solver: String::new(),
+            stabilization: String::new(),
+            failure: None,
+            files: Vec::new(),
+        }
+    }
+}
+
 /// Cell counts.
-#[derive(Debug, Clone, Copy, Serialize)]
+#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
 pub struct CellCounts {
     /// Cells with unknowns (inside or cut with quadrature points).
     pub active: usize,
@@ -144,7 +201,7 @@ pub struct CellCounts {
 }
 
 /// One stage of a staged growth.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct StageSummary {
     /// Stage number, from 1.
     pub stage: usize,
@@ -162,7 +219,7 @@ pub struct StageSummary {
 }
 
 /// Seconds of one stage.
-#[derive(Debug, Clone, Copy, Serialize, Default)]
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, Default)]
 pub struct StageTimings {
     /// Cell rules, dofs, stabilisation, pattern.
     pub setup: f64,
@@ -173,7 +230,7 @@ pub struct StageTimings {
 }
 
 /// What the mapping after a stage did.
-#[derive(Debug, Clone, Copy, Serialize)]
+#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
 pub struct MappingSummary {
     /// Quadrature points of the projection: covered by a deformed cell, reached by the
     /// continued map of the nearest one, given the outside value.
@@ -187,7 +244,7 @@ pub struct MappingSummary {
 }
 
 /// One converged load step.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct StepSummary {
     /// Load parameter reached (of the whole growth, over all stages).
     pub t: f64,
@@ -209,7 +266,7 @@ pub struct StepSummary {
 }
 
 /// Contact at the end of a load step.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct ContactStepSummary {
     /// Surface points carrying contact pressure.
     pub active_points: usize,
@@ -224,7 +281,7 @@ pub struct ContactStepSummary {
 }
 
 /// One probe.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct ProbeSummary {
     /// The reference point.
     pub point: [f64; 3],
@@ -248,7 +305,7 @@ pub struct ProbeSummary {
 }
 
 /// Volumes.
-#[derive(Debug, Clone, Copy, Serialize)]
+#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
 pub struct Volumes {
     /// ∫_body dV by the volume rules.
     pub reference: f64,
@@ -257,7 +314,7 @@ pub struct Volumes {
 }
 
 /// Seconds per phase.
-#[derive(Debug, Clone, Copy, Serialize, Default)]
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, Default)]
 pub struct Timings {
     /// Grid, level set, cell rules, dofs, stabilisation, pattern.
     pub setup: f64,
@@ -276,7 +333,7 @@ pub struct Timings {
 }
 
 /// Errors against the reference.
-#[derive(Debug, Clone, Copy, Serialize)]
+#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
 pub struct Errors {
     /// ‖u_h − u_ref‖_{L²(body)} (length^{5/2}).
     pub l2_displacement: f64,
@@ -285,21 +342,43 @@ pub struct Errors {
 }
 
 /// Runs `scene`, writing into `out_dir` (created if needed); reports progress to `events`.
+/// After every converged load step `summary.json` (status `running`) and the checkpoint
+/// `checkpoint.bin` are rewritten atomically; at the end the summary has status `complete`,
+/// or `failed` with the reason (and the function returns the error).
 pub fn run(scene: &Scene, out_dir: &Path, events: &mut dyn FnMut(RunEvent)) -> Result<Summary, RunError> {
+    run_from(scene, out_dir, events, Start::Fresh)
+}
+
+/// Continues the run of `scene` in `out_dir` from its checkpoint (`out_dir/checkpoint.bin`,
+/// the last converged load step of a run that was killed or failed), on the path the
+/// uninterrupted run takes: the same scene gives the same results bit for bit. A checkpoint
+/// of another scene or program version, a missing or a damaged one is
+/// [`RunError::Checkpoint`].
+pub fn resume(scene: &Scene, out_dir: &Path, events: &mut dyn FnMut(RunEvent)) -> Result<Summary, RunError> {
+    let checkpoint = Checkpoint::read(&out_dir.join(CHECKPOINT_FILE))?;
+    run_from(scene, out_dir, events, Start::Resumed(Box::new(checkpoint)))
+}
+
+fn run_from(
+    scene: &Scene,
+    out_dir: &Path,
+    events: &mut dyn FnMut(RunEvent),
+    start: Start,
+) -> Result<Summary, RunError> {
     match scene.material.model {
         MaterialModel::NeoHookean { lambda, mu } => {
             let elastic = NeoHookean::new(lambda, mu).map_err(|e| RunError::Unsupported {
                 key: "material",
                 reason: e.to_string(),
             })?;
-            run_with(scene, elastic, out_dir, events)
+            run_with(scene, elastic, out_dir, events, start)
         }
         MaterialModel::NearlyIncompressible { mu, kappa } => {
             let elastic = NearlyIncompressibleNeoHookean::new(mu, kappa).map_err(|e| RunError::Unsupported {
                 key: "material",
                 reason: e.to_string(),
             })?;
-            run_with(scene, elastic, out_dir, events)
+            run_with(scene, elastic, out_dir, events, start)
         }
     }
 }
@@ -776,11 +855,155 @@ fn write_summary(dir: &Path, summary: &Summary) -> Result<(), RunError> {
     Ok(())
 }
 
+/// Where a run starts: afresh, or from a checkpoint of an earlier run of the same scene.
+enum Start {
+    Fresh,
+    Resumed(Box<Checkpoint>),
+}
+
+/// The state a stage starts from when a run is resumed in it.
+struct ResumedStage {
+    u: Vec<f64>,
+    position: LoadPosition,
+    multipliers: Vec<f64>,
+}
+
+/// Restores the body, the map and the probes of a checkpoint's stage, and the state of its
+/// load stepping.
+fn restore(
+    checkpoint: &Checkpoint,
+    space: &LagrangeSpace<3>,
+    body: &mut BodyLevelSet,
+    map: &mut ReferenceMap,
+    probes: &mut [Option<[f64; 3]>],
+) -> Result<ResumedStage, RunError> {
+    let missing = |name: &str| {
+        RunError::Checkpoint(CheckpointError::Damaged {
+            path: PathBuf::from(CHECKPOINT_FILE),
+            reason: format!("it holds no `{name}`"),
+        })
+    };
+    let array = |name: &str| checkpoint.array(name).ok_or_else(|| missing(name));
+    let header = &checkpoint.header;
+    if header.stage > 1 {
+        let coefficients = array("level_set")?.to_vec();
+        let discrete =
+            immergrow_geometry::DiscreteLevelSet::from_coefficients(space.clone(), coefficients).map_err(|e| {
+                RunError::Unsupported {
+                    key: "checkpoint",
+                    reason: format!("the stored level set does not fit the mesh: {e}"),
+                }
+            })?;
+        *body = BodyLevelSet::Discrete(Box::new(discrete));
+        let original: Vec<[f64; 3]> = array("original_positions")?
+            .chunks_exact(3)
+            .map(|c| [c[0], c[1], c[2]])
+            .collect();
+        *map = ReferenceMap::from_original_positions(space, original)?;
+    }
+    let stored = array("probes")?;
+    if stored.len() != 3 * probes.len() {
+        return Err(missing("probe for every scene probe"));
+    }
+    for (p, c) in probes.iter_mut().zip(stored.chunks_exact(3)) {
+        *p = (!c[0].is_nan()).then(|| [c[0], c[1], c[2]]);
+    }
+    let u = array("displacement")?.to_vec();
+    let position = LoadPosition {
+        t: header.position.t,
+        completed: header.position.completed,
+        increment: header.position.increment,
+        cutbacks: header.position.cutbacks,
+        previous: match header.position.previous_increment {
+            Some(dt) => Some((array("previous_displacement")?.to_vec(), dt)),
+            None => None,
+        },
+    };
+    Ok(ResumedStage {
+        u,
+        position,
+        multipliers: array("multipliers")?.to_vec(),
+    })
+}
+
+/// What a checkpoint is written from, borrowed from the running stage.
+struct CheckpointState<'c> {
+    hash: u64,
+    stage: usize,
+    u: &'c [f64],
+    position: &'c LoadPosition,
+    multipliers: Vec<f64>,
+    body: &'c BodyLevelSet,
+    map: &'c ReferenceMap,
+    probes: &'c [Option<[f64; 3]>],
+}
+
+fn write_checkpoint(
+    dir: &Path,
+    state: CheckpointState<'_>,
+    summary: &Summary,
+    output: &Output<'_>,
+) -> Result<(), RunError> {
+    let mut arrays = vec![
+        ("displacement".to_string(), state.u.to_vec()),
+        ("multipliers".to_string(), state.multipliers),
+        (
+            "probes".to_string(),
+            state.probes.iter().flat_map(|p| p.unwrap_or([f64::NAN; 3])).collect(),
+        ),
+    ];
+    if let Some((previous, _)) = &state.position.previous {
+        arrays.push(("previous_displacement".into(), previous.clone()));
+    }
+    if state.stage > 1 {
+        let BodyLevelSet::Discrete(discrete) = state.body else {
+            return Err(RunError::Unsupported {
+                key: "stages",
+                reason: "a mapped body is a discrete level set".into(),
+            });
+        };
+        arrays.push(("level_set".into(), discrete.coeffs().to_vec()));
+        arrays.push((
+            "original_positions".into(),
+            state.map.original_positions().iter().flatten().copied().collect(),
+        ));
+    }
+    let checkpoint = Checkpoint {
+        header: checkpoint::Header {
+            scene_hash: format!("{:016x}", state.hash),
+            stage: state.stage,
+            position: checkpoint::Position {
+                t: state.position.t,
+                completed: state.position.completed,
+                increment: state.position.increment,
+                cutbacks: state.position.cutbacks,
+                previous_increment: state.position.previous.as_ref().map(|(_, dt)| *dt),
+            },
+            summary: serde_json::to_value(summary).map_err(|e| RunError::Unsupported {
+                key: "output",
+                reason: format!("summary could not be serialised: {e}"),
+            })?,
+            collection: output
+                .collection
+                .entries()
+                .iter()
+                .map(|e| (e.time, e.part, e.file.clone()))
+                .collect(),
+            files: output.files.clone(),
+            arrays: Vec::new(),
+        },
+        arrays,
+    };
+    checkpoint.write(&dir.join(CHECKPOINT_FILE))?;
+    Ok(())
+}
+
 fn run_with<H: Hyperelastic + Sync + Send + Clone + 'static>(
     scene: &Scene,
     elastic: H,
     out_dir: &Path,
     events: &mut dyn FnMut(RunEvent),
+    start_from: Start,
 ) -> Result<Summary, RunError> {
     let start = Instant::now();
     let distributed = distribution(scene)?;
@@ -804,25 +1027,13 @@ fn run_with<H: Hyperelastic + Sync + Send + Clone + 'static>(
         path: out_dir.to_path_buf(),
         source,
     })?;
-    events(RunEvent::Phase("setup"));
-    let space = scene.space()?;
-    let method = scene.quadrature()?;
-    let stages = scene.stages.count;
-    let symmetry: Vec<String> = scene.boundary.symmetry.iter().map(|f| f.to_string()).collect();
-    let symmetry: Vec<&str> = symmetry.iter().map(String::as_str).collect();
-    let fixed: Vec<String> = scene.boundary.fixed.iter().map(|f| f.to_string()).collect();
-    let fixed: Vec<&str> = fixed.iter().map(String::as_str).collect();
-    let h_min = space.grid().cell_size().iter().cloned().fold(f64::INFINITY, f64::min);
-    let options = NewtonOptions {
-        load_steps: scene.solver.load_steps,
-        relative_tolerance: scene.solver.tolerance,
-        max_iterations: scene.solver.max_iterations,
-        line_search: match (scene.solver.line_search, scene.contact.is_some()) {
-            (LineSearchMethod::Residual, _) | (LineSearchMethod::Auto, false) => LineSearch::Residual,
-            (LineSearchMethod::Energy, _) | (LineSearchMethod::Auto, true) => LineSearch::Energy,
-        },
-        predictor: scene.solver.predictor.solver(scene.contact.is_some()),
-        ..Default::default()
+    let hash = checkpoint::scene_hash(scene);
+    let resumed = match start_from {
+        Start::Fresh => None,
+        Start::Resumed(c) => {
+            c.check_scene(&out_dir.join(CHECKPOINT_FILE), hash)?;
+            Some(c)
+        }
     };
     let mut output = Output {
         dir: out_dir,
@@ -831,460 +1042,632 @@ fn run_with<H: Hyperelastic + Sync + Send + Clone + 'static>(
         interface: None,
         is_root,
     };
-    let mut summary = Summary {
-        scene: scene.source_name().to_string(),
-        dofs: 0,
-        constrained_dofs: 0,
-        processes: comm.map_or(1, |c| c.size()),
-        cells: CellCounts { active: 0, cut: 0 },
-        steps: Vec::new(),
-        stages: Vec::new(),
-        probes: Vec::new(),
-        volume: Volumes {
-            reference: 0.0,
-            deformed: 0.0,
-        },
-        timings: Timings::default(),
-        errors: None,
-        linear_solver: String::new(),
-        stabilization: String::new(),
-        failure: None,
-        files: Vec::new(),
-    };
-    // The body, the map back to the original configuration and the probes' current reference
-    // positions, carried from stage to stage.
-    let mut body = scene.discrete_level_set()?;
-    let mut map = ReferenceMap::identity(&space);
-    let mut probe_positions: Vec<Option<[f64; 3]>> = scene.output.probes.iter().map(|&p| Some(p)).collect();
-    summary.timings.setup = start.elapsed().as_secs_f64();
-    let mut output_seconds = 0.0;
-    for stage in 1..=stages {
-        let stage_start = Instant::now();
-        let (mut rules, partition) = match comm {
-            None => (
-                scene.cell_rules_for(&body, method.as_ref(), scene.needs_surface())?,
-                None,
-            ),
-            Some(c) => {
-                let clock = Instant::now();
-                let kinds = distributed_classification(scene, &body, space.grid(), c)?;
-                let partition = SlabPartition::balanced(space.grid(), &kinds, c.rank(), c.size())?;
-                log::debug!(
-                    "rank {}: classified in {:.2} s, slab layers {:?}",
-                    c.rank(),
-                    clock.elapsed().as_secs_f64(),
-                    partition.layers_of(c.rank())
-                );
-                let cells = partition.cells();
-                let clock = Instant::now();
-                let mut rules = scene
-                    .cell_rules_from_kinds(&body, method.as_ref(), scene.needs_surface(), kinds, cells)
-                    .map_err(RunError::from);
-                if let (Ok(r), Stabilization::Alpha { .. }) = (rules.as_mut(), &scene.stabilization) {
-                    if let Err(e) = fictitious_rules(scene, &body, method.as_ref(), r) {
-                        rules = Err(e);
-                    }
-                }
-                let rules = agree(c, rules)?;
-                log::debug!("rank {}: rules in {:.2} s", c.rank(), clock.elapsed().as_secs_f64());
-                (rules, Some(partition))
+    let mut summary = match &resumed {
+        None => Summary::new(scene, comm.map_or(1, |c| c.size())),
+        Some(c) => {
+            for (time, part, file) in &c.header.collection {
+                output.collection.push_part(*time, *part, file.clone())?;
             }
-        };
-        if let (None, Stabilization::Alpha { .. }) = (comm, &scene.stabilization) {
-            fictitious_rules(scene, &body, method.as_ref(), &mut rules)?;
-        }
-        let mut dofs = match (&partition, comm) {
-            (Some(p), Some(c)) => {
-                DofMap::from_active_cells(&space, distributed_active_cells(&rules, p, c)?, &symmetry)?
-            }
-            _ => DofMap::new(&space, &rules, &symmetry)?,
-        };
-        dofs.fix_faces(&space, &fixed)?;
-        log::debug!(
-            "stage {stage}: rules and dofs after {:.2} s",
-            stage_start.elapsed().as_secs_f64()
-        );
-        let growth = scene.growth.clone();
-        // Stage k runs the load parameter of the whole growth from its start to its end
-        // ((k − 1)/N to k/N, or the scene's targets).
-        let t0 = scene.stages.end_of(stage - 1);
-        let span = scene.stages.end_of(stage) - t0;
-        let material = GrowthMaterial::new(
-            elastic.clone(),
-            PrescribedGrowth::new(move |x, t| growth.theta_at(x, t0 + span * t)),
-            scene.material.energy.convention(),
-        );
-        let ghost = match scene.stabilization {
-            Stabilization::GhostPenalty { gamma } => {
-                let penalty = GhostPenalty::new(&space, &dofs, &rules, gamma, scene.material.model.mu())?;
-                Some(match &partition {
-                    Some(p) => penalty.restricted_to(p),
-                    None => penalty,
+            output.files = c.header.files.clone();
+            serde_json::from_value(c.header.summary.clone()).map_err(|e| {
+                RunError::Checkpoint(CheckpointError::Damaged {
+                    path: out_dir.join(CHECKPOINT_FILE),
+                    reason: format!("its summary does not parse: {e}"),
                 })
+            })?
+        }
+    };
+    summary.status = RunStatus::Running;
+    summary.failure = None;
+    let earlier_seconds = summary.timings.total;
+    let mut run = StagesRun {
+        scene,
+        comm,
+        is_root,
+        out_dir,
+        hash,
+        start,
+        earlier_seconds,
+        output,
+        summary,
+    };
+    let result = run.stages(elastic, events, resumed);
+    let StagesRun {
+        mut summary, output, ..
+    } = run;
+    summary.timings.total = earlier_seconds + start.elapsed().as_secs_f64();
+    match result {
+        Ok(()) => {
+            summary.status = RunStatus::Complete;
+            if is_root {
+                write_summary(out_dir, &summary)?;
             }
-            _ => None,
-        };
-        let surface_condition = scene.boundary.surface.clone();
-        let displacement = surface_condition.as_ref().map(|c| {
-            let e = c.displacement.clone();
-            move |x: [f64; 3], t: f64| [e[0].eval(x, t), e[1].eval(x, t), e[2].eval(x, t)]
-        });
-        let mut problem = match (&partition, comm) {
-            (Some(p), Some(c)) => Problem::new_partitioned(&space, &rules, &dofs, &material, p, c)?,
-            _ => Problem::new(&space, &rules, &dofs, &material)?,
+            Ok(summary)
         }
-        .with_dilatation(scene.mesh.dilatation.solver());
-        if stage > 1 {
-            problem = problem.with_reference_map(&map)?;
-        }
-        if let GrowthKind::Fibre { fibre } = scene.growth.kind {
-            // F_g = I + (ϑ − 1) d₀ ⊗ d₀ with the scene's (uniform) fibre d₀.
-            let tensor =
-                GrowthTensor::transversely_isotropic(1.0, Vector3::from(fibre)).map_err(|e| RunError::Unsupported {
-                    key: "growth.fibre",
-                    reason: e.to_string(),
-                })?;
-            problem = problem.with_initial_growth_state(GrowthState::new(tensor));
-        }
-        let mut stabilization = "none".to_string();
-        if let Some(g) = ghost.as_ref() {
-            problem = problem.with_constant_form(g)?;
-            let mut faces = [g.faces() as f64];
-            if let Some(c) = comm {
-                c.sum(&mut faces)?;
-            }
-            stabilization = format!("ghost_penalty ({} faces)", faces[0]);
-        }
-        if let Stabilization::Alpha { alpha } = scene.stabilization {
-            problem = problem.with_fictitious_material(alpha)?;
-            stabilization = format!("alpha ({alpha:e})");
-        }
-        if let (Some(c), Some(g)) = (surface_condition.as_ref(), displacement.as_ref()) {
-            problem = problem.with_embedded_dirichlet(EmbeddedDirichlet {
-                method: match c.method {
-                    SurfaceMethod::Nitsche => DirichletMethod::Nitsche,
-                    SurfaceMethod::Penalty => DirichletMethod::Penalty,
-                },
-                penalty: c.penalty,
-                displacement: g,
-            })?;
-        }
-        let contact = match &scene.contact {
-            Some(c) => {
-                let method = match c.method {
-                    ContactMethod::Penalty => immergrow_contact::ContactMethod::Penalty,
-                    ContactMethod::AugmentedLagrangian => immergrow_contact::ContactMethod::AugmentedLagrangian,
-                };
-                let law = ContactLaw::new(c.penalty * scene.material.model.mu() / h_min, method).map_err(|e| {
-                    RunError::Unsupported {
-                        key: "contact.penalty",
-                        reason: e.to_string(),
+        Err(e) => {
+            summary.status = RunStatus::Failed;
+            summary.failure.get_or_insert_with(|| e.to_string());
+            summary.files = output.files.clone();
+            if is_root {
+                // Best effort: the run's own error is the one to report.
+                if scene.output.vtk && !output.collection.entries().is_empty() {
+                    if let Err(w) = output.collection.write(out_dir.join("steps.pvd")) {
+                        log::error!("steps.pvd could not be written: {w}");
                     }
-                })?;
-                Some(ContactTerm::new(scene.obstacles()?, law))
-            }
-            None => None,
-        };
-        if let Some(c) = contact.as_ref() {
-            problem = problem.with_surface_load(c)?;
-        }
-        log::debug!(
-            "stage {stage}: problem after {:.2} s",
-            stage_start.elapsed().as_secs_f64()
-        );
-        let row_starts = partition.as_ref().map(|p| p.row_starts(&space, &dofs));
-        let mut linear = linear_solver(
-            scene,
-            &space,
-            &dofs,
-            problem.extra_couplings(),
-            problem.is_symmetric(),
-            row_starts,
-        )?;
-        summary.dofs = dofs.n_dofs();
-        summary.constrained_dofs = dofs.n_constrained();
-        summary.cells = CellCounts {
-            active: dofs.active_cells().len(),
-            cut: rules.cut_cells().len(),
-        };
-        summary.linear_solver = linear.name().to_string();
-        summary.stabilization = stabilization;
-        let stage_reference_volume = reference_volume(&rules, problem.cells(), comm)?;
-        if stage == 1 {
-            summary.volume.reference = stage_reference_volume;
-        }
-        let stage_setup = stage_start.elapsed().as_secs_f64();
-        summary.timings.setup += stage_setup;
-        output.interface = None;
-
-        events(RunEvent::Phase("newton"));
-        let newton_start = Instant::now();
-        let steps_before = summary.steps.len();
-        let mut stage_output_seconds = 0.0;
-        let mut output_error = None;
-        let mut observer = |record: &StepRecord, u: &[f64]| {
-            let last = record
-                .augmentations
-                .last()
-                .unwrap_or(&record.residuals)
-                .last()
-                .copied()
-                .unwrap_or(0.0);
-            let t_global = t0 + span * record.t;
-            events(RunEvent::Step {
-                t: t_global,
-                iterations: record.total_iterations(),
-                residual: last,
-            });
-            let report = match contact.as_ref().map(|c| c.report(&problem, u)).transpose() {
-                Ok(r) => r,
-                Err(e) => {
-                    output_error.get_or_insert(e.into());
-                    None
                 }
-            };
-            let mut step = step_summary(record, report.as_ref());
-            step.t = t_global;
-            step.stage = stage;
-            summary.steps.push(step);
-            // In a distributed run the cell fields are a collective sum: every rank takes part
-            // in every step's output, even after a write failed on rank 0.
-            if scene.output.vtk && (output_error.is_none() || comm.is_some()) {
-                let clock = Instant::now();
-                let index = summary.steps.len();
-                let written = output
-                    .write_step(
-                        &problem,
-                        &body,
-                        u,
-                        StepLoad {
-                            stage: record.t,
-                            global: t_global,
-                        },
-                        index,
-                    )
-                    .and_then(|()| match &report {
-                        Some(r) => output.write_contact(r, t_global, index),
-                        None => Ok(()),
-                    });
-                if let Err(e) = written {
-                    output_error.get_or_insert(e);
+                if let Err(w) = write_summary(out_dir, &summary) {
+                    log::error!("the summary of the failed run could not be written: {w}");
                 }
-                stage_output_seconds += clock.elapsed().as_secs_f64();
             }
-        };
-        let result = match (contact.as_ref(), scene.contact.as_ref()) {
-            (Some(term), Some(c)) if c.method == ContactMethod::AugmentedLagrangian => {
-                // Updates of the current step; the step's loop ends with the first `false`, so
-                // the count restarts there.
-                let mut updates = 0usize;
-                let mut update = |u: &[f64]| -> Result<bool, SolverError> {
-                    let report = term.report(&problem, u)?;
-                    if report.max_penetration <= c.tolerance || updates >= c.max_updates {
-                        if report.max_penetration > c.tolerance {
-                            log::warn!(
-                                "penetration {:.3e} above contact.tolerance = {:.3e} after {} multiplier updates",
-                                report.max_penetration,
-                                c.tolerance,
-                                updates
-                            );
-                        }
-                        updates = 0;
-                        return Ok(false);
-                    }
-                    updates += 1;
-                    term.update_multipliers(&problem, u)?;
-                    Ok(true)
-                };
-                solve_augmented(
-                    &problem,
-                    vec![0.0; dofs.n_dofs()],
-                    &options,
-                    linear.as_mut(),
-                    &mut observer,
-                    &mut update,
-                )
-            }
-            _ => solve_observed(
-                &problem,
-                vec![0.0; dofs.n_dofs()],
-                &options,
-                linear.as_mut(),
-                &mut observer,
-            ),
-        };
-        let newton_seconds = newton_start.elapsed().as_secs_f64() - stage_output_seconds;
-        output_seconds += stage_output_seconds;
-        summary.timings.newton += newton_seconds;
-        summary.timings.assembly = summary.steps.iter().map(|s| s.assembly_seconds).sum();
-        summary.timings.solve = summary.steps.iter().map(|s| s.solve_seconds).sum();
-        if let Some(c) = comm {
-            // An output failure on one rank ends the run on all of them together.
-            output_error = agree(c, output_error.map_or(Ok(()), Err)).err();
-        }
-        if let Some(e) = output_error {
-            return Err(e);
-        }
-        let result = match result {
-            Ok(r) => r,
-            Err(e) => {
-                summary.failure = Some(format!("stage {stage}: {e}"));
-                summary.files = output.files.clone();
-                summary.timings.total = start.elapsed().as_secs_f64();
-                if is_root {
-                    if scene.output.vtk && !output.collection.entries().is_empty() {
-                        output.collection.write(out_dir.join("steps.pvd"))?;
-                    }
-                    write_summary(out_dir, &summary)?;
-                }
-                if let Some(c) = comm {
+            if let (Some(c), RunError::Solver(s)) = (comm, &e) {
+                if !matches!(s, SolverError::OtherProcess { .. }) {
                     // Newton fails on every rank together; the others wait here until rank 0
                     // has written the summary, since a failing rank ends the whole job.
                     c.sum(&mut [0.0])?;
                 }
-                return Err(e.into());
+            }
+            Err(e)
+        }
+    }
+}
+
+/// A run between its set-up and its end: what every stage reads and the output it adds to.
+struct StagesRun<'a> {
+    scene: &'a Scene,
+    comm: Option<&'a dyn Communicator>,
+    is_root: bool,
+    out_dir: &'a Path,
+    hash: u64,
+    start: Instant,
+    /// Seconds of the runs this one continues (resumed from a checkpoint).
+    earlier_seconds: f64,
+    output: Output<'a>,
+    summary: Summary,
+}
+
+impl StagesRun<'_> {
+    fn stages<H: Hyperelastic + Sync + Send + Clone + 'static>(
+        &mut self,
+        elastic: H,
+        events: &mut dyn FnMut(RunEvent),
+        resumed: Option<Box<Checkpoint>>,
+    ) -> Result<(), RunError> {
+        let scene = self.scene;
+        let comm = self.comm;
+        let is_root = self.is_root;
+        let out_dir = self.out_dir;
+        let start = self.start;
+        let hash = self.hash;
+        events(RunEvent::Phase("setup"));
+        let space = scene.space()?;
+        let method = scene.quadrature()?;
+        let stages = scene.stages.count;
+        let symmetry: Vec<String> = scene.boundary.symmetry.iter().map(|f| f.to_string()).collect();
+        let symmetry: Vec<&str> = symmetry.iter().map(String::as_str).collect();
+        let fixed: Vec<String> = scene.boundary.fixed.iter().map(|f| f.to_string()).collect();
+        let fixed: Vec<&str> = fixed.iter().map(String::as_str).collect();
+        let h_min = space.grid().cell_size().iter().cloned().fold(f64::INFINITY, f64::min);
+        let options = NewtonOptions {
+            load_steps: scene.solver.load_steps,
+            relative_tolerance: scene.solver.tolerance,
+            max_iterations: scene.solver.max_iterations,
+            line_search: match (scene.solver.line_search, scene.contact.is_some()) {
+                (LineSearchMethod::Residual, _) | (LineSearchMethod::Auto, false) => LineSearch::Residual,
+                (LineSearchMethod::Energy, _) | (LineSearchMethod::Auto, true) => LineSearch::Energy,
+            },
+            predictor: scene.solver.predictor.solver(scene.contact.is_some()),
+            ..Default::default()
+        };
+        // The body, the map back to the original configuration and the probes' current
+        // reference positions, carried from stage to stage.
+        let mut body = scene.discrete_level_set()?;
+        let mut map = ReferenceMap::identity(&space);
+        let mut probe_positions: Vec<Option<[f64; 3]>> = scene.output.probes.iter().map(|&p| Some(p)).collect();
+        let (first_stage, mut resumed_stage) = match &resumed {
+            None => (1, None),
+            Some(c) => {
+                let state = restore(c, &space, &mut body, &mut map, &mut probe_positions)?;
+                log::info!(
+                    "resuming stage {} at t = {} from {}",
+                    c.header.stage,
+                    c.header.position.t,
+                    out_dir.join(CHECKPOINT_FILE).display()
+                );
+                // The stages before the checkpoint's are done (their summaries are restored).
+                self.summary.stages.retain(|s| s.stage < c.header.stage);
+                (c.header.stage, Some(state))
             }
         };
-        let u = &result.displacement;
-        let fields = problem.cell_fields(u, 1.0)?;
-        let deformed_volume: f64 = fields.iter().map(|c| c.deformed_volume).sum();
-        let mut stage_summary = StageSummary {
-            stage,
-            theta_fraction: scene.stages.end_of(stage),
-            volume: Volumes {
-                reference: stage_reference_volume,
-                deformed: deformed_volume,
-            },
-            steps: summary.steps.len() - steps_before,
-            timings: StageTimings {
-                setup: stage_setup,
-                newton: newton_seconds,
-                mapping: 0.0,
-            },
-            mapping: None,
-        };
-
-        if stage < stages {
-            // Map the grown body back onto the grid and carry the state (MATH.md §7).
-            events(RunEvent::Phase("mapping"));
-            let clock = Instant::now();
-            let deformed = DeformedMesh::new(&space, &dofs, u)?;
-            let projection = project_level_set(
-                &deformed,
-                &|x| body.value(x),
-                &ProjectionOptions {
-                    mass: match scene.stages.mass {
-                        ProjectionMass::Consistent => MassMatrix::Consistent,
-                        ProjectionMass::Lumped => MassMatrix::Lumped,
+        drop(resumed);
+        self.summary.timings.setup += start.elapsed().as_secs_f64();
+        // Seconds of the last stage's probes, errors and files (the steps' own output is
+        // counted per stage).
+        let mut output_seconds = 0.0;
+        for stage in first_stage..=stages {
+            let stage_start = Instant::now();
+            let (mut rules, partition) = match comm {
+                None => (
+                    scene.cell_rules_for(&body, method.as_ref(), scene.needs_surface())?,
+                    None,
+                ),
+                Some(c) => {
+                    let clock = Instant::now();
+                    let kinds = distributed_classification(scene, &body, space.grid(), c)?;
+                    let partition = SlabPartition::balanced(space.grid(), &kinds, c.rank(), c.size())?;
+                    log::debug!(
+                        "rank {}: classified in {:.2} s, slab layers {:?}",
+                        c.rank(),
+                        clock.elapsed().as_secs_f64(),
+                        partition.layers_of(c.rank())
+                    );
+                    let cells = partition.cells();
+                    let clock = Instant::now();
+                    let mut rules = scene
+                        .cell_rules_from_kinds(&body, method.as_ref(), scene.needs_surface(), kinds, cells)
+                        .map_err(RunError::from);
+                    if let (Ok(r), Stabilization::Alpha { .. }) = (rules.as_mut(), &scene.stabilization) {
+                        if let Err(e) = fictitious_rules(scene, &body, method.as_ref(), r) {
+                            rules = Err(e);
+                        }
+                    }
+                    let rules = agree(c, rules)?;
+                    log::debug!("rank {}: rules in {:.2} s", c.rank(), clock.elapsed().as_secs_f64());
+                    (rules, Some(partition))
+                }
+            };
+            if let (None, Stabilization::Alpha { .. }) = (comm, &scene.stabilization) {
+                fictitious_rules(scene, &body, method.as_ref(), &mut rules)?;
+            }
+            let mut dofs = match (&partition, comm) {
+                (Some(p), Some(c)) => {
+                    DofMap::from_active_cells(&space, distributed_active_cells(&rules, p, c)?, &symmetry)?
+                }
+                _ => DofMap::new(&space, &rules, &symmetry)?,
+            };
+            dofs.fix_faces(&space, &fixed)?;
+            log::debug!(
+                "stage {stage}: rules and dofs after {:.2} s",
+                stage_start.elapsed().as_secs_f64()
+            );
+            let growth = scene.growth.clone();
+            // Stage k runs the load parameter of the whole growth from its start to its end
+            // ((k − 1)/N to k/N, or the scene's targets).
+            let t0 = scene.stages.end_of(stage - 1);
+            let span = scene.stages.end_of(stage) - t0;
+            let material = GrowthMaterial::new(
+                elastic.clone(),
+                PrescribedGrowth::new(move |x, t| growth.theta_at(x, t0 + span * t)),
+                scene.material.energy.convention(),
+            );
+            let ghost = match scene.stabilization {
+                Stabilization::GhostPenalty { gamma } => {
+                    let penalty = GhostPenalty::new(&space, &dofs, &rules, gamma, scene.material.model.mu())?;
+                    Some(match &partition {
+                        Some(p) => penalty.restricted_to(p),
+                        None => penalty,
+                    })
+                }
+                _ => None,
+            };
+            let surface_condition = scene.boundary.surface.clone();
+            let displacement = surface_condition.as_ref().map(|c| {
+                let e = c.displacement.clone();
+                move |x: [f64; 3], t: f64| [e[0].eval(x, t), e[1].eval(x, t), e[2].eval(x, t)]
+            });
+            let mut problem = match (&partition, comm) {
+                (Some(p), Some(c)) => Problem::new_partitioned(&space, &rules, &dofs, &material, p, c)?,
+                _ => Problem::new(&space, &rules, &dofs, &material)?,
+            }
+            .with_dilatation(scene.mesh.dilatation.solver());
+            if stage > 1 {
+                problem = problem.with_reference_map(&map)?;
+            }
+            if let GrowthKind::Fibre { fibre } = scene.growth.kind {
+                // F_g = I + (ϑ − 1) d₀ ⊗ d₀ with the scene's (uniform) fibre d₀.
+                let tensor = GrowthTensor::transversely_isotropic(1.0, Vector3::from(fibre)).map_err(|e| {
+                    RunError::Unsupported {
+                        key: "growth.fibre",
+                        reason: e.to_string(),
+                    }
+                })?;
+                problem = problem.with_initial_growth_state(GrowthState::new(tensor));
+            }
+            let mut stabilization = "none".to_string();
+            if let Some(g) = ghost.as_ref() {
+                problem = problem.with_constant_form(g)?;
+                let mut faces = [g.faces() as f64];
+                if let Some(c) = comm {
+                    c.sum(&mut faces)?;
+                }
+                stabilization = format!("ghost_penalty ({} faces)", faces[0]);
+            }
+            if let Stabilization::Alpha { alpha } = scene.stabilization {
+                problem = problem.with_fictitious_material(alpha)?;
+                stabilization = format!("alpha ({alpha:e})");
+            }
+            if let (Some(c), Some(g)) = (surface_condition.as_ref(), displacement.as_ref()) {
+                problem = problem.with_embedded_dirichlet(EmbeddedDirichlet {
+                    method: match c.method {
+                        SurfaceMethod::Nitsche => DirichletMethod::Nitsche,
+                        SurfaceMethod::Penalty => DirichletMethod::Penalty,
                     },
-                    outside: -MAPPING_OUTSIDE_CELLS * h_min,
-                    reach: MAPPING_REACH_CELLS,
-                    order: space.degree() + 2,
-                },
+                    penalty: c.penalty,
+                    displacement: g,
+                })?;
+            }
+            let contact = match &scene.contact {
+                Some(c) => {
+                    let method = match c.method {
+                        ContactMethod::Penalty => immergrow_contact::ContactMethod::Penalty,
+                        ContactMethod::AugmentedLagrangian => immergrow_contact::ContactMethod::AugmentedLagrangian,
+                    };
+                    let law = ContactLaw::new(c.penalty * scene.material.model.mu() / h_min, method).map_err(|e| {
+                        RunError::Unsupported {
+                            key: "contact.penalty",
+                            reason: e.to_string(),
+                        }
+                    })?;
+                    Some(ContactTerm::new(scene.obstacles()?, law))
+                }
+                None => None,
+            };
+            if let Some(c) = contact.as_ref() {
+                problem = problem.with_surface_load(c)?;
+            }
+            log::debug!(
+                "stage {stage}: problem after {:.2} s",
+                stage_start.elapsed().as_secs_f64()
+            );
+            let row_starts = partition.as_ref().map(|p| p.row_starts(&space, &dofs));
+            let mut linear = linear_solver(
+                scene,
+                &space,
+                &dofs,
+                problem.extra_couplings(),
+                problem.is_symmetric(),
+                row_starts,
             )?;
-            let (next_map, nodes) = map.transfer(&deformed, MAPPING_REACH_CELLS)?;
-            // Probes are material points: those in the original body are carried along (a
-            // surface probe stays on the mapped surface only up to the projection error, so the
-            // level set is not asked again).
-            for p in probe_positions.iter_mut() {
-                *p = p.and_then(|x| {
-                    let inside = stage > 1 || body.value(x) >= -PROBE_BOUNDARY_TOLERANCE * h_min;
-                    let d = dofs.displacement_at(&space, u, x).filter(|_| inside)?;
-                    Some([x[0] + d[0], x[1] + d[1], x[2] + d[2]])
+            let summary = &mut self.summary;
+            summary.dofs = dofs.n_dofs();
+            summary.constrained_dofs = dofs.n_constrained();
+            summary.cells = CellCounts {
+                active: dofs.active_cells().len(),
+                cut: rules.cut_cells().len(),
+            };
+            summary.linear_solver = linear.name().to_string();
+            summary.stabilization = stabilization;
+            let stage_reference_volume = reference_volume(&rules, problem.cells(), comm)?;
+            if stage == 1 {
+                summary.volume.reference = stage_reference_volume;
+            }
+            let stage_setup = stage_start.elapsed().as_secs_f64();
+            summary.timings.setup += stage_setup;
+            self.output.interface = None;
+            // The state the stage's load stepping starts from: its beginning, or a checkpoint.
+            let (u_start, position) = match resumed_stage.take() {
+                Some(r) => {
+                    if let Some(c) = contact.as_ref() {
+                        if !r.multipliers.is_empty()
+                            && r.multipliers.len() != problem.n_surface_points() * c.obstacles().len()
+                        {
+                            return Err(RunError::Unsupported {
+                                key: "checkpoint",
+                                reason: "the stored contact multipliers do not fit the surface points".into(),
+                            });
+                        }
+                        c.set_multipliers(r.multipliers);
+                    }
+                    if r.u.len() != dofs.n_dofs() {
+                        return Err(RunError::Unsupported {
+                            key: "checkpoint",
+                            reason: format!(
+                                "the stored displacement has {} entries, the stage has {} dofs",
+                                r.u.len(),
+                                dofs.n_dofs()
+                            ),
+                        });
+                    }
+                    (r.u, r.position)
+                }
+                None => (vec![0.0; dofs.n_dofs()], LoadPosition::start(&options)),
+            };
+
+            events(RunEvent::Phase("newton"));
+            let newton_start = Instant::now();
+            let steps_before = summary.steps.iter().filter(|s| s.stage < stage).count();
+            let mut stage_output_seconds = 0.0;
+            let mut output_error = None;
+            let output = &mut self.output;
+            let elapsed_before = self.earlier_seconds;
+            let mut observer = |record: &StepRecord, u: &[f64], reached: &LoadPosition| {
+                let last = record
+                    .augmentations
+                    .last()
+                    .unwrap_or(&record.residuals)
+                    .last()
+                    .copied()
+                    .unwrap_or(0.0);
+                let t_global = t0 + span * record.t;
+                events(RunEvent::Step {
+                    t: t_global,
+                    iterations: record.total_iterations(),
+                    residual: last,
+                });
+                let report = match contact.as_ref().map(|c| c.report(&problem, u)).transpose() {
+                    Ok(r) => r,
+                    Err(e) => {
+                        output_error.get_or_insert(e.into());
+                        None
+                    }
+                };
+                let mut step = step_summary(record, report.as_ref());
+                step.t = t_global;
+                step.stage = stage;
+                summary.steps.push(step);
+                // In a distributed run the cell fields are a collective sum: every rank takes
+                // part in every step's output, even after a write failed on rank 0.
+                let clock = Instant::now();
+                if scene.output.vtk && (output_error.is_none() || comm.is_some()) {
+                    let index = summary.steps.len();
+                    let written = output
+                        .write_step(
+                            &problem,
+                            &body,
+                            u,
+                            StepLoad {
+                                stage: record.t,
+                                global: t_global,
+                            },
+                            index,
+                        )
+                        .and_then(|()| match &report {
+                            Some(r) => output.write_contact(r, t_global, index),
+                            None => Ok(()),
+                        })
+                        .and_then(|()| match is_root {
+                            true => Ok(output.collection.write(out_dir.join("steps.pvd"))?),
+                            false => Ok(()),
+                        });
+                    if let Err(e) = written {
+                        output_error.get_or_insert(e);
+                    }
+                }
+                // The step described on disk, and what resuming from it needs.
+                if is_root && output_error.is_none() {
+                    summary.files = output.files.clone();
+                    summary.timings.total = elapsed_before + start.elapsed().as_secs_f64();
+                    let written = write_summary(out_dir, summary).and_then(|()| {
+                        write_checkpoint(
+                            out_dir,
+                            CheckpointState {
+                                hash,
+                                stage,
+                                u,
+                                position: reached,
+                                multipliers: contact.as_ref().map(|c| c.multipliers()).unwrap_or_default(),
+                                body: &body,
+                                map: &map,
+                                probes: &probe_positions,
+                            },
+                            summary,
+                            output,
+                        )
+                    });
+                    if let Err(e) = written {
+                        output_error.get_or_insert(e);
+                    }
+                }
+                stage_output_seconds += clock.elapsed().as_secs_f64();
+            };
+            let result = match (contact.as_ref(), scene.contact.as_ref()) {
+                (Some(term), Some(c)) if c.method == ContactMethod::AugmentedLagrangian => {
+                    // Updates of the current step; the step's loop ends with the first `false`, so
+                    // the count restarts there.
+                    let mut updates = 0usize;
+                    let mut update = |u: &[f64]| -> Result<bool, SolverError> {
+                        let report = term.report(&problem, u)?;
+                        if report.max_penetration <= c.tolerance || updates >= c.max_updates {
+                            if report.max_penetration > c.tolerance {
+                                log::warn!(
+                                    "penetration {:.3e} above contact.tolerance = {:.3e} after {} multiplier updates",
+                                    report.max_penetration,
+                                    c.tolerance,
+                                    updates
+                                );
+                            }
+                            updates = 0;
+                            return Ok(false);
+                        }
+                        updates += 1;
+                        term.update_multipliers(&problem, u)?;
+                        Ok(true)
+                    };
+                    solve_from_position(
+                        &problem,
+                        u_start,
+                        position,
+                        &options,
+                        linear.as_mut(),
+                        &mut observer,
+                        Some(&mut update),
+                    )
+                }
+                _ => solve_from_position(
+                    &problem,
+                    u_start,
+                    position,
+                    &options,
+                    linear.as_mut(),
+                    &mut observer,
+                    None,
+                ),
+            };
+            let newton_seconds = newton_start.elapsed().as_secs_f64() - stage_output_seconds;
+            let summary = &mut self.summary;
+            summary.timings.newton += newton_seconds;
+            summary.timings.assembly = summary.steps.iter().map(|s| s.assembly_seconds).sum();
+            summary.timings.solve = summary.steps.iter().map(|s| s.solve_seconds).sum();
+            summary.timings.output += stage_output_seconds;
+            if let Some(c) = comm {
+                // An output failure on one rank ends the run on all of them together.
+                output_error = agree(c, output_error.map_or(Ok(()), Err)).err();
+            }
+            if let Some(e) = output_error {
+                return Err(e);
+            }
+            let result = match result {
+                Ok(r) => r,
+                Err(e) => {
+                    summary.failure = Some(format!("stage {stage}: {e}"));
+                    return Err(e.into());
+                }
+            };
+            let u = &result.displacement;
+            let fields = problem.cell_fields(u, 1.0)?;
+            let deformed_volume: f64 = fields.iter().map(|c| c.deformed_volume).sum();
+            let mut stage_summary = StageSummary {
+                stage,
+                theta_fraction: scene.stages.end_of(stage),
+                volume: Volumes {
+                    reference: stage_reference_volume,
+                    deformed: deformed_volume,
+                },
+                steps: summary.steps.len() - steps_before,
+                timings: StageTimings {
+                    setup: stage_setup,
+                    newton: newton_seconds,
+                    mapping: 0.0,
+                },
+                mapping: None,
+            };
+
+            if stage < stages {
+                // Map the grown body back onto the grid and carry the state (docs/mapping.md).
+                events(RunEvent::Phase("mapping"));
+                let clock = Instant::now();
+                let deformed = DeformedMesh::new(&space, &dofs, u)?;
+                let projection = project_level_set(
+                    &deformed,
+                    &|x| body.value(x),
+                    &ProjectionOptions {
+                        mass: match scene.stages.mass {
+                            ProjectionMass::Consistent => MassMatrix::Consistent,
+                            ProjectionMass::Lumped => MassMatrix::Lumped,
+                        },
+                        outside: -MAPPING_OUTSIDE_CELLS * h_min,
+                        reach: MAPPING_REACH_CELLS,
+                        order: space.degree() + 2,
+                    },
+                )?;
+                let (next_map, nodes) = map.transfer(&deformed, MAPPING_REACH_CELLS)?;
+                // Probes are material points: those in the original body are carried along (a
+                // surface probe stays on the mapped surface only up to the projection error, so
+                // the level set is not asked again).
+                for p in probe_positions.iter_mut() {
+                    *p = p.and_then(|x| {
+                        let inside = stage > 1 || body.value(x) >= -PROBE_BOUNDARY_TOLERANCE * h_min;
+                        let d = dofs.displacement_at(&space, u, x).filter(|_| inside)?;
+                        Some([x[0] + d[0], x[1] + d[1], x[2] + d[2]])
+                    });
+                }
+                let seconds = clock.elapsed().as_secs_f64();
+                stage_summary.timings.mapping = seconds;
+                summary.timings.mapping += seconds;
+                stage_summary.mapping = Some(MappingSummary {
+                    quadrature_points: projection.points,
+                    nodes_continued: nodes[0],
+                    nodes_outside: nodes[1],
+                    seconds,
+                });
+                summary.stages.push(stage_summary);
+                map = next_map;
+                body = BodyLevelSet::Discrete(Box::new(projection.level_set));
+                continue;
+            }
+            summary.stages.push(stage_summary);
+
+            // The last stage: probes, volumes, errors, files.
+            let out_start = Instant::now();
+            // The radial reference holds for any number of stages (it is the same final state);
+            // the L² error is computed on the last stage's reference configuration, so only for
+            // one.
+            let reference = sphere_reference(scene);
+            summary.probes.clear();
+            for (&original, current) in scene.output.probes.iter().zip(&probe_positions) {
+                let (level_set, probe, point) = match current {
+                    Some(x) => {
+                        let level_set = body.value(*x);
+                        // On the boundary up to round-off of the level-set evaluation: inside;
+                        // after a mapping, every carried probe is a point of the body.
+                        let inside = stages > 1 || level_set >= -PROBE_BOUNDARY_TOLERANCE * h_min;
+                        let probe = if inside { problem.probe(u, 1.0, *x)? } else { None };
+                        (level_set, probe, *x)
+                    }
+                    None => (f64::NEG_INFINITY, None, original),
+                };
+                let reference_displacement = reference.as_ref().filter(|_| probe.is_some()).map(|s| {
+                    let r = (original[0] * original[0] + original[1] * original[1] + original[2] * original[2]).sqrt();
+                    let ur = s.displacement(r);
+                    if r == 0.0 {
+                        [0.0; 3]
+                    } else {
+                        [ur * original[0] / r, ur * original[1] / r, ur * original[2] / r]
+                    }
+                });
+                // The displacement from the original position: x_current + u − X₀.
+                let displacement = probe.map(|p| {
+                    [
+                        point[0] + p.displacement[0] - original[0],
+                        point[1] + p.displacement[1] - original[1],
+                        point[2] + p.displacement[2] - original[2],
+                    ]
+                });
+                summary.probes.push(ProbeSummary {
+                    point: original,
+                    inside: probe.is_some(),
+                    level_set,
+                    displacement,
+                    theta: probe.map(|p| p.theta),
+                    cauchy_stress: probe.map(|p| p.cauchy_stress),
+                    reference_displacement,
                 });
             }
-            let seconds = clock.elapsed().as_secs_f64();
-            stage_summary.timings.mapping = seconds;
-            summary.timings.mapping += seconds;
-            stage_summary.mapping = Some(MappingSummary {
-                quadrature_points: projection.points,
-                nodes_continued: nodes[0],
-                nodes_outside: nodes[1],
-                seconds,
-            });
-            summary.stages.push(stage_summary);
-            map = next_map;
-            body = BodyLevelSet::Discrete(Box::new(projection.level_set));
-            continue;
+            summary.volume.deformed = deformed_volume;
+            if let Some(s) = reference.as_ref().filter(|_| stages == 1) {
+                let exact = |x: [f64; 3]| {
+                    let r = (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).sqrt();
+                    if r == 0.0 {
+                        return [0.0; 3];
+                    }
+                    let ur = s.displacement(r.min(s.problem().radius()));
+                    [ur * x[0] / r, ur * x[1] / r, ur * x[2] / r]
+                };
+                let (err, norm) = problem.l2_error_squared(u, &exact)?;
+                summary.errors = Some(Errors {
+                    l2_displacement: err.sqrt(),
+                    l2_relative: (err / norm).sqrt(),
+                });
+            }
+            if scene.output.vtk {
+                let piece = comm.map(|c| (c.rank(), c.size()));
+                write_quadrature_points(&rules, problem.cells(), out_dir, piece, &mut self.output.files)?;
+            }
+            output_seconds += out_start.elapsed().as_secs_f64();
         }
-        summary.stages.push(stage_summary);
-
-        // The last stage: probes, volumes, errors, files.
-        let out_start = Instant::now();
-        // The radial reference holds for any number of stages (it is the same final state); the
-        // L² error is computed on the last stage's reference configuration, so only for one.
-        let reference = sphere_reference(scene);
-        for (&original, current) in scene.output.probes.iter().zip(&probe_positions) {
-            let (level_set, probe, point) = match current {
-                Some(x) => {
-                    let level_set = body.value(*x);
-                    // On the boundary up to round-off of the level-set evaluation: inside; after
-                    // a mapping, every carried probe is a point of the body.
-                    let inside = stages > 1 || level_set >= -PROBE_BOUNDARY_TOLERANCE * h_min;
-                    let probe = if inside { problem.probe(u, 1.0, *x)? } else { None };
-                    (level_set, probe, *x)
-                }
-                None => (f64::NEG_INFINITY, None, original),
-            };
-            let reference_displacement = reference.as_ref().filter(|_| probe.is_some()).map(|s| {
-                let r = (original[0] * original[0] + original[1] * original[1] + original[2] * original[2]).sqrt();
-                let ur = s.displacement(r);
-                if r == 0.0 {
-                    [0.0; 3]
-                } else {
-                    [ur * original[0] / r, ur * original[1] / r, ur * original[2] / r]
-                }
-            });
-            // The displacement from the original position: x_current + u − X₀.
-            let displacement = probe.map(|p| {
-                [
-                    point[0] + p.displacement[0] - original[0],
-                    point[1] + p.displacement[1] - original[1],
-                    point[2] + p.displacement[2] - original[2],
-                ]
-            });
-            summary.probes.push(ProbeSummary {
-                point: original,
-                inside: probe.is_some(),
-                level_set,
-                displacement,
-                theta: probe.map(|p| p.theta),
-                cauchy_stress: probe.map(|p| p.cauchy_stress),
-                reference_displacement,
-            });
+        if scene.output.vtk && is_root {
+            self.output.collection.write(out_dir.join("steps.pvd"))?;
+            if !self.output.files.iter().any(|f| f == "steps.pvd") {
+                self.output.files.push("steps.pvd".into());
+            }
         }
-        summary.volume.deformed = deformed_volume;
-        if let Some(s) = reference.as_ref().filter(|_| stages == 1) {
-            let exact = |x: [f64; 3]| {
-                let r = (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).sqrt();
-                if r == 0.0 {
-                    return [0.0; 3];
-                }
-                let ur = s.displacement(r.min(s.problem().radius()));
-                [ur * x[0] / r, ur * x[1] / r, ur * x[2] / r]
-            };
-            let (err, norm) = problem.l2_error_squared(u, &exact)?;
-            summary.errors = Some(Errors {
-                l2_displacement: err.sqrt(),
-                l2_relative: (err / norm).sqrt(),
-            });
+        let summary = &mut self.summary;
+        summary.files = self.output.files.clone();
+        for name in ["summary.json", CHECKPOINT_FILE] {
+            if is_root && !summary.files.iter().any(|f| f == name) {
+                summary.files.push(name.into());
+            }
         }
-        if scene.output.vtk {
-            let piece = comm.map(|c| (c.rank(), c.size()));
-            write_quadrature_points(&rules, problem.cells(), out_dir, piece, &mut output.files)?;
-        }
-        output_seconds += out_start.elapsed().as_secs_f64();
+        summary.timings.output += output_seconds;
+        Ok(())
     }
-    if scene.output.vtk && is_root {
-        output.collection.write(out_dir.join("steps.pvd"))?;
-        output.files.push("steps.pvd".into());
-    }
-    summary.files = std::mem::take(&mut output.files);
-    summary.files.push("summary.json".into());
-    summary.timings.output = output_seconds;
-    summary.timings.total = start.elapsed().as_secs_f64();
-    if is_root {
-        write_summary(out_dir, &summary)?;
-    }
-    Ok(summary)
 }

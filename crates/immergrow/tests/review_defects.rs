@@ -74,3 +74,27 @@ fn staged_cell_fields_are_written_at_the_growth_of_their_step() {
         }
     }
 }
+
+#[test]
+fn q3_cells_grow_in_stages() {
+    // ϑ = 1.6 in 2 stages with Q3 (64-node cells through the mapping): compatible growth, so
+    // x = 1.6 X exactly in the space; what is left is the round-off of Newton (relative
+    // tolerance 1e-10 on O(1) data) and of the state transfer.
+    let dir = Scratch::new("q3-stages");
+    let scene = Scene::from_toml_str(
+        "[mesh]\ncells = [4, 4, 4]\ndegree = 3\n[geometry]\nradius = 0.5\n[growth]\ntheta = \"1.6\"\n\
+         [boundary]\nsymmetry = [\"x_min\", \"y_min\", \"z_min\"]\n[solver]\nload_steps = 1\n\
+         [stages]\ncount = 2\n[output]\nvtk = false\nprobes = [[0.25, 0.25, 0.0], [0.2, 0.1, 0.3], [0.5, 0.0, 0.0]]\n",
+        "q3 stages",
+    )
+    .unwrap();
+    let summary = run(&scene, &dir.0, &mut |_| {}).unwrap();
+    assert_eq!(summary.stages.len(), 2);
+    assert!(summary.stages[0].mapping.is_some());
+    for p in &summary.probes {
+        let d = p.displacement.expect("carried through the stages");
+        for (dk, xk) in d.iter().zip(p.point) {
+            assert!((dk - 0.6 * xk).abs() < 1e-9, "{p:?}");
+        }
+    }
+}

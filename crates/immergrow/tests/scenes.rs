@@ -617,7 +617,8 @@ fn program_check_prints_a_summary_or_the_error() {
     let bad = dir.join("bad.toml");
     std::fs::write(&bad, "[geometry]\nradius = -2\n").unwrap();
     let (code, stdout, stderr) = program(&["check", bad.to_str().unwrap()]);
-    assert_eq!(code, 1, "{stdout}{stderr}");
+    // Bad input: exit status 2.
+    assert_eq!(code, 2, "{stdout}{stderr}");
     assert!(
         stderr.contains("bad.toml:2:10: geometry.radius = -2: the radius must be a positive number"),
         "{stderr}"
@@ -650,10 +651,10 @@ fn program_quadrature_prints_one_json_line() {
     assert!(line["area"].is_null(), "{line}");
 
     let (code, _, stderr) = program(&["quadrature", path, "--method", "saye", "--depth", "2"]);
-    assert_eq!(code, 1);
+    assert_eq!(code, 2);
     assert!(stderr.contains("--depth applies to the octree method only"), "{stderr}");
     let (code, _, stderr) = program(&["quadrature", path, "--method", "octree", "--depth", "99"]);
-    assert_eq!(code, 1);
+    assert_eq!(code, 2);
     assert!(stderr.contains("quadrature.depth"), "{stderr}");
 }
 
@@ -672,9 +673,9 @@ fn program_usage_errors_print_the_usage() {
     let (code, stdout, _) = program(&["help"]);
     assert_eq!(code, 0);
     assert!(stdout.contains("immergrow check SCENE.toml"));
-    // `run` validates the scene before running it.
+    // `run` validates the scene before running it: bad input, exit status 2.
     let (code, _, stderr) = program(&["run", "/nonexistent/scene.toml"]);
-    assert_eq!(code, 1);
+    assert_eq!(code, 2);
     assert!(stderr.contains("cannot read the scene file"), "{stderr}");
 }
 

@@ -3,11 +3,14 @@
 //! ```text
 //! immergrow check SCENE.toml
 //! immergrow quadrature SCENE.toml [--method saye|octree|indicator] [--order Q] [--depth K]
-//! immergrow run SCENE.toml [--out DIR]
+//! immergrow run SCENE.toml [--out DIR] [--resume]
 //! ```
 //!
-//! Exit status: 0 on success, 1 when the scene is invalid or the command fails (the error on
-//! standard error), 2 for a usage error (with the usage on standard error).
+//! Exit status: 0 on success (for `run`: the run is complete), 1 when a run failed (its
+//! `summary.json` says why, with the converged steps before the failure), 2 for bad input: a
+//! usage error (with the usage on standard error), a scene that cannot be read or is invalid,
+//! a setting the program does not support, or a checkpoint that cannot be resumed. The
+//! error goes to standard error.
 //!
 //! The arguments are parsed by hand: three subcommands with at most three flags do not
 //! justify a dependency.
@@ -27,10 +30,15 @@ Usage:
   immergrow quadrature SCENE.toml [--method saye|octree|indicator] [--order Q] [--depth K]
       Build the cut-cell rules of the scene's body (with the given overrides) and print one
       JSON line: volume, area (null without surface rule), points, cut_cells, seconds.
-  immergrow run SCENE.toml [--out DIR]
-      Run the simulation; DIR overrides [output] dir.
+  immergrow run SCENE.toml [--out DIR] [--resume]
+      Run the simulation; DIR overrides [output] dir. After every converged load step
+      DIR/summary.json and DIR/checkpoint.bin are rewritten; --resume continues a killed or
+      failed run from its checkpoint (the same scene only).
   immergrow help
-      Print this text.";
+      Print this text.
+
+Exit status: 0 done, 1 the run failed (summary.json says why), 2 bad input (usage, scene,
+checkpoint).";
 
 /// A command line that does not parse.
 #[derive(Debug)]
@@ -52,7 +60,37 @@ enum Command {
     Run {
         scene: PathBuf,
         out: Option<PathBuf>,
+        resume: bool,
     },
+}
+
+/// Flags that take no value.
+const SWITCHES: &[&str] = &["resume"];
+
+/// A command that failed: the error and the exit status it calls for.
+#[derive(Debug)]
+struct Failure {
+    /// 1: the run failed; 2: bad input.
+    status: u8,
+    error: Box<dyn Error>,
+}
+
+impl Failure {
+    /// Bad input (exit status 2).
+    fn input(error: impl Into<Box<dyn Error>>) -> Self {
+        Self {
+            status: 2,
+            error: error.into(),
+        }
+    }
+
+    /// A failed run (exit status 1).
+    fn run(error: impl Into<Box<dyn Error>>) -> Self {
+        Self {
+            status: 1,
+            error: error.into(),
+        }
+    }
 }
 
 fn parse_number(flag: &str, value: &str) -> Result<usize, UsageError> {
@@ -79,7 +117,11 @@ fn parse_args(args: &[String]) -> Result<Command, UsageError> {
         }
         if let Some(flag) = arg.strip_prefix("--") {
             let (name, value) = match flag.split_once('=') {
+                Some((name, _)) if SWITCHES.contains(&name) => {
+                    return Err(UsageError(format!("--{name} takes no value")));
+                }
                 Some((name, value)) => (name.to_owned(), value.to_owned()),
+                None if SWITCHES.contains(&flag) => (flag.to_owned(), String::new()),
                 None => {
                     i += 1;
                     let value = rest
@@ -102,7 +144,7 @@ fn parse_args(args: &[String]) -> Result<Command, UsageError> {
     let allowed: &[&str] = match sub.as_str() {
         "check" => &[],
         "quadrature" => &["method", "order", "depth"],
-        "run" => &["out"],
+        "run" => &["out", "resume"],
         other => return Err(UsageError(format!("unknown command {other:?}"))),
     };
     let scene = scene.ok_or_else(|| UsageError(format!("`{sub}` needs a scene file")))?;
@@ -131,14 +173,15 @@ fn parse_args(args: &[String]) -> Result<Command, UsageError> {
         _ => Command::Run {
             scene,
             out: flag("out").map(PathBuf::from),
+            resume: flag("resume").is_some(),
         },
     })
 }
 
 /// `immergrow check`: the summary of a valid scene.
-fn check(path: &Path) -> Result<(), Box<dyn Error>> {
-    let scene = Scene::from_path(path)?;
-    let census = scene.census()?;
+fn check(path: &Path) -> Result<(), Failure> {
+    let scene = Scene::from_path(path).map_err(Failure::input)?;
+    let census = scene.census().map_err(Failure::input)?;
     let m = &scene.mesh;
     println!("{}", scene.source_name());
     let point = |p: [f64; 3]| format!("[{}, {}, {}]", p[0], p[1], p[2]);
@@ -170,7 +213,7 @@ fn check(path: &Path) -> Result<(), Box<dyn Error>> {
         census.constrained_dofs,
         census.dofs - census.constrained_dofs
     );
-    println!("  quadrature: {}", scene.quadrature()?.name());
+    println!("  quadrature: {}", scene.quadrature().map_err(Failure::input)?.name());
     println!("ok");
     Ok(())
 }
@@ -213,20 +256,17 @@ struct QuadratureLine {
 }
 
 /// `immergrow quadrature`: volume, area, points and time of the cut-cell rules.
-fn quadrature(
-    path: &Path,
-    method: Option<&str>,
-    order: Option<usize>,
-    depth: Option<usize>,
-) -> Result<(), Box<dyn Error>> {
-    let mut scene = Scene::from_path(path)?;
-    scene.quadrature = overridden(&scene, method, order, depth)?;
-    scene.validate()?;
-    let rule = scene.quadrature()?;
-    let body = scene.discrete_level_set()?;
+fn quadrature(path: &Path, method: Option<&str>, order: Option<usize>, depth: Option<usize>) -> Result<(), Failure> {
+    let mut scene = Scene::from_path(path).map_err(Failure::input)?;
+    scene.quadrature = overridden(&scene, method, order, depth).map_err(Failure::input)?;
+    scene.validate().map_err(Failure::input)?;
+    let rule = scene.quadrature().map_err(Failure::input)?;
+    let body = scene.discrete_level_set().map_err(Failure::input)?;
     let surface = scene.quadrature.has_surface_rule();
     let start = Instant::now();
-    let rules = scene.cell_rules_for(&body, rule.as_ref(), surface)?;
+    let rules = scene
+        .cell_rules_for(&body, rule.as_ref(), surface)
+        .map_err(Failure::run)?;
     let seconds = start.elapsed().as_secs_f64();
     let inside = rules
         .kinds()
@@ -242,13 +282,14 @@ fn quadrature(
         seconds,
         method: rule.name(),
     };
-    println!("{}", serde_json::to_string(&line)?);
+    println!("{}", serde_json::to_string(&line).map_err(Failure::run)?);
     Ok(())
 }
 
-/// Runs the scene; progress as a one-line bar on a terminal, as log lines otherwise.
-fn run_command(scene: &Scene, out_dir: &Path) -> Result<(), Box<dyn Error>> {
-    use immergrow::runner::{run, RunEvent};
+/// Runs (or resumes) the scene; progress as a one-line bar on a terminal, as log lines
+/// otherwise.
+fn run_command(scene: &Scene, out_dir: &Path, resume: bool) -> Result<(), Failure> {
+    use immergrow::runner::RunEvent;
     use std::io::{IsTerminal, Write};
     immergrow::logging::init_from_env(log::LevelFilter::Info);
     let terminal = std::io::stderr().is_terminal();
@@ -281,11 +322,18 @@ fn run_command(scene: &Scene, out_dir: &Path) -> Result<(), Box<dyn Error>> {
             let _ = std::io::stderr().flush();
         }
     };
-    let result = run(scene, out_dir, &mut on_event);
+    let result = if resume {
+        immergrow::runner::resume(scene, out_dir, &mut on_event)
+    } else {
+        immergrow::runner::run(scene, out_dir, &mut on_event)
+    };
     if terminal {
         eprintln!();
     }
-    let summary = result?;
+    let summary = result.map_err(|e| match e.is_bad_input() {
+        true => Failure::input(e),
+        false => Failure::run(e),
+    })?;
     println!(
         "{} dofs, {} active cells ({} cut), {} load steps; volume {:.6} -> {:.6}; {:.2} s; summary in {}",
         summary.dofs,
@@ -307,13 +355,13 @@ fn run_command(scene: &Scene, out_dir: &Path) -> Result<(), Box<dyn Error>> {
 }
 
 /// `immergrow run`: the simulation.
-fn run(path: &Path, out: Option<&Path>) -> Result<(), Box<dyn Error>> {
-    let scene = Scene::from_path(path)?;
+fn run(path: &Path, out: Option<&Path>, resume: bool) -> Result<(), Failure> {
+    let scene = Scene::from_path(path).map_err(Failure::input)?;
     let out_dir = out.map_or_else(|| scene.output.dir.clone(), Path::to_path_buf);
-    if secondary_rank(&scene)?.is_some() {
-        return run_secondary(scene, &out_dir);
+    if secondary_rank(&scene).map_err(Failure::run)?.is_some() {
+        return run_secondary(scene, &out_dir, resume);
     }
-    let result = run_command(&scene, &out_dir);
+    let result = run_command(&scene, &out_dir, resume);
     abort_job_on_failure(&scene, &result);
     result
 }
@@ -321,19 +369,19 @@ fn run(path: &Path, out: Option<&Path>) -> Result<(), Box<dyn Error>> {
 /// Under `mpirun` with PETSc, a failure on rank 0 ends the whole job (the other ranks
 /// would otherwise wait in a collective call).
 #[cfg(feature = "petsc")]
-fn abort_job_on_failure(scene: &Scene, result: &Result<(), Box<dyn Error>>) {
-    if let Err(e) = result {
+fn abort_job_on_failure(scene: &Scene, result: &Result<(), Failure>) {
+    if let Err(f) = result {
         if scene.solver.linear == immergrow::scene::LinearMethod::Petsc
             && immergrow_petsc::runtime().is_ok_and(|r| r.size > 1)
         {
-            eprintln!("immergrow: {e}");
-            immergrow_petsc::abort(1);
+            eprintln!("immergrow: {}", f.error);
+            immergrow_petsc::abort(i32::from(f.status));
         }
     }
 }
 
 #[cfg(not(feature = "petsc"))]
-fn abort_job_on_failure(_: &Scene, _: &Result<(), Box<dyn Error>>) {}
+fn abort_job_on_failure(_: &Scene, _: &Result<(), Failure>) {}
 
 /// This process's MPI rank when it is not rank 0 of a PETSc run under `mpirun`.
 #[cfg(feature = "petsc")]
@@ -353,8 +401,12 @@ fn secondary_rank(_: &Scene) -> Result<Option<usize>, Box<dyn Error>> {
 /// A rank other than 0 takes part in every collective step of the distributed run (its own
 /// cells, its rows of the solve) and writes only its piece of the quadrature points; it
 /// prints nothing but its own error.
-fn run_secondary(scene: Scene, out_dir: &Path) -> Result<(), Box<dyn Error>> {
-    let result = immergrow::runner::run(&scene, out_dir, &mut |_| {});
+fn run_secondary(scene: Scene, out_dir: &Path, resume: bool) -> Result<(), Failure> {
+    let result = if resume {
+        immergrow::runner::resume(&scene, out_dir, &mut |_| {})
+    } else {
+        immergrow::runner::run(&scene, out_dir, &mut |_| {})
+    };
     if let Err(e) = &result {
         // Its own message, in case this rank's failure ends the job before rank 0 reports.
         eprintln!(
@@ -362,7 +414,10 @@ fn run_secondary(scene: Scene, out_dir: &Path) -> Result<(), Box<dyn Error>> {
             secondary_rank(&scene).ok().flatten().unwrap_or(0)
         );
     }
-    let result = result.map(|_| ()).map_err(Into::into);
+    let result = result.map(|_| ()).map_err(|e| match e.is_bad_input() {
+        true => Failure::input(e),
+        false => Failure::run(e),
+    });
     abort_job_on_failure(&scene, &result);
     result
 }
@@ -388,13 +443,13 @@ fn main() -> ExitCode {
             order,
             depth,
         } => quadrature(scene, method.as_deref(), *order, *depth),
-        Command::Run { scene, out } => run(scene, out.as_deref()),
+        Command::Run { scene, out, resume } => run(scene, out.as_deref(), *resume),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("immergrow: {e}");
-            ExitCode::FAILURE
+        Err(f) => {
+            eprintln!("immergrow: {}", f.error);
+            ExitCode::from(f.status)
         }
     }
 }
@@ -426,7 +481,16 @@ mod tests {
             parse_args(&args("run --out o a.toml")).unwrap(),
             Command::Run {
                 scene: "a.toml".into(),
-                out: Some("o".into())
+                out: Some("o".into()),
+                resume: false,
+            }
+        );
+        assert_eq!(
+            parse_args(&args("run a.toml --resume --out o")).unwrap(),
+            Command::Run {
+                scene: "a.toml".into(),
+                out: Some("o".into()),
+                resume: true,
             }
         );
         assert_eq!(parse_args(&args("help")).unwrap(), Command::Help);
@@ -443,6 +507,8 @@ mod tests {
             ("quadrature a.toml --order two", "non-negative integer"),
             ("quadrature a.toml --method gauss", "saye, octree or indicator"),
             ("run a.toml --out x --out y", "given twice"),
+            ("run a.toml --resume=yes", "takes no value"),
+            ("check a.toml --resume", "has no option --resume"),
             ("solve a.toml", "unknown command"),
         ] {
             let err = parse_args(&args(line)).unwrap_err();
