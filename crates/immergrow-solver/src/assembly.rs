@@ -1,6 +1,6 @@
 //! Total-Lagrangian assembly of the quasi-static balance of momentum (MATH.md §4, §6).
 //!
-//! With Q1/Q2 shape functions N_a on the background grid and the nodal displacements u_a,
+//! With Q1–Q3 shape functions N_a on the background grid and the nodal displacements u_a,
 //! at every quadrature point X of the volume rule of an active cell (physical weight
 //! w = scale·ŵ, unit length³):
 //! - F = I + Σ_a u_a ⊗ ∇N_a, with physical gradients ∇N_a = ∇̂N_a / h (h: cell size per axis);
@@ -125,7 +125,7 @@ impl std::fmt::Debug for EmbeddedDirichlet<'_> {
 /// and the sparsity pattern (computed once, in [`Problem::new`] and when a term adds
 /// couplings).
 pub struct Problem<'a, H, L> {
-    /// The displacement space (Q1 or Q2) on the background grid.
+    /// The displacement space (Q1, Q2 or Q3) on the background grid.
     pub space: &'a LagrangeSpace<3>,
     /// Classification and quadrature rules of the cells.
     pub rules: &'a CellRules<3>,

@@ -35,8 +35,12 @@ pub struct ContactPointState {
     pub spatial_position: [f64; 3],
     /// Smallest gap over the obstacles, min_o d_o(X + u) (length).
     pub gap: f64,
-    /// Total contact pressure Σ_o p_o (stress).
-    pub pressure: f64,
+    /// Nominal contact pressure Σ_o p_o: force per unit *reference* area of the surface
+    /// (stress), the pressure of the penalty law.
+    pub nominal_pressure: f64,
+    /// Cauchy contact pressure: force per unit *current* area, the nominal pressure times
+    /// dA/da = 1/(J |F⁻ᵀ N|) (Nanson's formula n da = J F⁻ᵀ N dA; stress).
+    pub cauchy_pressure: f64,
 }
 
 /// Summary of the contact state at a solution.
@@ -48,6 +52,10 @@ pub struct ContactReport {
     pub force: [f64; 3],
     /// Largest penetration max(0, −min gap) over the surface points (length).
     pub max_penetration: f64,
+    /// Largest nominal pressure over the points (stress; see [`ContactPointState`]).
+    pub max_nominal_pressure: f64,
+    /// Largest Cauchy pressure over the points (stress).
+    pub max_cauchy_pressure: f64,
     /// Every surface point, in index order.
     pub points: Vec<ContactPointState>,
 }
@@ -105,6 +113,8 @@ impl ContactTerm {
             active_points: 0,
             force: [0.0; 3],
             max_penetration: 0.0,
+            max_nominal_pressure: 0.0,
+            max_cauchy_pressure: 0.0,
             points: Vec::new(),
         };
         for point in problem.surface_points(u)? {
@@ -113,7 +123,8 @@ impl ContactTerm {
                 position: point.position,
                 spatial_position: x,
                 gap: f64::INFINITY,
-                pressure: 0.0,
+                nominal_pressure: 0.0,
+                cauchy_pressure: 0.0,
             };
             for (o, obstacle) in self.obstacles.iter().enumerate() {
                 let r = self.law.response(
@@ -121,15 +132,18 @@ impl ContactTerm {
                     Self::multiplier(&multipliers, point.index * n_obs + o),
                 );
                 state.gap = state.gap.min(r.gap);
-                state.pressure += r.pressure;
+                state.nominal_pressure += r.pressure;
                 for k in 0..3 {
                     report.force[k] += point.weight * r.traction[k];
                 }
             }
-            if state.pressure > 0.0 {
+            if state.nominal_pressure > 0.0 {
                 report.active_points += 1;
+                state.cauchy_pressure = state.nominal_pressure / area_ratio(&point);
             }
             report.max_penetration = report.max_penetration.max(-state.gap);
+            report.max_nominal_pressure = report.max_nominal_pressure.max(state.nominal_pressure);
+            report.max_cauchy_pressure = report.max_cauchy_pressure.max(state.cauchy_pressure);
             report.points.push(state);
         }
         Ok(report)
@@ -161,6 +175,21 @@ impl ContactTerm {
             }
         }
         Ok(change)
+    }
+}
+
+/// da/dA = J |F⁻ᵀ N| at a surface point (Nanson's formula), the current area of a unit of
+/// reference area; 1 where F is singular (a failed point has no meaningful area).
+fn area_ratio(point: &SurfacePoint) -> f64 {
+    let f = &point.deformation_gradient;
+    let j = f.determinant();
+    let Some(inverse) = f.try_inverse() else { return 1.0 };
+    let n = nalgebra::Vector3::from(point.normal);
+    let ratio = j * (inverse.transpose() * n).norm();
+    if ratio.is_finite() && ratio > 0.0 {
+        ratio
+    } else {
+        1.0
     }
 }
 

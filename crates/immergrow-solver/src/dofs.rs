@@ -1,4 +1,4 @@
-//! Active degrees of freedom of an immersed Q1/Q2 displacement field (MATH.md §6).
+//! Active degrees of freedom of an immersed Q1–Q3 displacement field (MATH.md §6).
 //!
 //! A node is *active* when it belongs to an active cell, i.e. a cell (inside or cut) whose
 //! volume rule holds at least one quadrature point; cut cells whose cut is too small to hold

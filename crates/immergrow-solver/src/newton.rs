@@ -22,8 +22,9 @@
 //! When the material reports an error that calls for a smaller step (Jₑ ≤ 0, ...) at an
 //! accepted point, or Newton does not converge within `max_iterations`, the step is
 //! restarted from the last converged state with half the load increment (cut-back), at
-//! most `max_cutbacks` times in total; after a successful sub-step the increment is not
-//! increased again beyond the nominal 1/steps. Every iteration is logged (`log::debug!`).
+//! most `max_cutbacks` times in total; after a sub-step that converged in at most
+//! [`EASY_ITERATIONS`] iterations the increment doubles again, never beyond the nominal
+//! 1/steps. Every iteration is logged (`log::debug!`).
 //!
 //! Predictor: with [`NewtonOptions::extrapolate`], a step after the first starts from
 //! u_n + (Δt_{n+1}/Δt_n)(u_n − u_{n−1}); with [`Predictor::Growth`] the first step starts
@@ -471,6 +472,10 @@ fn energy_line_search<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
     Ok(Some((trial, assembled, r, s)))
 }
 
+/// Newton iterations up to which a converged cut-back sub-step counts as easy: the next
+/// increment is then doubled (up to the nominal 1/steps).
+pub const EASY_ITERATIONS: usize = 4;
+
 /// η of the energy line search: accept s when |G(s)| ≤ η |G(0)|.
 pub const ENERGY_LINE_SEARCH_RATIO: f64 = 0.5;
 
@@ -739,6 +744,10 @@ fn load_stepping<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
                 if t_next == target_nominal {
                     k += 1;
                     increment = nominal;
+                } else if record.total_iterations() <= EASY_ITERATIONS {
+                    // A cut-back sub-step that converged easily: the load can take bigger
+                    // steps again (a failure halves it once more, within the cut-back budget).
+                    increment = (2.0 * increment).min(nominal);
                 }
                 // What a kept factor or preconditioner carried over would differ in a run
                 // continued from here: the next step starts from u and the position alone.

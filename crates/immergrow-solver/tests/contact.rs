@@ -228,6 +228,17 @@ fn confined_growth_is_the_exact_homogeneous_state() {
             -penalty * delta
         );
         assert_eq!(run.report.active_points, run.report.points.len());
+        // The nominal pressure is the force per reference area, p = β δ = −P_zz; the Cauchy
+        // pressure is per current area: with F = diag(a, a, c) and N = e_z, da/dA = a², so
+        // p/a² = −σ_zz (σ = P Fᵀ/J).
+        for point in &run.report.points {
+            assert!((point.nominal_pressure - penalty * delta).abs() < 1e-8 * penalty * delta.max(1e-3));
+            assert!(
+                (point.cauchy_pressure - penalty * delta / (a * a)).abs() < 1e-8 * penalty * delta.max(1e-3),
+                "{point:?}"
+            );
+        }
+        assert!((run.report.max_cauchy_pressure * a * a - run.report.max_nominal_pressure).abs() < 1e-9);
     }
 }
 

@@ -1,7 +1,7 @@
 //! immergrow: immersed (unfitted) finite elements for finite growth with contact.
 //!
 //! This facade re-exports the workspace's crates under short names:
-//! - [`mesh`]: structured background grids and Q1/Q2 Lagrange bases;
+//! - [`mesh`]: structured background grids and Lagrange bases (the solver uses Q1–Q3);
 //! - [`geometry`]: level sets (f > 0 inside), CSG, discrete level sets, voxel images;
 //! - [`quadrature`]: Bernstein polynomials, Gauss rules and Saye's quadrature for
 //!   implicitly defined domains;

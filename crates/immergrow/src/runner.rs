@@ -274,6 +274,10 @@ pub struct ContactStepSummary {
     pub force: [f64; 3],
     /// Largest penetration of a surface point into an obstacle (length).
     pub max_penetration: f64,
+    /// Largest contact pressure per unit reference area (stress).
+    pub max_nominal_pressure: f64,
+    /// Largest contact pressure per unit current area, the Cauchy traction (stress).
+    pub max_cauchy_pressure: f64,
     /// Uzawa multiplier updates in the step (augmented Lagrangian; 0 for penalty).
     pub multiplier_updates: usize,
     /// |R| sequences of the Newton solves after each multiplier update.
@@ -750,8 +754,12 @@ impl Output<'_> {
         let mut poly = PolyData::new(report.points.iter().map(|p| p.spatial_position).collect())?;
         poly.set_vertices(true);
         poly.add_point_field(Field::scalar(
-            "contact_pressure",
-            report.points.iter().map(|p| p.pressure).collect(),
+            "nominal_pressure",
+            report.points.iter().map(|p| p.nominal_pressure).collect(),
+        ))?;
+        poly.add_point_field(Field::scalar(
+            "cauchy_pressure",
+            report.points.iter().map(|p| p.cauchy_pressure).collect(),
         ))?;
         poly.add_point_field(Field::scalar("gap", report.points.iter().map(|p| p.gap).collect()))?;
         let name = format!("contact_{index:04}.vtp");
@@ -834,6 +842,8 @@ fn step_summary(record: &StepRecord, contact: Option<&ContactReport>) -> StepSum
             active_points: r.active_points,
             force: r.force,
             max_penetration: r.max_penetration,
+            max_nominal_pressure: r.max_nominal_pressure,
+            max_cauchy_pressure: r.max_cauchy_pressure,
             multiplier_updates: record.augmentations.len(),
             augmented_residuals: record.augmentations.clone(),
         }),

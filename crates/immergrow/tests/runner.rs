@@ -285,7 +285,10 @@ fn contact_runs_report_force_penetration_and_write_contact_points() {
     assert_eq!(step["force"].as_array().unwrap().len(), 3);
     let name = format!("contact_{:04}.vtp", summary.steps.len());
     let vtp = std::fs::read_to_string(dir.join(&name)).unwrap();
-    assert!(vtp.contains("contact_pressure") && vtp.contains("\"gap\""), "{name}");
+    assert!(
+        vtp.contains("\"nominal_pressure\"") && vtp.contains("\"cauchy_pressure\"") && vtp.contains("\"gap\""),
+        "{name}"
+    );
     assert!(std::fs::read_to_string(dir.join("steps.pvd")).unwrap().contains(&name));
     std::fs::remove_dir_all(&dir).ok();
 }
