@@ -16,9 +16,21 @@
 //! (the load parameter, 0 to 1). Functions: `sqrt exp log sin cos tan abs tanh` (one
 //! argument; `log` is the natural logarithm) and `min max pow` (two arguments). The unary
 //! minus binds more loosely than `^`: `-2^2` is −4, as in mathematics.
+//!
+//! Nesting is bounded: parentheses, function calls, unary signs and the exponent of `^`
+//! each open one level, and at most [`MAX_NESTING`] levels may be open at once (`((x))` has
+//! two, `--x` two, `2^3^2` two); deeper expressions are an error at the column where the
+//! limit is passed. Left-associative chains (`1 + 2 + ... + n`) open no level and may be
+//! of any length. An expression is compiled to postfix code and evaluated on a value stack
+//! without recursion, so neither parsing nor evaluation recurses deeper than the limit.
 
 use std::fmt;
 use std::str::FromStr;
+
+/// The most levels of nesting an expression may have: parentheses, function calls, unary
+/// signs and exponents of `^` each open one. Real formulas stay far below it; the bound keeps
+/// the parser's recursion (and its stack) small whatever the input.
+pub const MAX_NESTING: usize = 64;
 
 /// A parse error: what is wrong and the 1-based character column where it was found.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
@@ -79,71 +91,63 @@ enum BinOp {
     Pow,
 }
 
-#[derive(Debug, Clone, PartialEq)]
-enum Node {
+/// One instruction of a compiled expression: the tree in postfix order, evaluated on a
+/// value stack (no recursion at evaluation, however long the expression).
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Op {
     Const(f64),
     Var(Var),
-    Neg(Box<Node>),
-    Bin(BinOp, Box<Node>, Box<Node>),
-    Call1(Func1, Box<Node>),
-    Call2(Func2, Box<Node>, Box<Node>),
+    Neg,
+    Bin(BinOp),
+    Call1(Func1),
+    Call2(Func2),
 }
 
-impl Node {
-    fn eval(&self, x: [f64; 3], t: f64) -> f64 {
+impl Op {
+    /// How the instruction changes the height of the value stack.
+    fn stack_change(self) -> isize {
         match self {
-            Node::Const(c) => *c,
-            Node::Var(v) => match v {
-                Var::X => x[0],
-                Var::Y => x[1],
-                Var::Z => x[2],
-                Var::R => (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).sqrt(),
-                Var::T => t,
-            },
-            Node::Neg(a) => -a.eval(x, t),
-            Node::Bin(op, a, b) => {
-                let (a, b) = (a.eval(x, t), b.eval(x, t));
-                match op {
-                    BinOp::Add => a + b,
-                    BinOp::Sub => a - b,
-                    BinOp::Mul => a * b,
-                    BinOp::Div => a / b,
-                    BinOp::Pow => a.powf(b),
-                }
-            }
-            Node::Call1(f, a) => {
-                let a = a.eval(x, t);
-                match f {
-                    Func1::Sqrt => a.sqrt(),
-                    Func1::Exp => a.exp(),
-                    Func1::Log => a.ln(),
-                    Func1::Sin => a.sin(),
-                    Func1::Cos => a.cos(),
-                    Func1::Tan => a.tan(),
-                    Func1::Abs => a.abs(),
-                    Func1::Tanh => a.tanh(),
-                }
-            }
-            Node::Call2(f, a, b) => {
-                let (a, b) = (a.eval(x, t), b.eval(x, t));
-                match f {
-                    Func2::Min => a.min(b),
-                    Func2::Max => a.max(b),
-                    Func2::Pow => a.powf(b),
-                }
-            }
-        }
-    }
-
-    fn uses(&self, var: Var) -> bool {
-        match self {
-            Node::Const(_) => false,
-            Node::Var(v) => *v == var,
-            Node::Neg(a) | Node::Call1(_, a) => a.uses(var),
-            Node::Bin(_, a, b) | Node::Call2(_, a, b) => a.uses(var) || b.uses(var),
+            Op::Const(_) | Op::Var(_) => 1,
+            Op::Neg | Op::Call1(_) => 0,
+            Op::Bin(_) | Op::Call2(_) => -1,
         }
     }
 }
+
+fn apply_bin(op: BinOp, a: f64, b: f64) -> f64 {
+    match op {
+        BinOp::Add => a + b,
+        BinOp::Sub => a - b,
+        BinOp::Mul => a * b,
+        BinOp::Div => a / b,
+        BinOp::Pow => a.powf(b),
+    }
+}
+
+fn apply1(f: Func1, a: f64) -> f64 {
+    match f {
+        Func1::Sqrt => a.sqrt(),
+        Func1::Exp => a.exp(),
+        Func1::Log => a.ln(),
+        Func1::Sin => a.sin(),
+        Func1::Cos => a.cos(),
+        Func1::Tan => a.tan(),
+        Func1::Abs => a.abs(),
+        Func1::Tanh => a.tanh(),
+    }
+}
+
+fn apply2(f: Func2, a: f64, b: f64) -> f64 {
+    match f {
+        Func2::Min => a.min(b),
+        Func2::Max => a.max(b),
+        Func2::Pow => a.powf(b),
+    }
+}
+
+/// Value-stack slots kept on the machine stack at evaluation; deeper expressions (rare: it
+/// takes nesting) use a heap buffer.
+const INLINE_STACK: usize = 16;
 
 /// A compiled expression of x, y, z, r = |X| and t. Cheap to evaluate, `Send + Sync`, and
 /// remembers its source text (which is what it serializes to).
@@ -160,15 +164,26 @@ impl Node {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Expr {
     source: String,
-    root: Node,
+    /// The expression in postfix order.
+    code: Vec<Op>,
+    /// The largest height of the value stack while `code` runs.
+    stack: usize,
 }
 
 impl Expr {
-    /// Parses `source`; the error names the 1-based column of the problem.
+    /// Parses `source`; the error names the 1-based column of the problem. Expressions may
+    /// nest at most [`MAX_NESTING`] levels deep.
     pub fn parse(source: &str) -> Result<Self, ExprError> {
         let tokens = tokenize(source)?;
-        let mut parser = Parser { tokens, pos: 0 };
-        let root = parser.expr()?;
+        let mut parser = Parser {
+            tokens,
+            pos: 0,
+            depth: 0,
+            code: Vec::new(),
+            height: 0,
+            max_height: 0,
+        };
+        parser.expr()?;
         if let Some(tok) = parser.peek() {
             return Err(ExprError {
                 column: tok.column,
@@ -177,7 +192,8 @@ impl Expr {
         }
         Ok(Self {
             source: source.to_owned(),
-            root,
+            code: parser.code,
+            stack: parser.max_height,
         })
     }
 
@@ -185,14 +201,55 @@ impl Expr {
     pub fn constant(value: f64) -> Self {
         Self {
             source: format!("{value:?}"),
-            root: Node::Const(value),
+            code: vec![Op::Const(value)],
+            stack: 1,
         }
     }
 
     /// The value at the reference position `x` and load parameter `t`. Follows IEEE
     /// arithmetic: `log(-1)` is NaN and `1/0` is infinite; callers check finiteness.
     pub fn eval(&self, x: [f64; 3], t: f64) -> f64 {
-        self.root.eval(x, t)
+        if self.stack <= INLINE_STACK {
+            self.run(&mut [0.0; INLINE_STACK], x, t)
+        } else {
+            self.run(&mut vec![0.0; self.stack], x, t)
+        }
+    }
+
+    /// Runs the postfix code on `stack` (at least `self.stack` slots): each instruction
+    /// pops its operands and pushes its result; the parser checked the heights, so that
+    /// every operand is there and the result is the one value left.
+    fn run(&self, stack: &mut [f64], x: [f64; 3], t: f64) -> f64 {
+        let mut top = 0;
+        for op in &self.code {
+            match *op {
+                Op::Const(c) => {
+                    stack[top] = c;
+                    top += 1;
+                }
+                Op::Var(v) => {
+                    stack[top] = match v {
+                        Var::X => x[0],
+                        Var::Y => x[1],
+                        Var::Z => x[2],
+                        Var::R => (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).sqrt(),
+                        Var::T => t,
+                    };
+                    top += 1;
+                }
+                Op::Neg => stack[top - 1] = -stack[top - 1],
+                Op::Call1(f) => stack[top - 1] = apply1(f, stack[top - 1]),
+                Op::Bin(op) => {
+                    top -= 1;
+                    stack[top - 1] = apply_bin(op, stack[top - 1], stack[top]);
+                }
+                Op::Call2(f) => {
+                    top -= 1;
+                    stack[top - 1] = apply2(f, stack[top - 1], stack[top]);
+                }
+            }
+        }
+        stack[0]
     }
 
     /// The source text as written.
@@ -202,12 +259,18 @@ impl Expr {
 
     /// Whether the expression mentions `var`.
     pub fn uses(&self, var: Var) -> bool {
-        self.root.uses(var)
+        self.code.contains(&Op::Var(var))
     }
 
     /// Whether the expression mentions the load parameter `t`.
     pub fn uses_t(&self) -> bool {
         self.uses(Var::T)
+    }
+
+    /// The number of operations (numbers, variables, operators and calls) of the
+    /// expression: the cost of one evaluation.
+    pub fn size(&self) -> usize {
+        self.code.len()
     }
 }
 
@@ -350,6 +413,13 @@ fn number(chars: &[char], start: usize) -> Result<(f64, usize), ExprError> {
 struct Parser {
     tokens: Vec<Token>,
     pos: usize,
+    /// Levels of nesting entered and not yet left (at most [`MAX_NESTING`]).
+    depth: usize,
+    /// The postfix code emitted so far.
+    code: Vec<Op>,
+    /// The height of the value stack after `code`, and its largest value.
+    height: usize,
+    max_height: usize,
 }
 
 impl Parser {
@@ -383,54 +453,82 @@ impl Parser {
         }
     }
 
-    fn expr(&mut self) -> Result<Node, ExprError> {
-        let mut lhs = self.term()?;
+    /// Appends one instruction, keeping track of the value stack's height.
+    fn emit(&mut self, op: Op) {
+        self.height = self.height.saturating_add_signed(op.stack_change());
+        self.max_height = self.max_height.max(self.height);
+        self.code.push(op);
+    }
+
+    /// Runs `inner` one level of nesting deeper; the level is opened by the token at
+    /// `column`. Every recursion of the parser passes through here, so that its depth is
+    /// bounded by [`MAX_NESTING`] whatever the input.
+    fn nested(
+        &mut self,
+        column: usize,
+        inner: impl FnOnce(&mut Self) -> Result<(), ExprError>,
+    ) -> Result<(), ExprError> {
+        if self.depth >= MAX_NESTING {
+            return Err(ExprError {
+                column,
+                message: format!(
+                    "the expression nests deeper than {MAX_NESTING} levels (parentheses, function calls, signs \
+                     and powers each open one)"
+                ),
+            });
+        }
+        self.depth += 1;
+        let result = inner(self);
+        self.depth -= 1;
+        result
+    }
+
+    fn expr(&mut self) -> Result<(), ExprError> {
+        self.term()?;
         while let Some(op) = self.peek_op(&['+', '-']) {
             self.pos += 1;
-            let rhs = self.term()?;
-            let op = if op == '+' { BinOp::Add } else { BinOp::Sub };
-            lhs = Node::Bin(op, Box::new(lhs), Box::new(rhs));
+            self.term()?;
+            self.emit(Op::Bin(if op == '+' { BinOp::Add } else { BinOp::Sub }));
         }
-        Ok(lhs)
+        Ok(())
     }
 
-    fn term(&mut self) -> Result<Node, ExprError> {
-        let mut lhs = self.unary()?;
+    fn term(&mut self) -> Result<(), ExprError> {
+        self.unary()?;
         while let Some(op) = self.peek_op(&['*', '/']) {
             self.pos += 1;
-            let rhs = self.unary()?;
-            let op = if op == '*' { BinOp::Mul } else { BinOp::Div };
-            lhs = Node::Bin(op, Box::new(lhs), Box::new(rhs));
+            self.unary()?;
+            self.emit(Op::Bin(if op == '*' { BinOp::Mul } else { BinOp::Div }));
         }
-        Ok(lhs)
+        Ok(())
     }
 
-    fn unary(&mut self) -> Result<Node, ExprError> {
-        match self.peek_op(&['-', '+']) {
-            Some('-') => {
-                self.pos += 1;
-                Ok(Node::Neg(Box::new(self.unary()?)))
-            }
-            Some(_) => {
-                self.pos += 1;
-                self.unary()
-            }
-            None => self.power(),
+    fn unary(&mut self) -> Result<(), ExprError> {
+        let Some(sign) = self.peek_op(&['-', '+']) else {
+            return self.power();
+        };
+        let column = self.peek().map_or(1, |t| t.column);
+        self.pos += 1;
+        self.nested(column, Self::unary)?;
+        if sign == '-' {
+            self.emit(Op::Neg);
         }
+        Ok(())
     }
 
-    fn power(&mut self) -> Result<Node, ExprError> {
-        let base = self.primary()?;
+    fn power(&mut self) -> Result<(), ExprError> {
+        self.primary()?;
         if self.peek_op(&['^']).is_some() {
+            let column = self.peek().map_or(1, |t| t.column);
             self.pos += 1;
             // The exponent is a unary: right-associative, and 2^-1 is allowed.
-            let exponent = self.unary()?;
-            return Ok(Node::Bin(BinOp::Pow, Box::new(base), Box::new(exponent)));
+            self.nested(column, Self::unary)?;
+            self.emit(Op::Bin(BinOp::Pow));
         }
-        Ok(base)
+        Ok(())
     }
 
-    fn primary(&mut self) -> Result<Node, ExprError> {
+    fn primary(&mut self) -> Result<(), ExprError> {
         let end = self.end_column();
         let Some(tok) = self.next() else {
             return Err(ExprError {
@@ -439,11 +537,13 @@ impl Parser {
             });
         };
         match tok.kind {
-            TokenKind::Number(v) => Ok(Node::Const(v)),
+            TokenKind::Number(v) => {
+                self.emit(Op::Const(v));
+                Ok(())
+            }
             TokenKind::LParen => {
-                let inner = self.expr()?;
-                self.expect_rparen(tok.column)?;
-                Ok(inner)
+                self.nested(tok.column, Self::expr)?;
+                self.expect_rparen(tok.column)
             }
             TokenKind::Ident(name) => self.identifier(&name, tok.column),
             other => Err(ExprError {
@@ -473,7 +573,7 @@ impl Parser {
         }
     }
 
-    fn identifier(&mut self, name: &str, column: usize) -> Result<Node, ExprError> {
+    fn identifier(&mut self, name: &str, column: usize) -> Result<(), ExprError> {
         let var = match name {
             "x" => Some(Var::X),
             "y" => Some(Var::Y),
@@ -483,10 +583,12 @@ impl Parser {
             _ => None,
         };
         if let Some(v) = var {
-            return Ok(Node::Var(v));
+            self.emit(Op::Var(v));
+            return Ok(());
         }
         if name == "pi" {
-            return Ok(Node::Const(std::f64::consts::PI));
+            self.emit(Op::Const(std::f64::consts::PI));
+            return Ok(());
         }
         let func = match name {
             "sqrt" => Func::One(Func1::Sqrt),
@@ -510,42 +612,48 @@ impl Parser {
                 })
             }
         };
-        let args = self.arguments(name, column)?;
-        let count_error = |expected: usize, given: usize| ExprError {
-            column,
-            message: format!(
-                "`{name}` takes {expected} argument{}, {given} given",
-                if expected == 1 { "" } else { "s" }
-            ),
+        let given = self.arguments(name, column)?;
+        let (expected, op) = match func {
+            Func::One(f) => (1, Op::Call1(f)),
+            Func::Two(f) => (2, Op::Call2(f)),
         };
-        Ok(match func {
-            Func::One(f) => {
-                let [a]: [Node; 1] = args.try_into().map_err(|a: Vec<Node>| count_error(1, a.len()))?;
-                Node::Call1(f, Box::new(a))
-            }
-            Func::Two(f) => {
-                let [a, b]: [Node; 2] = args.try_into().map_err(|a: Vec<Node>| count_error(2, a.len()))?;
-                Node::Call2(f, Box::new(a), Box::new(b))
-            }
-        })
+        if given != expected {
+            return Err(ExprError {
+                column,
+                message: format!(
+                    "`{name}` takes {expected} argument{}, {given} given",
+                    if expected == 1 { "" } else { "s" }
+                ),
+            });
+        }
+        self.emit(op);
+        Ok(())
     }
 
-    fn arguments(&mut self, name: &str, column: usize) -> Result<Vec<Node>, ExprError> {
+    /// Parses a parenthesised argument list (one level of nesting) and returns the number
+    /// of arguments, whose code is emitted in order.
+    fn arguments(&mut self, name: &str, column: usize) -> Result<usize, ExprError> {
         match self.next() {
             Some(Token {
                 kind: TokenKind::LParen,
                 column: open,
             }) => {
-                let mut args = vec![self.expr()?];
-                while let Some(Token {
-                    kind: TokenKind::Comma, ..
-                }) = self.peek()
-                {
-                    self.pos += 1;
-                    args.push(self.expr()?);
-                }
+                let mut count = 0;
+                self.nested(open, |p| {
+                    p.expr()?;
+                    count += 1;
+                    while let Some(Token {
+                        kind: TokenKind::Comma, ..
+                    }) = p.peek()
+                    {
+                        p.pos += 1;
+                        p.expr()?;
+                        count += 1;
+                    }
+                    Ok(())
+                })?;
                 self.expect_rparen(open)?;
-                Ok(args)
+                Ok(count)
             }
             _ => Err(ExprError {
                 column,
