@@ -163,9 +163,15 @@ fn scenes_round_trip_through_toml() {
          [stabilization]\nmethod = \"none\"\n[mesh]\nmin = [0, 0, 0.5]\n",
     ));
     scenes.push(parse(
-        "[boundary]\nsymmetry = [\"x_min\", \"y_min\", \"z_min\"]\n[solver]\npredictor = \"none\"\n[solver.petsc]\npreconditioner = \"hypre\"\nrtol = 1e-8\n\
-         [solver.petsc.options]\npc_gamg_threshold = 0.02\nksp_monitor = true\nksp_type = \"gmres\"\n",
+        "[boundary]\nsymmetry = [\"x_min\", \"y_min\", \"z_min\"]\n[solver]\npredictor = \"none\"\nlinear = \"cg\"\n",
     ));
+    // [solver.petsc] is read with linear = "petsc", which needs the feature.
+    if cfg!(feature = "petsc") {
+        scenes.push(parse(
+            "[boundary]\nsymmetry = [\"x_min\", \"y_min\", \"z_min\"]\n[solver]\nlinear = \"petsc\"\n[solver.petsc]\npreconditioner = \"hypre\"\nrtol = 1e-8\n\
+             [solver.petsc.options]\npc_gamg_threshold = 0.02\nksp_monitor = true\nksp_type = \"gmres\"\n",
+        ));
+    }
     for scene in scenes {
         let text = scene.to_toml_string().unwrap();
         let again = Scene::from_toml_str(&text, "again.toml").unwrap_or_else(|e| panic!("{e}\n{text}"));
@@ -175,33 +181,36 @@ fn scenes_round_trip_through_toml() {
 
 #[test]
 fn petsc_settings_are_checked() {
-    let s = parse("[boundary]\nsymmetry = [\"x_min\", \"y_min\", \"z_min\"]\n[solver.petsc]\n[solver.petsc.options]\npc_gamg_threshold = 0.02\nksp_monitor = true\n");
-    assert_eq!(s.solver.petsc.options["pc_gamg_threshold"], "2e-2");
-    assert_eq!(s.solver.petsc.options["ksp_monitor"], "true");
-    let e = error("[boundary]\nsymmetry = [\"x_min\", \"y_min\", \"z_min\"]\n[solver.petsc]\nrtol = 2.0\n");
-    expect(&e, SceneErrorKind::InvalidValue, "solver.petsc.rtol", 4, "(0, 1)");
-    let e = error("[boundary]\nsymmetry = [\"x_min\", \"y_min\", \"z_min\"]\n[solver.petsc]\nsmoother = \"sor\"\n");
+    let petsc = "[boundary]\nsymmetry = [\"x_min\", \"y_min\", \"z_min\"]\n[solver]\nlinear = \"petsc\"\n";
+    let options =
+        format!("{petsc}[solver.petsc]\n[solver.petsc.options]\npc_gamg_threshold = 0.02\nksp_monitor = true\n");
+    if cfg!(feature = "petsc") {
+        let s = parse(&options);
+        assert_eq!(s.solver.petsc.options["pc_gamg_threshold"], "2e-2");
+        assert_eq!(s.solver.petsc.options["ksp_monitor"], "true");
+    } else {
+        // Valid settings: the only error is the missing feature.
+        let e = error(&options);
+        expect(&e, SceneErrorKind::InvalidValue, "solver.linear", 4, "`petsc` feature");
+    }
+    let e = error(&format!("{petsc}[solver.petsc]\nrtol = 2.0\n"));
+    expect(&e, SceneErrorKind::InvalidValue, "solver.petsc.rtol", 6, "(0, 1)");
+    let e = error(&format!("{petsc}[solver.petsc]\nsmoother = \"sor\"\n"));
     expect(
         &e,
         SceneErrorKind::UnknownKey,
         "solver.petsc.smoother",
-        4,
+        6,
         "unknown field",
     );
-    let e = error(
-        "[boundary]\nsymmetry = [\"x_min\", \"y_min\", \"z_min\"]\n[solver.petsc.options]\n\"-pc_type\" = \"lu\"\n",
-    );
+    let e = error(&format!("{petsc}[solver.petsc.options]\n\"-pc_type\" = \"lu\"\n"));
     expect(
         &e,
         SceneErrorKind::InvalidValue,
         "solver.petsc.options.-pc_type",
-        4,
+        6,
         "leading '-'",
     );
-    if !cfg!(feature = "petsc") {
-        let e = error("[boundary]\nsymmetry = [\"x_min\", \"y_min\", \"z_min\"]\n[solver]\nlinear = \"petsc\"\n");
-        expect(&e, SceneErrorKind::InvalidValue, "solver.linear", 4, "`petsc` feature");
-    }
 }
 
 #[test]
@@ -790,4 +799,131 @@ fn stage_keys_are_checked() {
     expect(&e, SceneErrorKind::InvalidValue, "stages.targets", 2, "end at 1");
     let e = error(&format!("[stages]\ncount = 3\ntargets = [0.5, 1.0]\n{SYMMETRY}"));
     expect(&e, SceneErrorKind::InvalidValue, "stages.count", 2, "disagrees");
+}
+
+#[test]
+fn solver_keys_that_do_not_apply_are_errors_at_the_key() {
+    // `reuse_factor` keeps the Cholesky factor of linear = "auto" only.
+    for linear in ["lu", "cholesky", "cg"] {
+        for value in ["true", "false"] {
+            let e = error(&format!(
+                "{SYMMETRY}[solver]\nlinear = \"{linear}\"\nreuse_factor = {value}\n"
+            ));
+            expect(
+                &e,
+                SceneErrorKind::UnknownKey,
+                "solver.reuse_factor",
+                5,
+                "applies to linear = \"auto\" only",
+            );
+            assert_eq!(e.column, Some(1), "{e}");
+        }
+    }
+    // `factor_precision` applies to the Cholesky factors of "auto" and "cholesky".
+    for linear in ["lu", "cg"] {
+        let e = error(&format!(
+            "{SYMMETRY}[solver]\nlinear = \"{linear}\"\nfactor_precision = \"single\"\n"
+        ));
+        expect(
+            &e,
+            SceneErrorKind::UnknownKey,
+            "solver.factor_precision",
+            5,
+            "applies to linear = \"auto\" or \"cholesky\" only",
+        );
+    }
+    parse(&format!(
+        "{SYMMETRY}[solver]\nlinear = \"cholesky\"\nfactor_precision = \"single\"\n"
+    ));
+    let s = parse(&format!(
+        "{SYMMETRY}[solver]\nreuse_factor = true\nfactor_precision = \"single\"\n"
+    ));
+    assert!(s.solver.reuse_factor);
+    // Defaults are fine with any solver.
+    parse(&format!("{SYMMETRY}[solver]\nlinear = \"lu\"\n"));
+}
+
+#[test]
+fn factor_keys_are_errors_where_nitsche_makes_auto_use_lu() {
+    // Nitsche's method makes the tangent unsymmetric: "auto" then solves by LU, which keeps
+    // no Cholesky factor, in f64.
+    let nitsche = "[boundary.surface]\nmethod = \"nitsche\"\n";
+    for (key, line) in [
+        ("reuse_factor = true", "solver.reuse_factor"),
+        ("factor_precision = \"single\"", "solver.factor_precision"),
+    ] {
+        let e = error(&format!("{nitsche}[solver]\n{key}\n"));
+        expect(&e, SceneErrorKind::UnknownKey, line, 4, "not symmetric");
+        assert!(e.message.contains("LU"), "{e}");
+        // Nitsche is the default method of [boundary.surface].
+        let e = error(&format!("[boundary.surface]\n[solver]\n{key}\n"));
+        expect(&e, SceneErrorKind::UnknownKey, line, 3, "nitsche");
+        // The penalty method keeps the tangent symmetric.
+        parse(&format!("[boundary.surface]\nmethod = \"penalty\"\n[solver]\n{key}\n"));
+    }
+    // With "cholesky" the precision applies whatever the surface condition.
+    parse(&format!(
+        "{nitsche}[solver]\nlinear = \"cholesky\"\nfactor_precision = \"single\"\n"
+    ));
+}
+
+#[test]
+fn a_petsc_table_without_linear_petsc_is_an_error() {
+    for linear in ["", "linear = \"auto\"\n", "linear = \"lu\"\n", "linear = \"cg\"\n"] {
+        let e = error(&format!("{SYMMETRY}[solver]\n{linear}[solver.petsc]\nrtol = 1e-8\n"));
+        let line = if linear.is_empty() { 4 } else { 5 };
+        expect(
+            &e,
+            SceneErrorKind::UnknownKey,
+            "solver.petsc",
+            line,
+            "applies to linear = \"petsc\" only",
+        );
+    }
+    // Options alone make the table too.
+    let e = error(&format!("{SYMMETRY}[solver.petsc.options]\nksp_type = \"gmres\"\n"));
+    expect(&e, SceneErrorKind::UnknownKey, "solver.petsc", 3, "linear = \"petsc\"");
+    // With linear = "petsc" the table's values are checked before the build is.
+    let e = error(&format!(
+        "{SYMMETRY}[solver]\nlinear = \"petsc\"\n[solver.petsc]\nrtol = 2.0\n"
+    ));
+    expect(&e, SceneErrorKind::InvalidValue, "solver.petsc.rtol", 6, "(0, 1)");
+}
+
+#[test]
+fn a_projection_mass_without_a_second_stage_is_an_error() {
+    for stages in [
+        "mass = \"lumped\"\n",
+        "count = 1\nmass = \"consistent\"\n",
+        "targets = [1.0]\nmass = \"lumped\"\n",
+    ] {
+        let e = error(&format!("{SYMMETRY}[stages]\n{stages}"));
+        let line = 3 + stages.lines().count() as u32;
+        expect(
+            &e,
+            SceneErrorKind::UnknownKey,
+            "stages.mass",
+            line,
+            "more than one stage",
+        );
+    }
+    let s = parse(&format!("{SYMMETRY}[stages]\ncount = 2\nmass = \"lumped\"\n"));
+    assert_eq!(s.stages.count, 2);
+}
+
+#[test]
+fn scenes_whose_keys_do_not_all_apply_round_trip_through_toml() {
+    // The writer leaves out what the reader would reject: the factor keys with "lu" or
+    // with Nitsche, the PETSc table without "petsc", the mass with one stage.
+    for text in [
+        format!("{SYMMETRY}[solver]\nlinear = \"lu\"\n"),
+        format!("{SYMMETRY}[solver]\nlinear = \"cholesky\"\nfactor_precision = \"single\"\n"),
+        "[boundary.surface]\n[solver]\nlinear = \"auto\"\n".to_string(),
+        format!("{SYMMETRY}[solver]\nreuse_factor = true\n[stages]\ncount = 2\nmass = \"lumped\"\n"),
+    ] {
+        let scene = parse(&text);
+        let written = scene.to_toml_string().unwrap();
+        let again = Scene::from_toml_str(&written, "again.toml").unwrap_or_else(|e| panic!("{e}\n{written}"));
+        assert_eq!(again, scene, "{written}");
+    }
 }

@@ -6,8 +6,9 @@ use super::expr::Expr;
 use super::locate::{child, element, Locator, Problem};
 use super::raw::*;
 use super::{
-    Boundary, Contact, Geometry, Growth, GrowthKind, LevelSetMethod, Material, MaterialModel, Mesh, Output,
-    PetscSettings, Quadrature, Scene, Shape, Solver, Stabilization, SurfaceCondition, DEFAULT_THETA,
+    Boundary, Contact, Geometry, Growth, GrowthKind, LevelSetMethod, LinearMethod, Material, MaterialModel, Mesh,
+    Output, PetscSettings, Quadrature, Scene, Shape, Solver, Stabilization, SurfaceCondition, SurfaceMethod,
+    DEFAULT_THETA,
 };
 use immergrow_mesh::BoxFace;
 use std::path::PathBuf;
@@ -95,10 +96,10 @@ pub(crate) fn scene(raw: &RawScene) -> Result<Scene, Problem> {
         growth: growth(raw.growth.as_ref())?,
         boundary: boundary(raw.boundary.as_ref())?,
         stabilization: stabilization(raw.stabilization.as_ref())?,
-        solver: solver(raw.solver.as_ref()),
+        solver: solver(raw.solver.as_ref(), raw.boundary.as_ref())?,
         output: output(raw.output.as_ref()),
         contact: contact(raw.contact.as_ref())?,
-        stages: stages(raw.stages.as_ref()),
+        stages: stages(raw.stages.as_ref())?,
         origin: Default::default(),
     })
 }
@@ -496,20 +497,85 @@ fn petsc(raw: Option<&RawPetsc>) -> PetscSettings {
     }
 }
 
-fn solver(raw: Option<&RawSolver>) -> Solver {
+/// Whether `[boundary.surface]` imposes its displacement by Nitsche's method (its default),
+/// which makes the tangent unsymmetric.
+fn nitsche(boundary: Option<&RawBoundary>) -> bool {
+    boundary
+        .and_then(|b| b.surface.as_ref())
+        .is_some_and(|s| s.method.unwrap_or_default() == SurfaceMethod::Nitsche)
+}
+
+/// The solver settings; `reuse_factor`, `factor_precision` and `[solver.petsc]` are errors
+/// when written for a linear solver that does not use them.
+fn solver(raw: Option<&RawSolver>, boundary: Option<&RawBoundary>) -> Result<Solver, Problem> {
     let d = Solver::default();
-    let Some(raw) = raw else { return d };
-    Solver {
+    let Some(raw) = raw else { return Ok(d) };
+    let linear = raw.linear.unwrap_or(d.linear);
+    let unsymmetric = nitsche(boundary);
+    let lu_instead = |key: &str, what: &str| {
+        not_applicable(
+            "solver",
+            key,
+            format!(
+                "does not apply here: with [boundary.surface] method = \"nitsche\" the tangent is not symmetric, \
+                 so linear = \"auto\" solves by LU, which has {what}; leave `{key}` out (or use the \"penalty\" \
+                 method)"
+            ),
+        )
+    };
+    if raw.reuse_factor.is_some() {
+        if linear != LinearMethod::Auto {
+            return Err(not_applicable(
+                "solver",
+                "reuse_factor",
+                format!(
+                    "applies to linear = \"auto\" only (it keeps that solver's Cholesky factor), not to \"{}\"",
+                    linear.name()
+                ),
+            ));
+        }
+        if unsymmetric {
+            return Err(lu_instead("reuse_factor", "no Cholesky factor to keep"));
+        }
+    }
+    if raw.factor_precision.is_some() {
+        if !matches!(linear, LinearMethod::Auto | LinearMethod::Cholesky) {
+            return Err(not_applicable(
+                "solver",
+                "factor_precision",
+                format!(
+                    "applies to linear = \"auto\" or \"cholesky\" only (the precision of their Cholesky factor), \
+                     not to \"{}\"",
+                    linear.name()
+                ),
+            ));
+        }
+        if linear == LinearMethod::Auto && unsymmetric {
+            return Err(lu_instead("factor_precision", "no single-precision factor"));
+        }
+    }
+    if raw.petsc.is_some() && linear != LinearMethod::Petsc {
+        return Err(not_applicable(
+            "solver",
+            "petsc",
+            format!(
+                "applies to linear = \"petsc\" only: the [solver.petsc] table configures that backend, and \
+                 linear = \"{}\"",
+                linear.name()
+            ),
+        ));
+    }
+    Ok(Solver {
         load_steps: raw.load_steps.unwrap_or(d.load_steps),
         tolerance: raw.tolerance.unwrap_or(d.tolerance),
         max_iterations: raw.max_iterations.unwrap_or(d.max_iterations),
-        linear: raw.linear.unwrap_or(d.linear),
+        linear,
         line_search: raw.line_search.unwrap_or(d.line_search),
         reuse_factor: raw.reuse_factor.unwrap_or(d.reuse_factor),
         factor_precision: raw.factor_precision.unwrap_or(d.factor_precision),
         predictor: raw.predictor.unwrap_or(d.predictor),
         petsc: petsc(raw.petsc.as_ref()),
-    }
+    })
 }
 
 fn output(raw: Option<&RawOutput>) -> Output {
@@ -562,16 +628,44 @@ fn contact(raw: Option<&RawContact>) -> Result<Option<Contact>, Problem> {
     }))
 }
 
-fn stages(raw: Option<&RawStages>) -> super::Stages {
+/// The stages; `mass` is an error when written for a single stage (nothing is mapped).
+fn stages(raw: Option<&RawStages>) -> Result<super::Stages, Problem> {
     let d = super::Stages::default();
-    let Some(raw) = raw else { return d };
+    let Some(raw) = raw else { return Ok(d) };
     let count = match (&raw.targets, raw.count) {
         (Some(t), None) => t.len(),
         (_, c) => c.unwrap_or(d.count),
     };
-    super::Stages {
+    if raw.mass.is_some() && count == 1 {
+        return Err(not_applicable(
+            "stages",
+            "mass",
+            "applies with more than one stage only: the mass matrix is that of the mapping between stages, \
+             and a single stage maps nothing"
+                .into(),
+        ));
+    }
+    Ok(super::Stages {
         count,
         targets: raw.targets.clone(),
         mass: raw.mass.unwrap_or(d.mass),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn petsc_option_values_become_text() {
+        let raw: RawPetsc = toml::from_str(
+            "[options]\npc_gamg_threshold = 0.02\nksp_monitor = true\nksp_type = \"gmres\"\npc_mg_levels = 3\n",
+        )
+        .unwrap();
+        let p = petsc(Some(&raw));
+        assert_eq!(p.options["pc_gamg_threshold"], "2e-2");
+        assert_eq!(p.options["ksp_monitor"], "true");
+        assert_eq!(p.options["ksp_type"], "gmres");
+        assert_eq!(p.options["pc_mg_levels"], "3");
     }
 }

@@ -51,7 +51,7 @@ use std::sync::Arc;
 /// A validated simulation: geometry, discretisation, material, growth, boundary conditions,
 /// solver settings and output. Lengths are in the user's unit throughout; moduli and
 /// stresses in one stress unit (that of `material.mu`).
-#[derive(Debug, Clone, Default, Serialize)]
+#[derive(Debug, Clone, Default)]
 pub struct Scene {
     /// `[mesh]`: the background grid.
     pub mesh: Mesh,
@@ -72,12 +72,90 @@ pub struct Scene {
     /// `[output]`: where and what to write.
     pub output: Output,
     /// `[contact]`: rigid obstacles. Default none (no contact is assembled).
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub contact: Option<Contact>,
     /// `[stages]`: grow, map the grown body back onto the grid, continue. Default one stage.
     pub stages: Stages,
-    #[serde(skip)]
     origin: Origin,
+}
+
+impl Serialize for Scene {
+    /// Every section with every key that applies (defaults included); the solver's keys
+    /// that do not apply to its linear solver (and, with Nitsche's method, to the
+    /// unsymmetric tangent) are left out, as the reader rejects them.
+    fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        #[derive(Serialize)]
+        struct Written<'a> {
+            mesh: &'a Mesh,
+            geometry: &'a Geometry,
+            quadrature: &'a Quadrature,
+            material: &'a Material,
+            growth: &'a Growth,
+            boundary: &'a Boundary,
+            stabilization: &'a Stabilization,
+            solver: WrittenSolver<'a>,
+            output: &'a Output,
+            #[serde(skip_serializing_if = "Option::is_none")]
+            contact: Option<&'a Contact>,
+            stages: &'a Stages,
+        }
+        Written {
+            mesh: &self.mesh,
+            geometry: &self.geometry,
+            quadrature: &self.quadrature,
+            material: &self.material,
+            growth: &self.growth,
+            boundary: &self.boundary,
+            stabilization: &self.stabilization,
+            solver: WrittenSolver {
+                solver: &self.solver,
+                symmetric: self.has_symmetric_tangent(),
+            },
+            output: &self.output,
+            contact: self.contact.as_ref(),
+            stages: &self.stages,
+        }
+        .serialize(serializer)
+    }
+}
+
+/// `[solver]` as written: the keys that apply to its linear solver.
+struct WrittenSolver<'a> {
+    solver: &'a Solver,
+    /// Whether the tangent is symmetric (not with Nitsche's method).
+    symmetric: bool,
+}
+
+impl Serialize for WrittenSolver<'_> {
+    fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        #[derive(Serialize)]
+        struct Written<'a> {
+            load_steps: usize,
+            tolerance: f64,
+            max_iterations: usize,
+            linear: LinearMethod,
+            line_search: LineSearchMethod,
+            #[serde(skip_serializing_if = "Option::is_none")]
+            reuse_factor: Option<bool>,
+            #[serde(skip_serializing_if = "Option::is_none")]
+            factor_precision: Option<FactorPrecisionMethod>,
+            predictor: PredictorMethod,
+            #[serde(skip_serializing_if = "Option::is_none")]
+            petsc: Option<&'a PetscSettings>,
+        }
+        let s = self.solver;
+        Written {
+            load_steps: s.load_steps,
+            tolerance: s.tolerance,
+            max_iterations: s.max_iterations,
+            linear: s.linear,
+            line_search: s.line_search,
+            reuse_factor: s.reuse_factor_applies(self.symmetric).then_some(s.reuse_factor),
+            factor_precision: s.factor_precision_applies(self.symmetric).then_some(s.factor_precision),
+            predictor: s.predictor,
+            petsc: (s.linear == LinearMethod::Petsc).then_some(&s.petsc),
+        }
+        .serialize(serializer)
+    }
 }
 
 impl PartialEq for Scene {
@@ -643,6 +721,19 @@ pub enum LinearMethod {
     Petsc,
 }
 
+impl LinearMethod {
+    /// The name written as `linear = "..."`.
+    pub fn name(self) -> &'static str {
+        match self {
+            LinearMethod::Auto => "auto",
+            LinearMethod::Cholesky => "cholesky",
+            LinearMethod::Lu => "lu",
+            LinearMethod::Cg => "cg",
+            LinearMethod::Petsc => "petsc",
+        }
+    }
+}
+
 /// `[solver.petsc]`: the PETSc backend (`linear = "petsc"`).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct PetscSettings {
@@ -701,18 +792,35 @@ pub struct Solver {
     pub line_search: LineSearchMethod,
     /// With `linear = "auto"` on a symmetric problem: keep the Cholesky factor and solve the
     /// next Newton systems by CG preconditioned with it, factoring only when that fails
-    /// ([`immergrow_solver::AutoSolver::reuse_factor`]). Default false.
+    /// ([`immergrow_solver::AutoSolver::reuse_factor`]). Default false. A scene file may
+    /// write it only where it applies: not with another `linear`, nor with Nitsche's method
+    /// (whose unsymmetric tangent `auto` solves by LU).
     pub reuse_factor: bool,
-    /// With `linear = "auto"` or `"cholesky"`: `double` (default) or `single`, an f32
-    /// factor (half the memory) that preconditions CG in f64 to the same 1e-12 residual
-    /// ([`immergrow_solver::FactorPrecision`]).
+    /// With `linear = "auto"` (on a symmetric problem) or `"cholesky"`: `double` (default)
+    /// or `single`, an f32 factor (half the memory) that preconditions CG in f64 to the same
+    /// 1e-12 residual ([`immergrow_solver::FactorPrecision`]). Written elsewhere, an error.
     pub factor_precision: FactorPrecisionMethod,
     /// The first Newton iterate: `auto` (default: `growth` without `[contact]`, `none` with
     /// it), `none` (u = 0) or `growth` (the small-strain solution about the stress-free grown
     /// state; [`immergrow_solver::Predictor`]).
     pub predictor: PredictorMethod,
-    /// `[solver.petsc]`: the PETSc backend's settings (used with `linear = "petsc"`).
+    /// `[solver.petsc]`: the PETSc backend's settings (used with `linear = "petsc"`; the
+    /// table is an error with another `linear`).
     pub petsc: PetscSettings,
+}
+
+impl Solver {
+    /// Whether `reuse_factor` is used: with `linear = "auto"` on a `symmetric` tangent (the
+    /// runner's `auto` solves an unsymmetric one by LU).
+    pub fn reuse_factor_applies(&self, symmetric: bool) -> bool {
+        self.linear == LinearMethod::Auto && symmetric
+    }
+
+    /// Whether `factor_precision` is used: with `linear = "cholesky"`, or `"auto"` on a
+    /// `symmetric` tangent.
+    pub fn factor_precision_applies(&self, symmetric: bool) -> bool {
+        self.linear == LinearMethod::Cholesky || self.reuse_factor_applies(symmetric)
+    }
 }
 
 /// `[solver] predictor`.
@@ -805,17 +913,37 @@ pub enum ProjectionMass {
 /// ϑ_k = 1 + (k/count)(ϑ − 1) of the `[growth]` total; between stages the grown body is
 /// mapped back onto the grid (L² projection of its level set) and the map to the original
 /// configuration is carried, so the next stage starts from the residual stresses.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Stages {
     /// Number of stages, ≥ 1. Default 1 (no mapping).
     pub count: usize,
     /// The fraction of the total growth reached at the end of each stage, increasing in
     /// (0, 1] and ending at 1, instead of the equal fractions k/count (then `count` is its
     /// length). Default none.
-    #[serde(skip_serializing_if = "Option::is_none")]
     pub targets: Option<Vec<f64>>,
-    /// Mass matrix of the projection. Default [`ProjectionMass::Consistent`].
+    /// Mass matrix of the projection between stages. Default [`ProjectionMass::Consistent`];
+    /// a scene file may write it only with more than one stage.
     pub mass: ProjectionMass,
+}
+
+impl Serialize for Stages {
+    /// Writes `mass` only with more than one stage (the reader rejects it otherwise).
+    fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        #[derive(Serialize)]
+        struct Written<'a> {
+            count: usize,
+            #[serde(skip_serializing_if = "Option::is_none")]
+            targets: Option<&'a Vec<f64>>,
+            #[serde(skip_serializing_if = "Option::is_none")]
+            mass: Option<ProjectionMass>,
+        }
+        Written {
+            count: self.count,
+            targets: self.targets.as_ref(),
+            mass: (self.count > 1).then_some(self.mass),
+        }
+        .serialize(serializer)
+    }
 }
 
 impl Stages {
@@ -984,6 +1112,12 @@ impl Scene {
     pub fn validate(&self) -> Result<(), SceneError> {
         validate::values(self).map_err(|p| self.error(p))?;
         validate::body(self).map_err(|p| self.error(p))
+    }
+
+    /// Whether the run's tangent is symmetric: it is not with a `[boundary.surface]` imposed
+    /// by Nitsche's method (then `linear = "auto"` solves by LU).
+    pub fn has_symmetric_tangent(&self) -> bool {
+        !matches!(&self.boundary.surface, Some(s) if s.method == SurfaceMethod::Nitsche)
     }
 
     /// The scene's name in messages (the file name, or `<scene>` for a scene built in code).

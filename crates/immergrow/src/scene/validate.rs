@@ -333,12 +333,6 @@ fn solver(scene: &Scene) -> Result<(), Problem> {
             Problem::invalid("solver.max_iterations", "at least 1 Newton iteration is needed").with_value(0usize),
         );
     }
-    if s.linear == super::LinearMethod::Petsc && !cfg!(feature = "petsc") {
-        return Err(Problem::invalid(
-            "solver.linear",
-            "\"petsc\" needs immergrow built with the `petsc` feature (PETSc and MPI installed)",
-        ));
-    }
     let p = &scene.solver.petsc;
     if !(p.rtol > 0.0 && p.rtol < 1.0) {
         return Err(
@@ -362,6 +356,13 @@ fn solver(scene: &Scene) -> Result<(), Problem> {
                 "write PETSc option names without the leading '-' and without spaces",
             ));
         }
+    }
+    // After the PETSc settings, so that a build without PETSc still checks them.
+    if s.linear == super::LinearMethod::Petsc && !cfg!(feature = "petsc") {
+        return Err(Problem::invalid(
+            "solver.linear",
+            "\"petsc\" needs immergrow built with the `petsc` feature (PETSc and MPI installed)",
+        ));
     }
     Ok(())
 }
