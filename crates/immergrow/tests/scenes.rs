@@ -927,3 +927,89 @@ fn scenes_whose_keys_do_not_all_apply_round_trip_through_toml() {
         assert_eq!(again, scene, "{written}");
     }
 }
+
+/// A whole ball on 12³ cells, with no boundary condition: enough to measure its quadrature,
+/// not to run (nothing stops a rigid motion).
+const BODY_ONLY: &str = "[mesh]\nmin = [-1.2, -1.2, -1.2]\nmax = [1.2, 1.2, 1.2]\ncells = [12, 12, 12]\n\
+                         [geometry]\nshape = \"sphere\"\nradius = 1.0\n";
+
+#[test]
+fn program_quadrature_measures_a_scene_of_mesh_and_body_only() {
+    let dir = scratch("body-only");
+    let path = dir.join("body.toml");
+    std::fs::write(&path, BODY_ONLY).unwrap();
+    let path = path.to_str().unwrap();
+    let (code, stdout, stderr) = program(&["quadrature", path]);
+    assert_eq!(code, 0, "{stderr}");
+    let line: serde_json::Value = serde_json::from_str(&stdout).unwrap_or_else(|e| panic!("{e}: {stdout}"));
+    let volume = line["volume"].as_f64().unwrap();
+    let area = line["area"].as_f64().unwrap();
+    // The nodal Q1 level set on cells of 0.2 shrinks the ball by a few percent.
+    assert!((volume / (4.0 * PI / 3.0) - 1.0).abs() < 0.03, "{line}");
+    assert!((area / (4.0 * PI) - 1.0).abs() < 0.03, "{line}");
+    // `check` validates what a run needs, and a run needs the body held.
+    let (code, stdout, stderr) = program(&["check", path]);
+    assert_eq!(code, 1, "{stdout}");
+    assert!(
+        stderr.contains("boundary.symmetry") && stderr.contains("free to move rigidly"),
+        "{stderr}"
+    );
+    // What `quadrature` uses is still checked: the body, the rule and its overrides.
+    let (code, _, stderr) = program(&["quadrature", path, "--order", "0"]);
+    assert_eq!(code, 1);
+    assert!(stderr.contains("quadrature.order"), "{stderr}");
+    std::fs::write(
+        dir.join("far.toml"),
+        BODY_ONLY.replace("radius = 1.0", "center = [5, 5, 5]"),
+    )
+    .unwrap();
+    let (code, _, stderr) = program(&["quadrature", dir.join("far.toml").to_str().unwrap()]);
+    assert_eq!(code, 1);
+    assert!(stderr.contains("outside the mesh box"), "{stderr}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_scene_read_for_its_geometry_checks_the_file_and_the_body_only() {
+    use immergrow::scene::Purpose;
+    let scene = Scene::from_toml_str_for(BODY_ONLY, "body.toml", Purpose::Geometry).unwrap_or_else(|e| panic!("{e}"));
+    assert!(scene.census().unwrap().cut_cells > 0);
+    // The same scene is not valid for a run, read or validated again.
+    let e = Scene::from_toml_str(BODY_ONLY, "body.toml").unwrap_err();
+    assert!(e.message.contains("free to move rigidly"), "{e}");
+    let e = scene.validate().unwrap_err();
+    assert_eq!(e.key, "boundary.symmetry", "{e}");
+    assert!(scene.validate_for(Purpose::Geometry).is_ok());
+    // Sections a geometry does not use are not validated for it...
+    for unused in [
+        "[material]\nmu = -1\n",
+        "[growth]\ntheta = \"-1\"\n",
+        "[solver]\nload_steps = 0\n",
+        "[output]\nprobes = [[9, 9, 9]]\n",
+        "[boundary]\nsymmetry = [\"x_max\"]\n",
+        "[stages]\ncount = 0\n",
+    ] {
+        let text = format!("{BODY_ONLY}{unused}");
+        Scene::from_toml_str_for(&text, "body.toml", Purpose::Geometry).unwrap_or_else(|e| panic!("{e}"));
+        assert!(Scene::from_toml_str(&text, "body.toml").is_err(), "{text}");
+    }
+    // ...but the whole file must still be a scene file, and the body must meet the mesh.
+    let geometry = |text: &str| Scene::from_toml_str_for(text, "body.toml", Purpose::Geometry).unwrap_err();
+    let e = geometry(&format!("{BODY_ONLY}[material]\nmoo = 1\n"));
+    expect(&e, SceneErrorKind::UnknownKey, "material.moo", 9, "unknown field");
+    let e = geometry(&format!("{BODY_ONLY}[solver]\nload_steps = \"five\"\n"));
+    expect(&e, SceneErrorKind::WrongType, "solver.load_steps", 9, "invalid type");
+    let e = geometry(&format!("{BODY_ONLY}[growth]\ntheta = \"1 +\"\n"));
+    expect(&e, SceneErrorKind::Expression, "growth.theta", 9, "unexpected end");
+    let e = geometry(&format!("{BODY_ONLY}[solver]\nlinear = \"lu\"\nreuse_factor = true\n"));
+    expect(&e, SceneErrorKind::UnknownKey, "solver.reuse_factor", 10, "auto");
+    let e = geometry(&BODY_ONLY.replace("radius = 1.0", "radius = -1.0"));
+    expect(&e, SceneErrorKind::InvalidValue, "geometry.radius", 7, "positive");
+    let e = geometry(&BODY_ONLY.replace("cells = [12, 12, 12]", "cells = [12, 0, 12]"));
+    expect(&e, SceneErrorKind::InvalidValue, "mesh.cells", 4, "at least 1 cell");
+    let e = geometry(&format!("{BODY_ONLY}[quadrature]\nmethod = \"octree\"\ndepth = 13\n"));
+    expect(&e, SceneErrorKind::InvalidValue, "quadrature.depth", 10, "exceeds");
+    // A ball inside one cell, between its nodes.
+    let e = geometry(&BODY_ONLY.replace("radius = 1.0", "center = [0.1, 0.1, 0.1]\nradius = 0.01"));
+    assert_eq!((e.kind, e.key.as_str()), (SceneErrorKind::Geometry, "geometry"), "{e}");
+}

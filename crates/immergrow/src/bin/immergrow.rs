@@ -12,7 +12,7 @@
 //! The arguments are parsed by hand: three subcommands with at most three flags do not
 //! justify a dependency.
 
-use immergrow::scene::{Quadrature, Scene};
+use immergrow::scene::{Purpose, Quadrature, Scene};
 use std::error::Error;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -26,7 +26,8 @@ Usage:
       Parse and validate the scene; print the grid, cell and unknown counts, then \"ok\".
   immergrow quadrature SCENE.toml [--method saye|octree|indicator] [--order Q] [--depth K]
       Build the cut-cell rules of the scene's body (with the given overrides) and print one
-      JSON line: volume, area (null without surface rule), points, cut_cells, seconds.
+      JSON line: volume, area (null without surface rule), points, cut_cells, seconds. Only
+      [mesh], [geometry] and [quadrature] need to be valid (and the file a scene file).
   immergrow run SCENE.toml [--out DIR]
       Run the simulation; DIR overrides [output] dir.
   immergrow help
@@ -219,9 +220,11 @@ fn quadrature(
     order: Option<usize>,
     depth: Option<usize>,
 ) -> Result<(), Box<dyn Error>> {
-    let mut scene = Scene::from_path(path)?;
+    // The rules need the mesh, the body and the quadrature only: a scene without boundary
+    // conditions (or with an unfinished material) is measured all the same.
+    let mut scene = Scene::from_path_for(path, Purpose::Geometry)?;
     scene.quadrature = overridden(&scene, method, order, depth)?;
-    scene.validate()?;
+    scene.validate_for(Purpose::Geometry)?;
     let rule = scene.quadrature()?;
     let body = scene.discrete_level_set()?;
     let surface = scene.quadrature.has_surface_rule();

@@ -1,7 +1,8 @@
 //! Scene files: a whole simulation described in TOML (the user's manual is `docs/scenes.md`).
 //!
 //! A [`Scene`] is read with [`Scene::from_path`] or [`Scene::from_toml_str`], which parse,
-//! convert and [validate](Scene::validate) it; every problem comes back as one
+//! convert and [validate](Scene::validate) it for a run ([`Scene::from_path_for`] and
+//! [`Scene::from_toml_str_for`] validate only what a [`Purpose`] uses, e.g. the geometry); every problem comes back as one
 //! [`SceneError`] naming the file, the key (`geometry.radius`), the value as written and its
 //! line and column. Every key has a default, so a scene states only what it changes:
 //!
@@ -1068,10 +1069,33 @@ impl Default for Output {
     }
 }
 
+/// What a scene is read for, and so what [`Scene::validate_for`] checks. Whatever the
+/// purpose, the whole file must be a scene file: TOML syntax, unknown keys, types, keys that
+/// do not apply, expressions and face names are checked when it is read.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Purpose {
+    /// The body on its mesh and its cut-cell rules (`immergrow quadrature`): the values of
+    /// `[mesh]`, `[geometry]` and `[quadrature]`, and a body that meets the mesh box and is
+    /// not empty on the mesh. Material, growth, boundary conditions, solver, output, contact
+    /// and stages are not validated: such a scene may not be valid for a run.
+    Geometry,
+    /// A simulation (`immergrow check`, `immergrow run`, [`crate::runner::run`]): every
+    /// value, and the body with its growth field, its boundary conditions and no free rigid
+    /// motion. The default.
+    #[default]
+    Run,
+}
+
 impl Scene {
-    /// Reads, converts and validates the scene file at `path`. Relative paths in the scene
-    /// (an image's `path`) are resolved against the file's directory.
+    /// Reads, converts and validates for a run ([`Purpose::Run`]) the scene file at `path`.
+    /// Relative paths in the scene (an image's `path`) are resolved against the file's
+    /// directory.
     pub fn from_path(path: &Path) -> Result<Self, SceneError> {
+        Self::from_path_for(path, Purpose::Run)
+    }
+
+    /// Reads and converts the scene file at `path` and validates what `purpose` uses.
+    pub fn from_path_for(path: &Path, purpose: Purpose) -> Result<Self, SceneError> {
         let name = path.display().to_string();
         let text = std::fs::read_to_string(path).map_err(|e| SceneError {
             file: name.clone(),
@@ -1083,16 +1107,21 @@ impl Scene {
             message: format!("cannot read the scene file: {e}"),
         })?;
         let base_dir = path.parent().map_or_else(|| PathBuf::from("."), Path::to_path_buf);
-        Self::parse(&text, name, base_dir)
+        Self::parse(&text, name, base_dir, purpose)
     }
 
-    /// Parses, converts and validates a scene given as text; `source_name` names it in
-    /// errors. Relative paths are resolved against the working directory.
+    /// Parses, converts and validates for a run a scene given as text; `source_name` names it
+    /// in errors. Relative paths are resolved against the working directory.
     pub fn from_toml_str(text: &str, source_name: &str) -> Result<Self, SceneError> {
-        Self::parse(text, source_name.to_owned(), PathBuf::from("."))
+        Self::from_toml_str_for(text, source_name, Purpose::Run)
     }
 
-    fn parse(text: &str, name: String, base_dir: PathBuf) -> Result<Self, SceneError> {
+    /// As [`Scene::from_toml_str`], validating what `purpose` uses.
+    pub fn from_toml_str_for(text: &str, source_name: &str, purpose: Purpose) -> Result<Self, SceneError> {
+        Self::parse(text, source_name.to_owned(), PathBuf::from("."), purpose)
+    }
+
+    fn parse(text: &str, name: String, base_dir: PathBuf, purpose: Purpose) -> Result<Self, SceneError> {
         let (raw, locator) = convert::deserialize(text, &name)?;
         let locator = Arc::new(locator);
         let mut scene = convert::scene(&raw).map_err(|p| p.into_error(&name, Some(&locator)))?;
@@ -1101,17 +1130,23 @@ impl Scene {
             base_dir,
             locator: Some(locator),
         };
-        scene.validate()?;
+        scene.validate_for(purpose)?;
         Ok(scene)
     }
 
-    /// Checks every value and the body against the mesh: positive sizes, consistent boxes,
-    /// known faces, a body that meets the mesh box and is not empty, ϑ > 0 on the body, box
-    /// faces that touch the body, no rigid-body motion left free, readable images. Called by
-    /// the constructors; call it again after changing a scene in code.
+    /// Checks, for a run, every value and the body against the mesh: positive sizes,
+    /// consistent boxes, known faces, a body that meets the mesh box and is not empty, ϑ > 0
+    /// on the body, box faces that touch the body, no rigid-body motion left free, readable
+    /// images. Called by the constructors; call it again after changing a scene in code.
     pub fn validate(&self) -> Result<(), SceneError> {
-        validate::values(self).map_err(|p| self.error(p))?;
-        validate::body(self).map_err(|p| self.error(p))
+        self.validate_for(Purpose::Run)
+    }
+
+    /// Checks what `purpose` uses (see [`Purpose`]); [`Scene::validate`] is
+    /// `validate_for(Purpose::Run)`.
+    pub fn validate_for(&self, purpose: Purpose) -> Result<(), SceneError> {
+        validate::values(self, purpose).map_err(|p| self.error(p))?;
+        validate::body(self, purpose).map_err(|p| self.error(p))
     }
 
     /// Whether the run's tangent is symmetric: it is not with a `[boundary.surface]` imposed

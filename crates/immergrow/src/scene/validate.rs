@@ -1,10 +1,12 @@
 //! Validation of a typed scene: first every value on its own ([`values`]), then the body
-//! against the mesh ([`body`]). Each check returns the first problem, keyed by its path.
+//! against the mesh ([`body`]), each for a [`Purpose`]: a geometry checks the mesh, the body
+//! and the quadrature only, a run everything. Each check returns the first problem, keyed by
+//! its path.
 
 use super::build::{active_nodes, quadrature_of, BodyLevelSet};
 use super::error::SceneErrorKind;
 use super::locate::{child, element, Problem, Written};
-use super::{GrowthKind, LevelSetMethod, MaterialModel, Scene, Shape, Stabilization};
+use super::{GrowthKind, LevelSetMethod, MaterialModel, Purpose, Scene, Shape, Stabilization};
 use immergrow_geometry::{CellKind, LevelSet};
 use immergrow_mesh::{BoxFace, LagrangeSpace};
 use immergrow_quadrature::bernstein::MAX_DEGREE;
@@ -34,12 +36,17 @@ fn nonzero3(key: &str, v: [f64; 3], what: &str) -> Result<(), Problem> {
     }
 }
 
-/// Checks every value that can be checked without building the geometry.
-pub(crate) fn values(scene: &Scene) -> Result<(), Problem> {
+/// Checks every value that `purpose` uses and that can be checked without building the
+/// geometry.
+pub(crate) fn values(scene: &Scene, purpose: Purpose) -> Result<(), Problem> {
     mesh(scene)?;
     geometry_settings(scene)?;
     shape(&scene.geometry.shape, "geometry")?;
     quadrature(scene)?;
+    if purpose == Purpose::Geometry {
+        return Ok(());
+    }
+    surface_rules(scene)?;
     material(scene)?;
     growth(scene)?;
     boundary(scene)?;
@@ -252,7 +259,11 @@ fn quadrature(scene: &Scene) -> Result<(), Problem> {
     if scene.quadrature.order() == 0 {
         return Err(Problem::invalid("quadrature.order", "the order must be at least 1").with_value(0usize));
     }
-    quadrature_of(&scene.quadrature)?;
+    quadrature_of(&scene.quadrature).map(|_| ())
+}
+
+/// A rule with surface rules where the run needs them.
+fn surface_rules(scene: &Scene) -> Result<(), Problem> {
     if scene.needs_surface() && !scene.quadrature.has_surface_rule() {
         return Err(Problem::invalid(
             "quadrature.method",
@@ -457,10 +468,10 @@ fn body_key(s: &Shape) -> &'static str {
     }
 }
 
-/// Checks the body against the mesh: it meets the box, is not empty on the mesh, ϑ and the
-/// surface data are finite (ϑ positive) on it, the constrained faces touch it and no rigid
-/// motion is left free.
-pub(crate) fn body(scene: &Scene) -> Result<(), Problem> {
+/// Checks the body against the mesh: it meets the box and is not empty on the mesh; for a
+/// run also that ϑ and the surface data are finite (ϑ positive) on it, the constrained faces
+/// touch it and no rigid motion is left free.
+pub(crate) fn body(scene: &Scene, purpose: Purpose) -> Result<(), Problem> {
     let shape = &scene.geometry.shape;
     let (min, max) = (scene.mesh.min, scene.mesh.max);
     match extent(shape) {
@@ -499,6 +510,9 @@ pub(crate) fn body(scene: &Scene) -> Result<(), Problem> {
                 h.written()
             ),
         ));
+    }
+    if purpose == Purpose::Geometry {
+        return Ok(());
     }
     let space = scene.space_problem()?;
     let active = active_nodes(&space, &kinds);
