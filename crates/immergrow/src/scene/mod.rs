@@ -35,6 +35,7 @@ mod build;
 mod convert;
 pub mod error;
 pub mod expr;
+pub mod limits;
 mod locate;
 mod raw;
 mod validate;

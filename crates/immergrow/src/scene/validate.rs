@@ -5,6 +5,7 @@
 
 use super::build::{active_nodes, quadrature_of, BodyLevelSet};
 use super::error::SceneErrorKind;
+use super::limits::{MAX_EVALUATIONS, MAX_GRID_NODES, MAX_ORDER};
 use super::locate::{child, element, Problem, Written};
 use super::{GrowthKind, LevelSetMethod, MaterialModel, Purpose, Scene, Shape, Stabilization};
 use immergrow_geometry::{CellKind, LevelSet};
@@ -142,7 +143,35 @@ fn mesh(scene: &Scene) -> Result<(), Problem> {
             Problem::invalid("mesh.degree", "the degree must be 1 (Q1), 2 (Q2) or 3 (Q3)").with_value(m.degree),
         );
     }
+    // Nodes per axis and in all, in u128 (saturating: beyond the limit either way).
+    let per_axis = m.cells.map(|c| c as u128 * m.degree as u128 + 1);
+    let nodes = per_axis[0].saturating_mul(per_axis[1]).saturating_mul(per_axis[2]);
+    if nodes > MAX_GRID_NODES as u128 {
+        return Err(Problem::invalid(
+            "mesh.cells",
+            format!(
+                "the grid has {} x {} x {} = {} nodes of degree {}, more than the {MAX_GRID_NODES} (2^24) a scene \
+                 may have: a run keeps arrays over every node of the grid and indexes its tangent with 32-bit \
+                 integers; use fewer cells",
+                per_axis[0],
+                per_axis[1],
+                per_axis[2],
+                count_words(nodes),
+                m.degree
+            ),
+        )
+        .with_value(m.cells));
+    }
     scene.space_problem().map(|_| ())
+}
+
+/// A count as written in messages: exact below a million, else with three digits.
+fn count_words(n: u128) -> String {
+    if n < 1_000_000 {
+        n.to_string()
+    } else {
+        format!("{:.3e}", n as f64)
+    }
 }
 
 fn geometry_settings(scene: &Scene) -> Result<(), Problem> {
@@ -151,6 +180,13 @@ fn geometry_settings(scene: &Scene) -> Result<(), Problem> {
         return Err(Problem::invalid(
             "geometry.average_order",
             "the average needs at least 1 Gauss point per axis",
+        )
+        .with_value(g.average_order));
+    }
+    if g.levelset == LevelSetMethod::Average && g.average_order > MAX_ORDER {
+        return Err(Problem::invalid(
+            "geometry.average_order",
+            format!("the average takes at most {MAX_ORDER} Gauss points per axis (see the limits of scene files)"),
         )
         .with_value(g.average_order));
     }
@@ -256,8 +292,16 @@ fn shape(s: &Shape, path: &str) -> Result<(), Problem> {
 }
 
 fn quadrature(scene: &Scene) -> Result<(), Problem> {
-    if scene.quadrature.order() == 0 {
+    let order = scene.quadrature.order();
+    if order == 0 {
         return Err(Problem::invalid("quadrature.order", "the order must be at least 1").with_value(0usize));
+    }
+    if order > MAX_ORDER {
+        return Err(Problem::invalid(
+            "quadrature.order",
+            format!("the order must be at most {MAX_ORDER} Gauss points (see the limits of scene files)"),
+        )
+        .with_value(order));
     }
     quadrature_of(&scene.quadrature).map(|_| ())
 }
@@ -497,6 +541,7 @@ pub(crate) fn body(scene: &Scene, purpose: Purpose) -> Result<(), Problem> {
         }
         _ => {}
     }
+    body_cost(scene)?;
     let body = scene.body_problem()?;
     let kinds = scene.classify(&body)?;
     if kinds.iter().all(|k| *k == CellKind::Outside) {
@@ -521,8 +566,78 @@ pub(crate) fn body(scene: &Scene, purpose: Purpose) -> Result<(), Problem> {
     rigid_motions(scene)
 }
 
+/// The cost of one evaluation of a shape's level set: its primitive shapes.
+fn shape_cost(s: &Shape) -> u128 {
+    match s {
+        Shape::Union { parts } | Shape::Intersection { parts } | Shape::Difference { parts } => {
+            parts.iter().map(shape_cost).sum::<u128>().max(1)
+        }
+        _ => 1,
+    }
+}
+
+/// Rejects a body whose building and classification would exceed [`MAX_EVALUATIONS`]: the
+/// level set at every node (nodal) or at the Gauss points of every cell (average), its
+/// restriction to every cell (the analytic one at `exact_degree`, a discrete one from its
+/// coefficients) and the inside test of every node.
+fn body_cost(scene: &Scene) -> Result<(), Problem> {
+    let space = scene.space_problem()?;
+    let nodes = space.n_nodes() as u128;
+    let cells = space.grid().n_cells() as u128;
+    let shapes = shape_cost(&scene.geometry.shape);
+    let p1 = scene.mesh.degree as u128 + 1;
+    let g = &scene.geometry;
+    let (evaluations, key, what, advice) = match g.levelset {
+        LevelSetMethod::Nodal => (
+            nodes * shapes + cells * p1.pow(3) + nodes * p1.pow(3),
+            "mesh.cells",
+            format!(
+                "{} nodes x {shapes} shape(s), and the cells' polynomials",
+                count_words(nodes)
+            ),
+            "use fewer cells",
+        ),
+        LevelSetMethod::Average => {
+            let order = g.average_order as u128;
+            (
+                cells * order.pow(3) * shapes + cells * p1.pow(3) + nodes * p1.pow(3),
+                "geometry.average_order",
+                format!(
+                    "{} cells x {order}^3 Gauss points x {shapes} shape(s)",
+                    count_words(cells)
+                ),
+                "use a lower average_order or fewer cells",
+            )
+        }
+        LevelSetMethod::Exact => {
+            let d1 = g.exact_degree as u128 + 1;
+            (
+                cells * d1.pow(3) * shapes + nodes * shapes,
+                "geometry.exact_degree",
+                format!(
+                    "{} cells x {d1}^3 interpolation points x {shapes} shape(s)",
+                    count_words(cells)
+                ),
+                "use a lower exact_degree or fewer cells",
+            )
+        }
+    };
+    if evaluations > MAX_EVALUATIONS as u128 {
+        return Err(Problem::invalid(
+            key,
+            format!(
+                "building the body on this mesh takes about {} evaluations ({what}), more than the {} (2^32) \
+                 validation allows; {advice}",
+                count_words(evaluations),
+                count_words(MAX_EVALUATIONS as u128)
+            ),
+        ));
+    }
+    Ok(())
+}
+
 /// ϑ > 0 and finite, and finite surface displacements, at the active nodes inside the body
-/// as the run sees it.
+/// as the run sees it; at most [`MAX_EVALUATIONS`] operations of the expressions.
 fn fields_on_body(
     scene: &Scene,
     space: &LagrangeSpace<3>,
@@ -530,17 +645,54 @@ fn fields_on_body(
     body: &BodyLevelSet,
 ) -> Result<(), Problem> {
     let steps = scene.solver.load_steps.max(1);
-    let times: Vec<f64> = if scene.growth.theta.uses_t() {
-        (1..=steps).map(|k| k as f64 / steps as f64).collect()
-    } else {
-        vec![1.0]
+    let uses_t = scene.growth.theta.uses_t();
+    let times = if uses_t { steps } else { 1 };
+    // The nodes in the body, counted first to bound the work, then visited.
+    let inside = || {
+        active
+            .iter()
+            .map(|&n| space.node_coords(n))
+            .filter(|x| body.value(*x) >= 0.0)
     };
-    let inside = active
-        .iter()
-        .map(|&n| space.node_coords(n))
-        .filter(|x| body.value(*x) >= 0.0);
-    for x in inside {
-        for &t in &times {
+    let n = inside().count() as u128;
+    let theta_cost = n
+        .saturating_mul(times as u128)
+        .saturating_mul(scene.growth.theta.size() as u128);
+    if theta_cost > MAX_EVALUATIONS as u128 {
+        let (key, what) = if uses_t {
+            ("solver.load_steps", format!(" at each of the {steps} load steps"))
+        } else {
+            ("growth.theta", String::new())
+        };
+        return Err(Problem::invalid(
+            key,
+            format!(
+                "checking theta at the {} nodes in the body{what} takes {} operations of the expression, more than \
+                 the {} (2^32) validation allows; use fewer load steps, fewer cells or a shorter expression",
+                count_words(n),
+                count_words(theta_cost),
+                count_words(MAX_EVALUATIONS as u128)
+            ),
+        ));
+    }
+    if let Some(surface) = &scene.boundary.surface {
+        let size: u128 = surface.displacement.iter().map(|u| u.size() as u128).sum();
+        if n.saturating_mul(size) > MAX_EVALUATIONS as u128 {
+            return Err(Problem::invalid(
+                "boundary.surface.displacement",
+                format!(
+                    "checking the displacement at the {} nodes in the body takes {} operations of its expressions, \
+                     more than the {} (2^32) validation allows; use fewer cells or shorter expressions",
+                    count_words(n),
+                    count_words(n.saturating_mul(size)),
+                    count_words(MAX_EVALUATIONS as u128)
+                ),
+            ));
+        }
+    }
+    for x in inside() {
+        for k in 1..=times {
+            let t = if uses_t { k as f64 / steps as f64 } else { 1.0 };
             let theta = scene.growth.theta_at(x, t);
             if !(theta.is_finite() && theta > 0.0) {
                 return Err(Problem::invalid(

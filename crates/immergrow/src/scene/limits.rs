@@ -1,0 +1,33 @@
+//! The bounds validation puts on a scene's sizes, so that no scene file can make reading
+//! and validating it allocate without bound or run for hours (docs/scenes.md, "Limits").
+//!
+//! Validation builds the body on the whole grid: it evaluates the level set at every node
+//! (or at `average_order`³ Gauss points of every cell), restricts it to every cell at the
+//! geometry degree to classify the cells, and evaluates ϑ at the nodes in the body at every
+//! load step. A run does all of that too, and far more per active node, so the bounds below
+//! reject only scenes that no run could finish.
+
+/// The most nodes the displacement space may have on the whole grid,
+/// (cells_x·p + 1)(cells_y·p + 1)(cells_z·p + 1) for degree p: 2²⁴ = 16 777 216 (a Q1 grid
+/// of 255³ cells, Q2 127³, Q3 84³).
+///
+/// Why: validation and a run keep arrays over every node and cell of the grid (the level
+/// set's coefficients, the classification, the numbering of the unknowns; for
+/// `levelset = "average"` 16 bytes per node of every cell), about 2 GB at this limit. And
+/// the run's tangent, whose entries are indexed by 32-bit integers, holds at most
+/// 4 294 967 295 of them: 243 per active Q1 node, so 17.7 million active Q1 nodes at most
+/// (fewer for Q2 and Q3), whatever the grid; its factor needs far more memory still.
+pub const MAX_GRID_NODES: usize = 1 << 24;
+
+/// The most Gauss points per axis (or per segment, for Saye's rule) a rule may have:
+/// `quadrature.order` and `geometry.average_order`. 32 points integrate polynomials of
+/// degree 63 exactly per axis, far beyond every cell polynomial here (degree ≤ 31).
+pub const MAX_ORDER: usize = 32;
+
+/// The most evaluations validation spends on one phase, counted in evaluations of one
+/// primitive shape or one operation of an expression: 2³² ≈ 4.3·10⁹, some seconds to a
+/// minute. The phases are building and classifying the body (nodes, or cells × Gauss points
+/// of the average, plus cells × (geometry degree + 1)³ points of the restrictions, times the
+/// shapes of a CSG tree) and checking ϑ and the surface data (nodes in the body × load steps
+/// × operations of the expressions).
+pub const MAX_EVALUATIONS: u64 = 1 << 32;
