@@ -1013,3 +1013,31 @@ fn a_scene_read_for_its_geometry_checks_the_file_and_the_body_only() {
     let e = geometry(&BODY_ONLY.replace("radius = 1.0", "center = [0.1, 0.1, 0.1]\nradius = 0.01"));
     assert_eq!((e.kind, e.key.as_str()), (SceneErrorKind::Geometry, "geometry"), "{e}");
 }
+
+#[test]
+fn an_image_with_gray_values_that_are_not_numbers_is_an_error_at_its_path() {
+    let dir = scratch("nan-image");
+    let ball = VoxelImage::from_fn([8; 3], [0.15; 3], [0.075; 3], |x| {
+        if (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).sqrt() < 0.8 {
+            1.0
+        } else {
+            0.0
+        }
+    })
+    .unwrap();
+    let mut data = ball.data().to_vec();
+    // Voxel (4, 1, 0): i + 8 j.
+    data[4 + 8] = f32::NAN;
+    let image = VoxelImage::new([8; 3], [0.15; 3], [0.075; 3], data).unwrap();
+    write_nifti(&dir.join("nan.nii"), &image).unwrap();
+    let scene_path = dir.join("nan.toml");
+    std::fs::write(
+        &scene_path,
+        format!("{SYMMETRY}[geometry]\nshape = \"image\"\npath = \"nan.nii\"\nthreshold = 0.5\n"),
+    )
+    .unwrap();
+    let e = Scene::from_path(&scene_path).unwrap_err();
+    expect(&e, SceneErrorKind::Image, "geometry.path", 5, "not finite");
+    assert!(e.message.contains("voxel (4, 1, 0)"), "{e}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -27,16 +27,50 @@ pub(super) fn is_gzip(bytes: &[u8]) -> bool {
     bytes.starts_with(&[0x1f, 0x8b])
 }
 
-/// Decompresses a (possibly multi-member) gzip stream read from `path`.
-pub(super) fn gunzip(path: &Path, compressed: &[u8]) -> Result<Vec<u8>, ImageError> {
-    let mut out = Vec::new();
-    MultiGzDecoder::new(compressed)
-        .read_to_end(&mut out)
-        .map_err(|source| ImageError::Decompress {
-            path: path.to_path_buf(),
+/// A (possibly multi-member) gzip stream read from `path`, decompressed in steps so that no
+/// more is held than the reader asks for: the memory follows the sizes the reader has
+/// checked, not the stream (a small file may inflate a thousandfold).
+pub(super) struct Gunzip<'a> {
+    path: &'a Path,
+    decoder: MultiGzDecoder<&'a [u8]>,
+    /// Decompressed bytes so far (kept or skipped).
+    total: u64,
+}
+
+impl<'a> Gunzip<'a> {
+    /// The stream of `compressed`, read from `path`.
+    pub(super) fn new(path: &'a Path, compressed: &'a [u8]) -> Self {
+        Self {
+            path,
+            decoder: MultiGzDecoder::new(compressed),
+            total: 0,
+        }
+    }
+
+    fn error(&self, source: std::io::Error) -> ImageError {
+        ImageError::Decompress {
+            path: self.path.to_path_buf(),
             source,
-        })?;
-    Ok(out)
+        }
+    }
+
+    /// Appends decompressed bytes to `out` until it holds `len` bytes or the stream ends.
+    pub(super) fn fill(&mut self, out: &mut Vec<u8>, len: u64) -> Result<(), ImageError> {
+        let want = len.saturating_sub(out.len() as u64);
+        let got = (&mut self.decoder)
+            .take(want)
+            .read_to_end(out)
+            .map_err(|e| self.error(e))?;
+        self.total += got as u64;
+        Ok(())
+    }
+
+    /// Decompresses the rest of the stream without keeping it (which checks its integrity)
+    /// and returns the stream's whole decompressed length.
+    pub(super) fn finish(mut self) -> Result<u64, ImageError> {
+        let rest = std::io::copy(&mut self.decoder, &mut std::io::sink()).map_err(|e| self.error(e))?;
+        Ok(self.total + rest)
+    }
 }
 
 /// Writes `bytes` (gzip-compressed if `gzip`) to `path` atomically: the data go to a
@@ -95,7 +129,9 @@ mod tests {
             let stored = read_file(file.path()).unwrap();
             assert_eq!(is_gzip(&stored), gzip);
             let bytes = if gzip {
-                gunzip(file.path(), &stored).unwrap()
+                let mut out = Vec::new();
+                Gunzip::new(file.path(), &stored).fill(&mut out, u64::MAX).unwrap();
+                out
             } else {
                 stored
             };
@@ -121,6 +157,33 @@ mod tests {
         let err = write_atomic(&path, b"x", false).unwrap_err();
         assert!(matches!(err, ImageError::Io { .. }));
         assert!(err.to_string().contains("image.nii"), "{err}");
+    }
+
+    #[test]
+    fn gunzip_keeps_what_is_asked_for_and_counts_and_checks_the_rest() {
+        let data: Vec<u8> = (0..100_000u32).map(|i| (i % 251) as u8).collect();
+        let packed = crate::image::test_util::gzip(&data);
+        let path = Path::new("stream.gz");
+        let mut stream = Gunzip::new(path, &packed);
+        let mut kept = Vec::new();
+        stream.fill(&mut kept, 10).unwrap();
+        assert_eq!(kept, &data[..10]);
+        stream.fill(&mut kept, 300).unwrap();
+        assert_eq!(kept, &data[..300]);
+        assert_eq!(stream.finish().unwrap(), data.len() as u64);
+        // A stream shorter than asked for gives what it has.
+        let mut all = Vec::new();
+        Gunzip::new(path, &packed).fill(&mut all, 1 << 40).unwrap();
+        assert_eq!(all, data);
+        // Damage after the kept part is found by `finish`, and names the file.
+        let mut bad = packed.clone();
+        let at = bad.len() - 6;
+        bad[at] ^= 0x5a;
+        let mut stream = Gunzip::new(path, &bad);
+        stream.fill(&mut Vec::new(), 10).unwrap();
+        let err = stream.finish().unwrap_err();
+        assert!(matches!(err, ImageError::Decompress { .. }), "{err:?}");
+        assert!(err.to_string().contains("stream.gz"), "{err}");
     }
 
     #[test]

@@ -219,6 +219,17 @@ impl Header {
         Ok(v as u64)
     }
 
+    /// The bytes the file needs: `vox_offset` plus the voxel data of `dim` and `datatype`,
+    /// all checked.
+    fn file_size(&self, path: &Path) -> Result<u64, ImageError> {
+        let dims = self.dims(path)?;
+        let ty = self.raw_type(path)?;
+        let offset = self.data_offset(path)?;
+        // At most 32767³ voxels of 8 bytes after a u32 offset: far below u64::MAX.
+        let voxels: u64 = dims.iter().map(|&n| n as u64).product();
+        Ok(offset + voxels * ty.size() as u64)
+    }
+
     /// `Some((slope, inter))` when `scl_slope` is non-zero and finite.
     fn scaling(&self, path: &Path) -> Result<Option<(f64, f64)>, ImageError> {
         let (slope, inter) = (f64::from(self.scl_slope), f64::from(self.scl_inter));
@@ -385,16 +396,17 @@ fn qform_of(affine: &[[f64; 4]; 3], spacing: [f64; 3]) -> Option<([f64; 3], f64)
 ///
 /// Malformed files give an [`ImageError`] naming the path and the problem.
 pub fn read_nifti(path: &Path) -> Result<VoxelImage, ImageError> {
-    let mut bytes = io::read_file(path)?;
-    if io::is_gzip(&bytes) {
-        bytes = io::gunzip(path, &bytes)?;
-    }
+    let stored = io::read_file(path)?;
+    let bytes = if io::is_gzip(&stored) {
+        gunzip_image(path, &stored)?
+    } else {
+        stored
+    };
     let header = parse_header(path, &bytes)?;
+    let expected = header.file_size(path)?;
     let dims = header.dims(path)?;
     let ty = header.raw_type(path)?;
     let offset = header.data_offset(path)?;
-    let voxels: u64 = dims.iter().map(|&n| n as u64).product();
-    let expected = offset + voxels * ty.size() as u64;
     if (bytes.len() as u64) < expected {
         return Err(ImageError::Truncated {
             path: path.to_path_buf(),
@@ -416,6 +428,22 @@ pub fn read_nifti(path: &Path) -> Result<VoxelImage, ImageError> {
         ImageError::Invalid { reason } => bad_header(path, format!("{source}: {reason}")),
         other => other,
     })
+}
+
+/// The decompressed header and voxel data of a gzipped file: the header first, then as many
+/// bytes as it says the file holds (and no more: trailing data are decompressed to check
+/// the stream, but not kept). A header that does not parse is returned alone, for
+/// [`read_nifti`] to report.
+fn gunzip_image(path: &Path, compressed: &[u8]) -> Result<Vec<u8>, ImageError> {
+    let mut stream = io::Gunzip::new(path, compressed);
+    let mut bytes = Vec::new();
+    stream.fill(&mut bytes, HEADER_SIZE as u64)?;
+    let Ok(size) = parse_header(path, &bytes).and_then(|h| h.file_size(path)) else {
+        return Ok(bytes);
+    };
+    stream.fill(&mut bytes, size)?;
+    stream.finish()?;
+    Ok(bytes)
 }
 
 /// Little-endian header field writer.

@@ -107,10 +107,16 @@ pub fn read_raw(path: &Path, layout: &RawLayout) -> Result<VoxelImage, ImageErro
         .map_err(with_path)?;
     let (expected, what) = expected_raw_size(path, layout)?;
     let mut bytes = io::read_file(path)?;
-    if bytes.len() as u64 != expected && io::is_gzip(&bytes) {
-        bytes = io::gunzip(path, &bytes)?;
+    let mut actual = bytes.len() as u64;
+    if actual != expected && io::is_gzip(&bytes) {
+        // Keep no more than the layout needs; the rest is only counted.
+        let mut stream = io::Gunzip::new(path, &bytes);
+        let mut kept = Vec::new();
+        stream.fill(&mut kept, expected)?;
+        actual = stream.finish()?;
+        bytes = kept;
     }
-    check_exact_size(path, &what, expected, bytes.len() as u64)?;
+    check_exact_size(path, &what, expected, actual)?;
     let data = decode_samples(&bytes[layout.header_bytes..], layout.data_type, layout.endian, None);
     VoxelImage::new(layout.dims, layout.spacing, layout.origin, data).map_err(with_path)
 }
@@ -245,6 +251,20 @@ mod tests {
         file.write(&gzip(&encode(Endian::Big, 5)));
         let img = read_raw(file.path(), &layout(RawType::I16, Endian::Big, 5)).unwrap();
         assert_eq!(img.value([2, 1, 1]), Some(6000.0));
+    }
+
+    #[test]
+    fn read_raw_counts_the_whole_of_a_too_long_gzip_stream() {
+        let file = TempFile::new("long.raw.gz");
+        let mut bytes = encode(Endian::Big, 5);
+        let exact = bytes.len() as u64;
+        bytes.resize(bytes.len() + 100_000, 0);
+        file.write(&gzip(&bytes));
+        let err = read_raw(file.path(), &layout(RawType::I16, Endian::Big, 5)).unwrap_err();
+        assert!(
+            matches!(err, ImageError::SizeMismatch { expected, actual, .. } if expected == exact && actual == exact + 100_000),
+            "{err:?}"
+        );
     }
 
     #[test]

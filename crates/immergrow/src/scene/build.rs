@@ -13,8 +13,12 @@ use immergrow_geometry::{
 use immergrow_mesh::{BoxFace, Grid, LagrangeSpace};
 use immergrow_quadrature::bernstein::Bernstein;
 use immergrow_quadrature::{CutQuadrature, Indicator, Octree, Saye};
-use std::collections::HashSet;
+use std::collections::{HashMap, HashSet};
+use std::path::PathBuf;
 use std::sync::Arc;
+
+/// Images read while building one level set, by resolved path, with their minimum.
+type Images = HashMap<PathBuf, (Arc<VoxelImage>, f64)>;
 
 /// The body as a run sees it: a discrete level set on the grid (`nodal`, `average`) or the
 /// analytic one itself (`exact`).
@@ -71,6 +75,11 @@ impl ImageLevelSet {
     /// The level set of `image` at `threshold` (finite).
     pub fn new(image: Arc<VoxelImage>, threshold: f64) -> Self {
         let background = image.data().iter().cloned().fold(f32::INFINITY, f32::min) as f64;
+        Self::with_background(image, threshold, background)
+    }
+
+    /// As [`ImageLevelSet::new`] with the image's minimum `background` known.
+    fn with_background(image: Arc<VoxelImage>, threshold: f64, background: f64) -> Self {
         let step = 0.25 * image.spacing().iter().cloned().fold(f64::INFINITY, f64::min);
         Self {
             image,
@@ -167,10 +176,12 @@ impl Scene {
     }
 
     pub(crate) fn level_set_problem(&self) -> Result<Box<dyn LevelSet<3>>, Problem> {
-        self.shape_level_set(&self.geometry.shape, "geometry")
+        self.shape_level_set(&self.geometry.shape, "geometry", &mut Images::new())
     }
 
-    fn shape_level_set(&self, shape: &Shape, path: &str) -> Result<DynLevelSet<3>, Problem> {
+    /// The level set of `shape` (at key `path`); images already read (by resolved path) are
+    /// shared, so that parts naming one file hold one copy of it.
+    fn shape_level_set(&self, shape: &Shape, path: &str, images: &mut Images) -> Result<DynLevelSet<3>, Problem> {
         let bad = |e| shape_problem(path, e);
         Ok(match shape {
             Shape::Sphere { center, radius } => Box::new(Sphere::new(*center, *radius).map_err(bad)?),
@@ -204,7 +215,7 @@ impl Scene {
                 let mut built = parts
                     .iter()
                     .enumerate()
-                    .map(|(i, p)| self.shape_level_set(p, &element(&key, i)))
+                    .map(|(i, p)| self.shape_level_set(p, &element(&key, i), images))
                     .collect::<Result<Vec<_>, _>>()?;
                 match shape {
                     Shape::Union { .. } => Box::new(Union::new(built).map_err(bad)?),
@@ -230,7 +241,17 @@ impl Scene {
                         "the threshold must be finite",
                     ));
                 }
-                Box::new(ImageLevelSet::new(Arc::new(self.read_image(file, path)?), *threshold))
+                let resolved = self.resolve(file);
+                let (image, background) = match images.get(&resolved) {
+                    Some(known) => known.clone(),
+                    None => {
+                        let image = Arc::new(self.read_image(file, path)?);
+                        let background = image.data().iter().cloned().fold(f32::INFINITY, f32::min) as f64;
+                        images.insert(resolved, (image.clone(), background));
+                        (image, background)
+                    }
+                };
+                Box::new(ImageLevelSet::with_background(image, *threshold, background))
             }
         })
     }
@@ -244,13 +265,34 @@ impl Scene {
                 format!("the image file {} does not exist", resolved.display()),
             ));
         }
-        read_nifti(&resolved).map_err(|e| {
+        let image = read_nifti(&resolved).map_err(|e| {
             Problem::new(
                 SceneErrorKind::Image,
                 child(path, "path"),
                 format!("cannot read the image: {e}"),
             )
-        })
+        })?;
+        // Gray values are the level set: NaN or infinite ones (stored so, or float64 beyond
+        // the float32 range) would make it meaningless where they are sampled.
+        let data = image.data();
+        if let Some(first) = data.iter().position(|v| !v.is_finite()) {
+            let [nx, ny, _] = image.dims();
+            let count = data.iter().filter(|v| !v.is_finite()).count();
+            return Err(Problem::new(
+                SceneErrorKind::Image,
+                child(path, "path"),
+                format!(
+                    "the image {} has {count} gray value(s) that are not finite numbers, the first {} at voxel \
+                     ({}, {}, {}): the level set needs finite gray values",
+                    resolved.display(),
+                    data[first],
+                    first % nx,
+                    first / nx % ny,
+                    first / (nx * ny)
+                ),
+            ));
+        }
+        Ok(image)
     }
 
     /// The body as the run sees it, per `geometry.levelset`: nodal interpolation (eq 22) or
@@ -302,6 +344,7 @@ impl Scene {
             return Ok(Vec::new());
         };
         let mut out: Vec<Box<dyn Obstacle>> = Vec::new();
+        let mut images = Images::new();
         for (i, shape) in contact.obstacles.iter().enumerate() {
             let path = element("contact.obstacles", i);
             let bad = |e: immergrow_contact::ContactError| self.error(Problem::invalid(path.clone(), e.to_string()));
@@ -309,7 +352,8 @@ impl Scene {
                 Shape::Plane { point, normal } => Box::new(PlaneObstacle::new(*point, *normal).map_err(bad)?),
                 Shape::Sphere { center, radius } => Box::new(SphereObstacle::new(*center, *radius).map_err(bad)?),
                 other => Box::new(LevelSetObstacle::new(
-                    self.shape_level_set(other, &path).map_err(|p| self.error(p))?,
+                    self.shape_level_set(other, &path, &mut images)
+                        .map_err(|p| self.error(p))?,
                 )),
             });
         }

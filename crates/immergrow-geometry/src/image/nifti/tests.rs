@@ -362,6 +362,22 @@ fn corrupt_or_cut_gzip_is_an_error_not_a_panic() {
 }
 
 #[test]
+fn gzipped_data_beyond_the_header_size_are_ignored_but_checked() {
+    let valid = small_valid_file();
+    let mut long = valid.clone();
+    long.resize(valid.len() + 1_000_000, 7);
+    let packed = gzip(&long);
+    let image = read_bytes("long.nii.gz", &packed).unwrap();
+    assert_eq!(image, read_bytes("short.nii", &valid).unwrap());
+    // Damage to the trailing, unused data is still a corrupt stream.
+    let mut bad = packed.clone();
+    let at = bad.len() - 6;
+    bad[at] ^= 0x5a;
+    let err = read_bytes("long.nii.gz", &bad).unwrap_err();
+    assert!(matches!(err, ImageError::Decompress { .. }), "{err:?}");
+}
+
+#[test]
 fn oversized_dimensions_are_rejected_by_the_writer() {
     let image = VoxelImage::new([40_000, 1, 1], [1.0; 3], [0.0; 3], vec![0.0; 40_000]).unwrap();
     let file = TempFile::new("huge.nii");
