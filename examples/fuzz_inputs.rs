@@ -56,6 +56,14 @@ fn main() -> ExitCode {
     }
     println!("seed {seed}, {seconds} s per family\n");
     print!("{}", fuzz::table(&tallies));
+    for t in &tallies {
+        println!(
+            "\nslowest {} input ({:.3} s):\n{}",
+            t.kind,
+            t.slowest.as_secs_f64(),
+            t.slowest_input
+        );
+    }
     let findings = fuzz::findings(&tallies);
     if findings.is_empty() {
         println!("\nno crash, every error names its place");

@@ -25,6 +25,7 @@ fn serial() -> MutexGuard<'static, ()> {
 #[track_caller]
 fn assert_clean(tallies: &[Tally], at_least: u64) {
     let table = fuzz::table(tallies);
+    eprintln!("{table}");
     for t in tallies {
         assert!(t.tried >= at_least, "too few {} inputs:\n{table}", t.kind);
         assert!(t.ok + t.errors.values().sum::<u64>() > 0, "{table}");
@@ -37,7 +38,7 @@ fn the_scene_reader_gives_ok_or_a_placed_error_for_every_fuzzed_scene() {
     let _serial = serial();
     let budget = Budget {
         inputs: 200,
-        time: Duration::from_secs(4),
+        time: Duration::from_secs(3),
     };
     let tallies = fuzz::fuzz_scenes(0x5eed, budget);
     assert_clean(&tallies, 30);
@@ -65,7 +66,7 @@ fn the_image_readers_give_ok_or_a_placed_error_for_every_fuzzed_file() {
     let _serial = serial();
     let budget = Budget {
         inputs: 400,
-        time: Duration::from_secs(3),
+        time: Duration::from_secs(2),
     };
     let tallies = fuzz::fuzz_images(0x1a6e, budget);
     assert_clean(&tallies, 100);

@@ -88,14 +88,24 @@ fn bodies_too_costly_to_build_are_errors_at_the_key_that_makes_them_so() {
         &format!("{SYMMETRY}[mesh]\ncells = [64, 64, 64]\n[geometry]\nlevelset = \"exact\"\nexact_degree = 31\n"),
         Purpose::Geometry,
     );
-    expect(&e, "geometry.exact_degree", Some(7), "evaluations");
-    assert!(e.message.contains("32^3 interpolation points"), "{e}");
+    expect(&e, "geometry.exact_degree", Some(7), "units of work");
+    assert!(
+        e.message.contains("32^3 interpolation points") && e.message.contains("32^4"),
+        "{e}"
+    );
     // 2.6e5 cells x 32³ Gauss points of the average.
     let e = rejected(
         &format!("{SYMMETRY}[mesh]\ncells = [64, 64, 64]\n[geometry]\nlevelset = \"average\"\naverage_order = 32\n"),
         Purpose::Run,
     );
     expect(&e, "geometry.average_order", Some(7), "32^3 Gauss points");
+    // The average's Gauss points cost their basis functions too: order 8 on 6e5 cells would
+    // take some two minutes (it passed when only the level set's evaluations were counted).
+    let e = rejected(
+        &format!("{SYMMETRY}[mesh]\ncells = [10, 10000, 6]\n[geometry]\nlevelset = \"average\"\naverage_order = 8\n"),
+        Purpose::Geometry,
+    );
+    expect(&e, "geometry.average_order", Some(7), "8 basis functions");
     // A union of 300 balls on 255³ Q1 cells (within the node limit): 300 shapes at 1.7e7 nodes.
     let parts = vec!["{ shape = \"sphere\", radius = 0.5 }"; 300].join(", ");
     let e = rejected(
@@ -103,9 +113,15 @@ fn bodies_too_costly_to_build_are_errors_at_the_key_that_makes_them_so() {
         Purpose::Geometry,
     );
     expect(&e, "mesh.cells", Some(4), "300 shape(s)");
+    // The conversion to Bernstein form counts: 1331 cells at degree 31 would take some 19 s.
+    let e = rejected(
+        &format!("{SYMMETRY}[mesh]\ncells = [11, 11, 11]\n[geometry]\nlevelset = \"exact\"\nexact_degree = 31\n"),
+        Purpose::Geometry,
+    );
+    expect(&e, "geometry.exact_degree", Some(7), "to convert them");
     // Fewer cells pass.
     Scene::from_toml_str(
-        &format!("{SYMMETRY}[mesh]\ncells = [6, 6, 6]\n[geometry]\nlevelset = \"exact\"\nexact_degree = 31\n"),
+        &format!("{SYMMETRY}[mesh]\ncells = [3, 3, 3]\n[geometry]\nlevelset = \"exact\"\nexact_degree = 31\n"),
         "ok.toml",
     )
     .unwrap();

@@ -24,10 +24,13 @@ pub const MAX_GRID_NODES: usize = 1 << 24;
 /// degree 63 exactly per axis, far beyond every cell polynomial here (degree ≤ 31).
 pub const MAX_ORDER: usize = 32;
 
-/// The most evaluations validation spends on one phase, counted in evaluations of one
-/// primitive shape or one operation of an expression: 2³² ≈ 4.3·10⁹, some seconds to a
-/// minute. The phases are building and classifying the body (nodes, or cells × Gauss points
-/// of the average, plus cells × (geometry degree + 1)³ points of the restrictions, times the
-/// shapes of a CSG tree) and checking ϑ and the surface data (nodes in the body × load steps
-/// × operations of the expressions).
+/// The most work validation spends on one phase, in units of about 4 ns (one evaluation of a
+/// primitive shape, one operation of an expression): 2³² ≈ 4.3·10⁹, some 17 s on one core.
+/// The phases are building and classifying the body (nodal: nodes × shapes; average:
+/// cells × `average_order`³ × (64 + 4 (p + 1)³ + shapes), a Gauss point with its basis
+/// functions; exact: cells × ((d + 1)³ × shapes + 4 (d + 1)⁴) for `exact_degree` d, the
+/// interpolation and its conversion to Bernstein form; plus 256 + (p + 1)³ per cell to
+/// classify it) and checking ϑ and the surface data (nodes in the body × operations of the
+/// expressions × load steps when ϑ mentions t). The weights were measured on the release
+/// build.
 pub const MAX_EVALUATIONS: u64 = 1 << 32;

@@ -1175,8 +1175,10 @@ impl Scene {
         }
     }
 
-    /// The scene as TOML, every key written out (defaults included); reading it back gives an
-    /// equal scene.
+    /// The scene as TOML, every key that applies written out (defaults included); reading it
+    /// back gives an equal scene. (A scene read for [`Purpose::Geometry`] may hold NaN in a
+    /// section that purpose does not validate; it is written and read back as it was, but NaN
+    /// equals nothing.)
     pub fn to_toml_string(&self) -> Result<String, SceneError> {
         toml::to_string(self).map_err(|e| {
             self.error(Problem::new(

@@ -576,34 +576,46 @@ fn shape_cost(s: &Shape) -> u128 {
     }
 }
 
-/// Rejects a body whose building and classification would exceed [`MAX_EVALUATIONS`]: the
-/// level set at every node (nodal) or at the Gauss points of every cell (average), its
-/// restriction to every cell (the analytic one at `exact_degree`, a discrete one from its
-/// coefficients) and the inside test of every node.
+/// Units of work of classifying one cell besides its polynomial's coefficients: locating
+/// it and converting its polynomial, about a microsecond.
+const CLASSIFY: u128 = 256;
+
+/// Units of work of one Gauss point of the eq-10 average besides the level set and the basis
+/// functions (about 300 ns).
+const AVERAGE_POINT: u128 = 64;
+
+/// Rejects a body whose building and classification would exceed [`MAX_EVALUATIONS`] units
+/// of work (one unit about 4 ns, measured on the release build): the level set at every
+/// node (nodal) or at the Gauss points of every cell with the (p + 1)³ basis functions there
+/// (average, some 400 ns a point for Q1), and the classification of every cell (a discrete
+/// level set from its coefficients; the analytic one interpolated at (d + 1)³ points for
+/// `exact_degree` d, then converted to Bernstein form, some 4 (d + 1)⁴ units: 14 ms a cell
+/// at d = 31).
 fn body_cost(scene: &Scene) -> Result<(), Problem> {
     let space = scene.space_problem()?;
     let nodes = space.n_nodes() as u128;
     let cells = space.grid().n_cells() as u128;
     let shapes = shape_cost(&scene.geometry.shape);
-    let p1 = scene.mesh.degree as u128 + 1;
+    let basis = (scene.mesh.degree as u128 + 1).pow(3);
     let g = &scene.geometry;
     let (evaluations, key, what, advice) = match g.levelset {
         LevelSetMethod::Nodal => (
-            nodes * shapes + cells * p1.pow(3) + nodes * p1.pow(3),
+            nodes * shapes + cells * (basis + CLASSIFY),
             "mesh.cells",
             format!(
-                "{} nodes x {shapes} shape(s), and the cells' polynomials",
-                count_words(nodes)
+                "{} nodes x {shapes} shape(s), {} cells to classify",
+                count_words(nodes),
+                count_words(cells)
             ),
             "use fewer cells",
         ),
         LevelSetMethod::Average => {
             let order = g.average_order as u128;
             (
-                cells * order.pow(3) * shapes + cells * p1.pow(3) + nodes * p1.pow(3),
+                cells * order.pow(3) * (AVERAGE_POINT + 4 * basis + shapes) + cells * (basis + CLASSIFY),
                 "geometry.average_order",
                 format!(
-                    "{} cells x {order}^3 Gauss points x {shapes} shape(s)",
+                    "{} cells x {order}^3 Gauss points, each with {shapes} shape(s) and {basis} basis functions",
                     count_words(cells)
                 ),
                 "use a lower average_order or fewer cells",
@@ -612,10 +624,10 @@ fn body_cost(scene: &Scene) -> Result<(), Problem> {
         LevelSetMethod::Exact => {
             let d1 = g.exact_degree as u128 + 1;
             (
-                cells * d1.pow(3) * shapes + nodes * shapes,
+                cells * (d1.pow(3) * shapes + 4 * d1.pow(4) + CLASSIFY),
                 "geometry.exact_degree",
                 format!(
-                    "{} cells x {d1}^3 interpolation points x {shapes} shape(s)",
+                    "{} cells x ({d1}^3 interpolation points x {shapes} shape(s) + 4 x {d1}^4 to convert them)",
                     count_words(cells)
                 ),
                 "use a lower exact_degree or fewer cells",
@@ -626,8 +638,8 @@ fn body_cost(scene: &Scene) -> Result<(), Problem> {
         return Err(Problem::invalid(
             key,
             format!(
-                "building the body on this mesh takes about {} evaluations ({what}), more than the {} (2^32) \
-                 validation allows; {advice}",
+                "building the body on this mesh takes about {} units of work ({what}), more than the {} \
+                 (2^32) validation allows; {advice}",
                 count_words(evaluations),
                 count_words(MAX_EVALUATIONS as u128)
             ),
@@ -647,12 +659,18 @@ fn fields_on_body(
     let steps = scene.solver.load_steps.max(1);
     let uses_t = scene.growth.theta.uses_t();
     let times = if uses_t { steps } else { 1 };
+    // The level set at a node: a discrete one's coefficient there (its basis is
+    // interpolatory), which costs nothing, unlike locating the node and evaluating its cell.
+    let at_node = |n: usize| match body {
+        BodyLevelSet::Discrete(d) => d.coeffs().get(n).copied().unwrap_or(f64::NEG_INFINITY),
+        BodyLevelSet::Exact(e) => e.value(space.node_coords(n)),
+    };
     // The nodes in the body, counted first to bound the work, then visited.
     let inside = || {
         active
             .iter()
+            .filter(|&&n| at_node(n) >= 0.0)
             .map(|&n| space.node_coords(n))
-            .filter(|x| body.value(*x) >= 0.0)
     };
     let n = inside().count() as u128;
     let theta_cost = n

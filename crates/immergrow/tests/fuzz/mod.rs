@@ -237,6 +237,8 @@ pub struct Tally {
     pub defects: Vec<Finding>,
     /// The slowest input's time.
     pub slowest: Duration,
+    /// The slowest input (shortened).
+    pub slowest_input: String,
     /// The largest single allocation of any input, bytes.
     pub largest_allocation: usize,
 }
@@ -256,7 +258,10 @@ impl Tally {
 
     fn record(&mut self, input: &str, elapsed: Duration, outcome: Result<Outcome, String>) {
         self.tried += 1;
-        self.slowest = self.slowest.max(elapsed);
+        if elapsed > self.slowest {
+            self.slowest = elapsed;
+            self.slowest_input = shorten(input, 600);
+        }
         let largest = take_largest();
         self.largest_allocation = self.largest_allocation.max(largest);
         let finding = |what: String| Finding {
@@ -1154,8 +1159,15 @@ fn judge_scene(text: &str, purpose: Purpose) -> Outcome {
                 Ok(w) => w,
                 Err(e) => return Outcome::Defect(format!("a valid scene cannot be written: {e}")),
             };
+            // A scene read for its geometry may hold NaN in sections it does not use, which
+            // no scene equals: then the text written again must be the same.
             match Scene::from_toml_str_for(&written, "again.toml", purpose) {
                 Ok(again) if again == scene => Outcome::Accepted,
+                Ok(again)
+                    if purpose == Purpose::Geometry && again.to_toml_string().ok().as_deref() == Some(&written) =>
+                {
+                    Outcome::Accepted
+                }
                 Ok(_) => Outcome::Defect(format!("the scene read back differs:\n{written}")),
                 Err(e) => Outcome::Defect(format!("the written scene is rejected: {e}\n{written}")),
             }
