@@ -91,8 +91,7 @@ fn measure(
             Box::new(|x: [f64; 3]| [0.10 * x[0], -0.05 * x[1], 0.08 * x[2]]),
         ),
         _ => {
-            let reference =
-                GrowingSphere::paper(lambda, 1.0, EnergyConvention::PerReferenceVolume)?.solve(1e-11)?;
+            let reference = GrowingSphere::paper(lambda, 1.0, EnergyConvention::PerReferenceVolume)?.solve(1e-11)?;
             let c = reference.displacement(1.0);
             (
                 scene_text(
@@ -159,7 +158,10 @@ fn plot(rows: &[Row], path: &Path) -> Result<(), Box<dyn std::error::Error>> {
         let root = SVGBackend::new(&tmp, (900, 650)).into_drawing_area();
         root.fill(&WHITE)?;
         let mut chart = ChartBuilder::on(&root)
-            .caption("Nitsche's condition: largest probe error against λ/μ", ("sans-serif", 22))
+            .caption(
+                "Nitsche's condition: largest probe error against λ/μ",
+                ("sans-serif", 22),
+            )
             .margin(15)
             .x_label_area_size(45)
             .y_label_area_size(70)
@@ -171,7 +173,16 @@ fn plot(rows: &[Row], path: &Path) -> Result<(), Box<dyn std::error::Error>> {
             .x_label_formatter(&|v| format!("{v:.0e}"))
             .y_label_formatter(&|v| format!("{v:.0e}"))
             .draw()?;
-        let colours = [RED, BLUE, GREEN, MAGENTA, CYAN, BLACK, RGBColor(200, 120, 0), RGBColor(0, 120, 60)];
+        let colours = [
+            RED,
+            BLUE,
+            GREEN,
+            MAGENTA,
+            CYAN,
+            BLACK,
+            RGBColor(200, 120, 0),
+            RGBColor(0, 120, 60),
+        ];
         let mut series: Vec<(&str, &str, &str)> = Vec::new();
         for r in rows {
             let key = (r.problem, r.element, r.scaling);

@@ -90,14 +90,17 @@ fn a_sphere_through_nodes_and_tangent_to_a_node_plane() {
         1,
     );
     let generic = run_on(&sphere("[mesh]\ncells = [6, 6, 6]\n[solver]\nload_steps = 2\n"), 1);
-    let (e, g) = (
-        through.errors.unwrap().l2_relative,
-        generic.errors.unwrap().l2_relative,
+    let (e, g) = (through.errors.unwrap().l2_relative, generic.errors.unwrap().l2_relative);
+    eprintln!(
+        "through nodes: relative L² {e:.3e} (generic grid {g:.3e}), probes {:.3e}",
+        probe_error(&through)
     );
-    eprintln!("through nodes: relative L² {e:.3e} (generic grid {g:.3e}), probes {:.3e}", probe_error(&through));
     // Same order; the through-node grid is 4 % finer (h 0.2 against 0.208).
     assert!(e < 2.0 * g && e > 0.25 * g, "{e:e} against {g:e}");
-    assert!(through.probes.iter().all(|p| p.inside), "(1, 0, 0) lies on the surface, inside the closed body");
+    assert!(
+        through.probes.iter().all(|p| p.inside),
+        "(1, 0, 0) lies on the surface, inside the closed body"
+    );
 }
 
 #[test]
@@ -112,14 +115,16 @@ fn cells_cut_at_1e_12_of_their_volume() {
     );
     let sliver = run_on(&text, 1);
     let regular = run_on(&text.replace(&format!("radius = {radius}"), "radius = 0.95"), 1);
-    let (e, r) = (
-        sliver.errors.unwrap().l2_relative,
-        regular.errors.unwrap().l2_relative,
+    let (e, r) = (sliver.errors.unwrap().l2_relative, regular.errors.unwrap().l2_relative);
+    eprintln!(
+        "slivers of 1e-12: relative L² {e:.3e} (R = 0.95: {r:.3e}), Newton {:?}",
+        sliver.steps.iter().map(|s| s.residuals.len() - 1).collect::<Vec<_>>()
     );
-    eprintln!("slivers of 1e-12: relative L² {e:.3e} (R = 0.95: {r:.3e}), Newton {:?}",
-        sliver.steps.iter().map(|s| s.residuals.len() - 1).collect::<Vec<_>>());
     assert!(e < 2.0 * r, "{e:e} against {r:e}");
-    assert!(sliver.steps.iter().all(|s| s.residuals.len() <= 6), "Newton needs more iterations");
+    assert!(
+        sliver.steps.iter().all(|s| s.residuals.len() <= 6),
+        "Newton needs more iterations"
+    );
 }
 
 #[test]
@@ -188,7 +193,10 @@ fn confined_state(beta: f64) -> (f64, f64) {
         let r = residual(a, c);
         let e = 1e-7;
         let (ra, rc) = (residual(a + e, c), residual(a, c + e));
-        let j = [[(ra[0] - r[0]) / e, (rc[0] - r[0]) / e], [(ra[1] - r[1]) / e, (rc[1] - r[1]) / e]];
+        let j = [
+            [(ra[0] - r[0]) / e, (rc[0] - r[0]) / e],
+            [(ra[1] - r[1]) / e, (rc[1] - r[1]) / e],
+        ];
         let det = j[0][0] * j[1][1] - j[0][1] * j[1][0];
         a -= (j[1][1] * r[0] - j[0][1] * r[1]) / det;
         c -= (-j[1][0] * r[0] + j[0][0] * r[1]) / det;

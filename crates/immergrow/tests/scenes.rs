@@ -163,9 +163,15 @@ fn scenes_round_trip_through_toml() {
          [stabilization]\nmethod = \"none\"\n[mesh]\nmin = [0, 0, 0.5]\n",
     ));
     scenes.push(parse(
-        "[boundary]\nsymmetry = [\"x_min\", \"y_min\", \"z_min\"]\n[solver]\npredictor = \"none\"\n[solver.petsc]\npreconditioner = \"hypre\"\nrtol = 1e-8\n\
-         [solver.petsc.options]\npc_gamg_threshold = 0.02\nksp_monitor = true\nksp_type = \"gmres\"\n",
+        "[boundary]\nsymmetry = [\"x_min\", \"y_min\", \"z_min\"]\n[solver]\npredictor = \"none\"\nlinear = \"cg\"\n",
     ));
+    // [solver.petsc] is read with linear = "petsc", which needs the feature.
+    if cfg!(feature = "petsc") {
+        scenes.push(parse(
+            "[boundary]\nsymmetry = [\"x_min\", \"y_min\", \"z_min\"]\n[solver]\nlinear = \"petsc\"\n[solver.petsc]\npreconditioner = \"hypre\"\nrtol = 1e-8\n\
+             [solver.petsc.options]\npc_gamg_threshold = 0.02\nksp_monitor = true\nksp_type = \"gmres\"\n",
+        ));
+    }
     for scene in scenes {
         let text = scene.to_toml_string().unwrap();
         let again = Scene::from_toml_str(&text, "again.toml").unwrap_or_else(|e| panic!("{e}\n{text}"));
@@ -175,33 +181,36 @@ fn scenes_round_trip_through_toml() {
 
 #[test]
 fn petsc_settings_are_checked() {
-    let s = parse("[boundary]\nsymmetry = [\"x_min\", \"y_min\", \"z_min\"]\n[solver.petsc]\n[solver.petsc.options]\npc_gamg_threshold = 0.02\nksp_monitor = true\n");
-    assert_eq!(s.solver.petsc.options["pc_gamg_threshold"], "2e-2");
-    assert_eq!(s.solver.petsc.options["ksp_monitor"], "true");
-    let e = error("[boundary]\nsymmetry = [\"x_min\", \"y_min\", \"z_min\"]\n[solver.petsc]\nrtol = 2.0\n");
-    expect(&e, SceneErrorKind::InvalidValue, "solver.petsc.rtol", 4, "(0, 1)");
-    let e = error("[boundary]\nsymmetry = [\"x_min\", \"y_min\", \"z_min\"]\n[solver.petsc]\nsmoother = \"sor\"\n");
+    let petsc = "[boundary]\nsymmetry = [\"x_min\", \"y_min\", \"z_min\"]\n[solver]\nlinear = \"petsc\"\n";
+    let options =
+        format!("{petsc}[solver.petsc]\n[solver.petsc.options]\npc_gamg_threshold = 0.02\nksp_monitor = true\n");
+    if cfg!(feature = "petsc") {
+        let s = parse(&options);
+        assert_eq!(s.solver.petsc.options["pc_gamg_threshold"], "2e-2");
+        assert_eq!(s.solver.petsc.options["ksp_monitor"], "true");
+    } else {
+        // Valid settings: the only error is the missing feature.
+        let e = error(&options);
+        expect(&e, SceneErrorKind::InvalidValue, "solver.linear", 4, "`petsc` feature");
+    }
+    let e = error(&format!("{petsc}[solver.petsc]\nrtol = 2.0\n"));
+    expect(&e, SceneErrorKind::InvalidValue, "solver.petsc.rtol", 6, "(0, 1)");
+    let e = error(&format!("{petsc}[solver.petsc]\nsmoother = \"sor\"\n"));
     expect(
         &e,
         SceneErrorKind::UnknownKey,
         "solver.petsc.smoother",
-        4,
+        6,
         "unknown field",
     );
-    let e = error(
-        "[boundary]\nsymmetry = [\"x_min\", \"y_min\", \"z_min\"]\n[solver.petsc.options]\n\"-pc_type\" = \"lu\"\n",
-    );
+    let e = error(&format!("{petsc}[solver.petsc.options]\n\"-pc_type\" = \"lu\"\n"));
     expect(
         &e,
         SceneErrorKind::InvalidValue,
         "solver.petsc.options.-pc_type",
-        4,
+        6,
         "leading '-'",
     );
-    if !cfg!(feature = "petsc") {
-        let e = error("[boundary]\nsymmetry = [\"x_min\", \"y_min\", \"z_min\"]\n[solver]\nlinear = \"petsc\"\n");
-        expect(&e, SceneErrorKind::InvalidValue, "solver.linear", 4, "`petsc` feature");
-    }
 }
 
 #[test]
@@ -791,4 +800,245 @@ fn stage_keys_are_checked() {
     expect(&e, SceneErrorKind::InvalidValue, "stages.targets", 2, "end at 1");
     let e = error(&format!("[stages]\ncount = 3\ntargets = [0.5, 1.0]\n{SYMMETRY}"));
     expect(&e, SceneErrorKind::InvalidValue, "stages.count", 2, "disagrees");
+}
+
+#[test]
+fn solver_keys_that_do_not_apply_are_errors_at_the_key() {
+    // `reuse_factor` keeps the Cholesky factor of linear = "auto" only.
+    for linear in ["lu", "cholesky", "cg"] {
+        for value in ["true", "false"] {
+            let e = error(&format!(
+                "{SYMMETRY}[solver]\nlinear = \"{linear}\"\nreuse_factor = {value}\n"
+            ));
+            expect(
+                &e,
+                SceneErrorKind::UnknownKey,
+                "solver.reuse_factor",
+                5,
+                "applies to linear = \"auto\" only",
+            );
+            assert_eq!(e.column, Some(1), "{e}");
+        }
+    }
+    // `factor_precision` applies to the Cholesky factors of "auto" and "cholesky".
+    for linear in ["lu", "cg"] {
+        let e = error(&format!(
+            "{SYMMETRY}[solver]\nlinear = \"{linear}\"\nfactor_precision = \"single\"\n"
+        ));
+        expect(
+            &e,
+            SceneErrorKind::UnknownKey,
+            "solver.factor_precision",
+            5,
+            "applies to linear = \"auto\" or \"cholesky\" only",
+        );
+    }
+    parse(&format!(
+        "{SYMMETRY}[solver]\nlinear = \"cholesky\"\nfactor_precision = \"single\"\n"
+    ));
+    let s = parse(&format!(
+        "{SYMMETRY}[solver]\nreuse_factor = true\nfactor_precision = \"single\"\n"
+    ));
+    assert!(s.solver.reuse_factor);
+    // Defaults are fine with any solver.
+    parse(&format!("{SYMMETRY}[solver]\nlinear = \"lu\"\n"));
+}
+
+#[test]
+fn factor_keys_are_errors_where_nitsche_makes_auto_use_lu() {
+    // Nitsche's method makes the tangent unsymmetric: "auto" then solves by LU, which keeps
+    // no Cholesky factor, in f64.
+    let nitsche = "[boundary.surface]\nmethod = \"nitsche\"\n";
+    for (key, line) in [
+        ("reuse_factor = true", "solver.reuse_factor"),
+        ("factor_precision = \"single\"", "solver.factor_precision"),
+    ] {
+        let e = error(&format!("{nitsche}[solver]\n{key}\n"));
+        expect(&e, SceneErrorKind::UnknownKey, line, 4, "not symmetric");
+        assert!(e.message.contains("LU"), "{e}");
+        // Nitsche is the default method of [boundary.surface].
+        let e = error(&format!("[boundary.surface]\n[solver]\n{key}\n"));
+        expect(&e, SceneErrorKind::UnknownKey, line, 3, "nitsche");
+        // The penalty method keeps the tangent symmetric.
+        parse(&format!("[boundary.surface]\nmethod = \"penalty\"\n[solver]\n{key}\n"));
+    }
+    // With "cholesky" the precision applies whatever the surface condition.
+    parse(&format!(
+        "{nitsche}[solver]\nlinear = \"cholesky\"\nfactor_precision = \"single\"\n"
+    ));
+}
+
+#[test]
+fn a_petsc_table_without_linear_petsc_is_an_error() {
+    for linear in ["", "linear = \"auto\"\n", "linear = \"lu\"\n", "linear = \"cg\"\n"] {
+        let e = error(&format!("{SYMMETRY}[solver]\n{linear}[solver.petsc]\nrtol = 1e-8\n"));
+        let line = if linear.is_empty() { 4 } else { 5 };
+        expect(
+            &e,
+            SceneErrorKind::UnknownKey,
+            "solver.petsc",
+            line,
+            "applies to linear = \"petsc\" only",
+        );
+    }
+    // Options alone make the table too.
+    let e = error(&format!("{SYMMETRY}[solver.petsc.options]\nksp_type = \"gmres\"\n"));
+    expect(&e, SceneErrorKind::UnknownKey, "solver.petsc", 3, "linear = \"petsc\"");
+    // With linear = "petsc" the table's values are checked before the build is.
+    let e = error(&format!(
+        "{SYMMETRY}[solver]\nlinear = \"petsc\"\n[solver.petsc]\nrtol = 2.0\n"
+    ));
+    expect(&e, SceneErrorKind::InvalidValue, "solver.petsc.rtol", 6, "(0, 1)");
+}
+
+#[test]
+fn a_projection_mass_without_a_second_stage_is_an_error() {
+    for stages in [
+        "mass = \"lumped\"\n",
+        "count = 1\nmass = \"consistent\"\n",
+        "targets = [1.0]\nmass = \"lumped\"\n",
+    ] {
+        let e = error(&format!("{SYMMETRY}[stages]\n{stages}"));
+        let line = 3 + stages.lines().count() as u32;
+        expect(
+            &e,
+            SceneErrorKind::UnknownKey,
+            "stages.mass",
+            line,
+            "more than one stage",
+        );
+    }
+    let s = parse(&format!("{SYMMETRY}[stages]\ncount = 2\nmass = \"lumped\"\n"));
+    assert_eq!(s.stages.count, 2);
+}
+
+#[test]
+fn scenes_whose_keys_do_not_all_apply_round_trip_through_toml() {
+    // The writer leaves out what the reader would reject: the factor keys with "lu" or
+    // with Nitsche, the PETSc table without "petsc", the mass with one stage.
+    for text in [
+        format!("{SYMMETRY}[solver]\nlinear = \"lu\"\n"),
+        format!("{SYMMETRY}[solver]\nlinear = \"cholesky\"\nfactor_precision = \"single\"\n"),
+        "[boundary.surface]\n[solver]\nlinear = \"auto\"\n".to_string(),
+        format!("{SYMMETRY}[solver]\nreuse_factor = true\n[stages]\ncount = 2\nmass = \"lumped\"\n"),
+    ] {
+        let scene = parse(&text);
+        let written = scene.to_toml_string().unwrap();
+        let again = Scene::from_toml_str(&written, "again.toml").unwrap_or_else(|e| panic!("{e}\n{written}"));
+        assert_eq!(again, scene, "{written}");
+    }
+}
+
+/// A whole ball on 12³ cells, with no boundary condition: enough to measure its quadrature,
+/// not to run (nothing stops a rigid motion).
+const BODY_ONLY: &str = "[mesh]\nmin = [-1.2, -1.2, -1.2]\nmax = [1.2, 1.2, 1.2]\ncells = [12, 12, 12]\n\
+                         [geometry]\nshape = \"sphere\"\nradius = 1.0\n";
+
+#[test]
+fn program_quadrature_measures_a_scene_of_mesh_and_body_only() {
+    let dir = scratch("body-only");
+    let path = dir.join("body.toml");
+    std::fs::write(&path, BODY_ONLY).unwrap();
+    let path = path.to_str().unwrap();
+    let (code, stdout, stderr) = program(&["quadrature", path]);
+    assert_eq!(code, 0, "{stderr}");
+    let line: serde_json::Value = serde_json::from_str(&stdout).unwrap_or_else(|e| panic!("{e}: {stdout}"));
+    let volume = line["volume"].as_f64().unwrap();
+    let area = line["area"].as_f64().unwrap();
+    // The nodal Q1 level set on cells of 0.2 shrinks the ball by a few percent.
+    assert!((volume / (4.0 * PI / 3.0) - 1.0).abs() < 0.03, "{line}");
+    assert!((area / (4.0 * PI) - 1.0).abs() < 0.03, "{line}");
+    // `check` validates what a run needs, and a run needs the body held.
+    let (code, stdout, stderr) = program(&["check", path]);
+    assert_eq!(code, 2, "{stdout}");
+    assert!(
+        stderr.contains("boundary.symmetry") && stderr.contains("free to move rigidly"),
+        "{stderr}"
+    );
+    // What `quadrature` uses is still checked: the body, the rule and its overrides.
+    let (code, _, stderr) = program(&["quadrature", path, "--order", "0"]);
+    assert_eq!(code, 2);
+    assert!(stderr.contains("quadrature.order"), "{stderr}");
+    std::fs::write(
+        dir.join("far.toml"),
+        BODY_ONLY.replace("radius = 1.0", "center = [5, 5, 5]"),
+    )
+    .unwrap();
+    let (code, _, stderr) = program(&["quadrature", dir.join("far.toml").to_str().unwrap()]);
+    assert_eq!(code, 2);
+    assert!(stderr.contains("outside the mesh box"), "{stderr}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_scene_read_for_its_geometry_checks_the_file_and_the_body_only() {
+    use immergrow::scene::Purpose;
+    let scene = Scene::from_toml_str_for(BODY_ONLY, "body.toml", Purpose::Geometry).unwrap_or_else(|e| panic!("{e}"));
+    assert!(scene.census().unwrap().cut_cells > 0);
+    // The same scene is not valid for a run, read or validated again.
+    let e = Scene::from_toml_str(BODY_ONLY, "body.toml").unwrap_err();
+    assert!(e.message.contains("free to move rigidly"), "{e}");
+    let e = scene.validate().unwrap_err();
+    assert_eq!(e.key, "boundary.symmetry", "{e}");
+    assert!(scene.validate_for(Purpose::Geometry).is_ok());
+    // Sections a geometry does not use are not validated for it...
+    for unused in [
+        "[material]\nmu = -1\n",
+        "[growth]\ntheta = \"-1\"\n",
+        "[solver]\nload_steps = 0\n",
+        "[output]\nprobes = [[9, 9, 9]]\n",
+        "[boundary]\nsymmetry = [\"x_max\"]\n",
+        "[stages]\ncount = 0\n",
+    ] {
+        let text = format!("{BODY_ONLY}{unused}");
+        Scene::from_toml_str_for(&text, "body.toml", Purpose::Geometry).unwrap_or_else(|e| panic!("{e}"));
+        assert!(Scene::from_toml_str(&text, "body.toml").is_err(), "{text}");
+    }
+    // ...but the whole file must still be a scene file, and the body must meet the mesh.
+    let geometry = |text: &str| Scene::from_toml_str_for(text, "body.toml", Purpose::Geometry).unwrap_err();
+    let e = geometry(&format!("{BODY_ONLY}[material]\nmoo = 1\n"));
+    expect(&e, SceneErrorKind::UnknownKey, "material.moo", 9, "unknown field");
+    let e = geometry(&format!("{BODY_ONLY}[solver]\nload_steps = \"five\"\n"));
+    expect(&e, SceneErrorKind::WrongType, "solver.load_steps", 9, "invalid type");
+    let e = geometry(&format!("{BODY_ONLY}[growth]\ntheta = \"1 +\"\n"));
+    expect(&e, SceneErrorKind::Expression, "growth.theta", 9, "unexpected end");
+    let e = geometry(&format!("{BODY_ONLY}[solver]\nlinear = \"lu\"\nreuse_factor = true\n"));
+    expect(&e, SceneErrorKind::UnknownKey, "solver.reuse_factor", 10, "auto");
+    let e = geometry(&BODY_ONLY.replace("radius = 1.0", "radius = -1.0"));
+    expect(&e, SceneErrorKind::InvalidValue, "geometry.radius", 7, "positive");
+    let e = geometry(&BODY_ONLY.replace("cells = [12, 12, 12]", "cells = [12, 0, 12]"));
+    expect(&e, SceneErrorKind::InvalidValue, "mesh.cells", 4, "at least 1 cell");
+    let e = geometry(&format!("{BODY_ONLY}[quadrature]\nmethod = \"octree\"\ndepth = 13\n"));
+    expect(&e, SceneErrorKind::InvalidValue, "quadrature.depth", 10, "exceeds");
+    // A ball inside one cell, between its nodes.
+    let e = geometry(&BODY_ONLY.replace("radius = 1.0", "center = [0.1, 0.1, 0.1]\nradius = 0.01"));
+    assert_eq!((e.kind, e.key.as_str()), (SceneErrorKind::Geometry, "geometry"), "{e}");
+}
+
+#[test]
+fn an_image_with_gray_values_that_are_not_numbers_is_an_error_at_its_path() {
+    let dir = scratch("nan-image");
+    let ball = VoxelImage::from_fn([8; 3], [0.15; 3], [0.075; 3], |x| {
+        if (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).sqrt() < 0.8 {
+            1.0
+        } else {
+            0.0
+        }
+    })
+    .unwrap();
+    let mut data = ball.data().to_vec();
+    // Voxel (4, 1, 0): i + 8 j.
+    data[4 + 8] = f32::NAN;
+    let image = VoxelImage::new([8; 3], [0.15; 3], [0.075; 3], data).unwrap();
+    write_nifti(&dir.join("nan.nii"), &image).unwrap();
+    let scene_path = dir.join("nan.toml");
+    std::fs::write(
+        &scene_path,
+        format!("{SYMMETRY}[geometry]\nshape = \"image\"\npath = \"nan.nii\"\nthreshold = 0.5\n"),
+    )
+    .unwrap();
+    let e = Scene::from_path(&scene_path).unwrap_err();
+    expect(&e, SceneErrorKind::Image, "geometry.path", 5, "not finite");
+    assert!(e.message.contains("voxel (4, 1, 0)"), "{e}");
+    let _ = std::fs::remove_dir_all(&dir);
 }

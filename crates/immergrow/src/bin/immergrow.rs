@@ -15,7 +15,7 @@
 //! The arguments are parsed by hand: three subcommands with at most three flags do not
 //! justify a dependency.
 
-use immergrow::scene::{Quadrature, Scene};
+use immergrow::scene::{Purpose, Quadrature, Scene};
 use std::error::Error;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -29,7 +29,8 @@ Usage:
       Parse and validate the scene; print the grid, cell and unknown counts, then \"ok\".
   immergrow quadrature SCENE.toml [--method saye|octree|indicator] [--order Q] [--depth K]
       Build the cut-cell rules of the scene's body (with the given overrides) and print one
-      JSON line: volume, area (null without surface rule), points, cut_cells, seconds.
+      JSON line: volume, area (null without surface rule), points, cut_cells, seconds. Only
+      [mesh], [geometry] and [quadrature] need to be valid (and the file a scene file).
   immergrow run SCENE.toml [--out DIR] [--resume]
       Run the simulation; DIR overrides [output] dir. After every converged load step
       DIR/summary.json and DIR/checkpoint.bin are rewritten; --resume continues a killed or
@@ -257,9 +258,11 @@ struct QuadratureLine {
 
 /// `immergrow quadrature`: volume, area, points and time of the cut-cell rules.
 fn quadrature(path: &Path, method: Option<&str>, order: Option<usize>, depth: Option<usize>) -> Result<(), Failure> {
-    let mut scene = Scene::from_path(path).map_err(Failure::input)?;
+    // The rules need the mesh, the body and the quadrature only: a scene without boundary
+    // conditions (or with an unfinished material) is measured all the same.
+    let mut scene = Scene::from_path_for(path, Purpose::Geometry).map_err(Failure::input)?;
     scene.quadrature = overridden(&scene, method, order, depth).map_err(Failure::input)?;
-    scene.validate().map_err(Failure::input)?;
+    scene.validate_for(Purpose::Geometry).map_err(Failure::input)?;
     let rule = scene.quadrature().map_err(Failure::input)?;
     let body = scene.discrete_level_set().map_err(Failure::input)?;
     let surface = scene.quadrature.has_surface_rule();
