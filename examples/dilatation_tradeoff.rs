@@ -7,6 +7,12 @@
 //!
 //!   cargo run --release --example dilatation_tradeoff              # table, out/dilatation_tradeoff.svg
 //!   cargo run --release --example dilatation_tradeoff -- --max-n 16 --json
+//!   cargo run --release --example dilatation_tradeoff -- --lambdas 1,3,10,30,100 --degrees 1,2,3 --n 16,8,6
+//!
+//! `--lambdas` sets the λ/μ values (default 10 and 1000), `--degrees` the degrees (default
+//! 1, 2), `--n` one grid per degree instead of the sizes 4, 8, … up to `--max-n` (twice that
+//! for Q1). Selecting `dilatation = "auto"` is measured with these rows: `auto` takes the
+//! projected element where it wins.
 //!
 //! Every run goes through the scene runner (energy per intermediate volume, ghost penalty
 //! γ = 0.1, 2 load steps, Saye order k + 2, no VTK).
@@ -162,14 +168,46 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         Some(i) => args.get(i + 1).ok_or("--max-n needs a value")?.parse()?,
         None => 8,
     };
+    let list = |flag: &str| -> Result<Option<Vec<String>>, Box<dyn std::error::Error>> {
+        Ok(match args.iter().position(|a| a == flag) {
+            Some(i) => Some(
+                args.get(i + 1)
+                    .ok_or(format!("{flag} needs a value"))?
+                    .split(',')
+                    .map(String::from)
+                    .collect(),
+            ),
+            None => None,
+        })
+    };
+    let lambdas: Vec<f64> = match list("--lambdas")? {
+        Some(v) => v.iter().map(|x| x.parse()).collect::<Result<_, _>>()?,
+        None => vec![10.0, 1000.0],
+    };
+    let degrees: Vec<usize> = match list("--degrees")? {
+        Some(v) => v.iter().map(|x| x.parse()).collect::<Result<_, _>>()?,
+        None => vec![1, 2],
+    };
+    let fixed_n: Option<Vec<usize>> = match list("--n")? {
+        Some(v) => Some(v.iter().map(|x| x.parse()).collect::<Result<_, _>>()?),
+        None => None,
+    };
+    if fixed_n.as_ref().is_some_and(|v| v.len() != degrees.len()) {
+        return Err("--n needs one grid per degree".into());
+    }
     let mut rows = Vec::new();
-    for lambda in [10.0, 1000.0] {
-        for degree in [1usize, 2] {
+    for &lambda in &lambdas {
+        for (d, &degree) in degrees.iter().enumerate() {
             for dilatation in ["pointwise", "projected"] {
                 // Q1 to twice the Q2 size (about the same dofs).
                 let limit = if degree == 1 { 2 * max_n } else { max_n };
-                let mut n = 4;
-                while n <= limit {
+                let sizes: Vec<usize> = match &fixed_n {
+                    Some(v) => vec![v[d]],
+                    None => std::iter::successors(Some(4usize), |n| Some(2 * n))
+                        .take_while(|&n| n <= limit)
+                        .collect(),
+                };
+                for n in sizes {
                     let s = scene(degree, dilatation, lambda, n)?;
                     let dir = std::env::temp_dir().join(format!("immergrow-dilatation-{}", std::process::id()));
                     let summary = run(&s, &dir, &mut |_| {})?;
@@ -194,7 +232,6 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                         newton_iterations: summary.steps.iter().map(|s| s.residuals.len().saturating_sub(1)).sum(),
                         seconds: summary.timings.total,
                     });
-                    n *= 2;
                 }
             }
         }
