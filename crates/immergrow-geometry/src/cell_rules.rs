@@ -423,9 +423,9 @@ fn to_local<const D: usize>(points: &mut [f64], lo: [f64; D], hi: [f64; D]) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::{DiscreteLevelSet, Ellipsoid, HalfSpace};
+    use crate::{AxisBox, DiscreteLevelSet, Ellipsoid, HalfSpace};
     use immergrow_mesh::LagrangeSpace;
-    use immergrow_quadrature::{Indicator, Saye};
+    use immergrow_quadrature::{Indicator, Octree, Saye};
     use std::f64::consts::PI;
 
     #[test]
@@ -497,6 +497,132 @@ mod tests {
                 rules.total_area()
             );
             assert!((rules.total_volume() - 0.5).abs() < 1e-13);
+        }
+    }
+
+    /// Surface points of `rules` whose normal is ±e_axis (sign `side` 0: −, 1: +), with the
+    /// coordinate `plane` along that axis: (area, points, whether every owning cell holds
+    /// body volume).
+    fn face_area<const D: usize>(rules: &CellRules<D>, axis: usize, side: usize, plane: f64) -> (f64, usize, bool) {
+        let grid = rules.grid();
+        let (mut area, mut points, mut owners_hold_volume) = (0.0, 0, true);
+        for &cell in rules.cut_cells() {
+            let s = rules.surface(cell);
+            for j in 0..s.len() {
+                let n = &s.normals[D * j..D * j + D];
+                let expected = if side == 0 { -1.0 } else { 1.0 };
+                if n[axis] != expected {
+                    continue;
+                }
+                let xi: [f64; D] = std::array::from_fn(|a| s.points[D * j + a]);
+                let x = grid.to_physical(cell, xi);
+                assert!(
+                    (x[axis] - plane).abs() <= 1e-15,
+                    "cell {cell}: point {x:?} off the plane {plane}"
+                );
+                area += s.weights[j];
+                points += 1;
+                owners_hold_volume &= !rules.volume(cell).is_empty();
+            }
+        }
+        (area, points, owners_hold_volume)
+    }
+
+    /// Checks the six faces of the box body [a, b]³ and its volume: each face is counted
+    /// exactly once, by cells on the body's side, to round-off.
+    fn assert_box_rules(rules: &CellRules<3>, a: f64, b: f64, case: &str) {
+        let face = (b - a) * (b - a);
+        let mut total_points = 0;
+        for axis in 0..3 {
+            for (side, plane) in [(0, a), (1, b)] {
+                let (area, points, on_body_side) = face_area(rules, axis, side, plane);
+                // Sum of `points` positive weights, each a product of a few Gauss weights and
+                // lengths (relative error ≤ 4ε): error ≤ (points + 4) ε × area.
+                let tol = (points + 4) as f64 * f64::EPSILON * face;
+                assert!(
+                    (area - face).abs() <= tol,
+                    "{case}: face axis {axis} side {side}: area {area} vs {face}"
+                );
+                assert!(
+                    on_body_side,
+                    "{case}: face axis {axis} side {side} owned by an empty cell"
+                );
+                total_points += points;
+            }
+        }
+        let (_, surface_points) = rules.cut_points();
+        assert_eq!(total_points, surface_points, "{case}: surface points off the box faces");
+        let volume = (b - a).powi(3);
+        assert!(
+            (rules.total_volume() - volume).abs() <= 1e3 * f64::EPSILON * volume,
+            "{case}: volume {} vs {volume}",
+            rules.total_volume()
+        );
+    }
+
+    #[test]
+    fn box_faces_on_grid_planes_are_counted_once_by_the_cells_inside_the_body() {
+        // The box [0.25, 0.625]³ on the 8³ grid of the unit cube: all six faces lie on node
+        // planes, three are lower faces of the cells inside, three upper faces. The nodal
+        // interpolants (Q1, Q2) of its signed distance vanish exactly on the faces and are
+        // positive inside, so the discrete body is the box itself.
+        let grid = Grid::new([0.0; 3], [1.0; 3], [8; 3]).unwrap();
+        let (a, b) = (0.25, 0.625);
+        let body = AxisBox::new([a; 3], [b; 3]).unwrap();
+        for degree in [1, 2] {
+            let options = RuleOptions {
+                geometry_degree: degree,
+                ..Default::default()
+            };
+            let f_h = DiscreteLevelSet::interpolate(LagrangeSpace::new(grid.clone(), degree).unwrap(), &body);
+            for q in [1, 3] {
+                let saye = Saye::new(q).unwrap();
+                let rules = CellRules::build(&grid, &f_h, &saye, options).unwrap();
+                assert_box_rules(&rules, a, b, &format!("Q{degree} saye q={q}"));
+                let rules = CellRules::build(&grid, &body, &saye, options).unwrap();
+                assert_box_rules(&rules, a, b, &format!("analytic degree {degree} saye q={q}"));
+            }
+            let rules = CellRules::build(&grid, &f_h, &Octree::new(2, 2).unwrap(), options).unwrap();
+            assert_box_rules(&rules, a, b, &format!("Q{degree} octree"));
+        }
+    }
+
+    #[test]
+    fn slab_faces_off_and_on_grid_planes_are_exact() {
+        // Control: the slab a < x_axis < b across the whole grid, with faces off the node
+        // planes (cut cells) and on them; the nodal interpolant is exact (linear across each
+        // face), so the area is 2 and the volume b − a, to round-off.
+        let grid = Grid::new([0.0; 3], [1.0; 3], [8; 3]).unwrap();
+        for (a, b) in [(0.3, 0.7), (0.25, 0.625)] {
+            for axis in 0..3 {
+                let mut lo = [-1.0; 3];
+                let mut hi = [2.0; 3];
+                lo[axis] = a;
+                hi[axis] = b;
+                let slab = AxisBox::new(lo, hi).unwrap();
+                for degree in [1, 2] {
+                    let options = RuleOptions {
+                        geometry_degree: degree,
+                        ..Default::default()
+                    };
+                    let f_h = DiscreteLevelSet::interpolate(LagrangeSpace::new(grid.clone(), degree).unwrap(), &slab);
+                    let rules = CellRules::build(&grid, &f_h, &Saye::new(3).unwrap(), options).unwrap();
+                    let case = format!("slab ({a}, {b}) axis {axis} Q{degree}");
+                    for (side, plane) in [(0, a), (1, b)] {
+                        let (area, points, on_body_side) = face_area(&rules, axis, side, plane);
+                        let tol = (points + 4) as f64 * f64::EPSILON;
+                        assert!((area - 1.0).abs() <= tol, "{case} side {side}: {area}");
+                        assert!(on_body_side, "{case} side {side}");
+                    }
+                    let tol = 1e3 * f64::EPSILON;
+                    assert!(
+                        (rules.total_area() - 2.0).abs() <= tol,
+                        "{case}: {}",
+                        rules.total_area()
+                    );
+                    assert!((rules.total_volume() - (b - a)).abs() <= tol, "{case}");
+                }
+            }
         }
     }
 

@@ -2,15 +2,21 @@
 //!
 //! The Bernstein coefficients of a polynomial enclose its range on the cell (convex-hull
 //! property), so a cell is called [`CellKind::Inside`] only when every coefficient is
-//! strictly positive and [`CellKind::Outside`] only when every coefficient is strictly
-//! negative. Everything else is [`CellKind::Cut`]: a cut cell is never called uncut.
+//! positive beyond the zero tolerance (`c > ` [`Bernstein::zero_tolerance`], i.e.
+//! [`ZERO_TOLERANCE`](immergrow_quadrature::bernstein::ZERO_TOLERANCE) times the largest
+//! magnitude) and [`CellKind::Outside`] only when
+//! every coefficient is below its negative. Everything else is [`CellKind::Cut`]: a cut
+//! cell is never called uncut.
 //!
 //! **Touching zero sets.** Where the zero set only touches the cell (a corner, an edge or a
-//! whole face lies on {f = 0}, the rest has one sign), a coefficient is exactly zero and
-//! the cell is classified `Cut`. This is the conservative choice: the cut-cell quadrature
-//! then returns the full cell or nothing, and a plane lying on a grid plane makes both
-//! neighbouring cells `Cut`. Loose bounds can also call a one-signed cell `Cut`; that costs
-//! a cut quadrature, never accuracy.
+//! whole face lies on {f = 0}, the rest has one sign), a coefficient is zero, or round-off
+//! of zero, and the cell is classified `Cut`. This is the conservative choice, and the one
+//! the cut-cell quadrature relies on: the same tolerance decides there which faces carry
+//! f ≡ 0, and a face with f ≡ 0 belongs to the cell on the body's side, which returns its
+//! full volume and the surface on that face (the cell on the other side returns nothing).
+//! A plane lying on a grid plane therefore makes both neighbouring cells `Cut`, and the
+//! one inside the body holds the surface. Loose bounds can also call a one-signed cell
+//! `Cut`; that costs a cut quadrature, never accuracy.
 
 use crate::{GeometryError, LevelSet};
 use immergrow_mesh::Grid;
@@ -28,12 +34,14 @@ pub enum CellKind {
     Cut,
 }
 
-/// Classifies one cell polynomial by its Bernstein bounds.
+/// Classifies one cell polynomial by its Bernstein bounds, with coefficients within
+/// [`Bernstein::zero_tolerance`] of zero counted as zero (see the module documentation).
 pub fn classify_polynomial(poly: &Bernstein) -> CellKind {
     let (lo, hi) = poly.bounds();
-    if lo > 0.0 {
+    let tol = poly.zero_tolerance();
+    if lo > tol {
         CellKind::Inside
-    } else if hi < 0.0 {
+    } else if hi < -tol {
         CellKind::Outside
     } else {
         CellKind::Cut

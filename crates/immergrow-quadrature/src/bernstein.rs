@@ -17,6 +17,13 @@ use crate::QuadratureError;
 /// Largest supported degree per axis.
 pub const MAX_DEGREE: usize = 31;
 
+/// Relative tolerance below which a Bernstein coefficient counts as zero in the decisions
+/// that degenerate geometry needs: a coefficient `c` with `|c| ≤ ZERO_TOLERANCE · max|cᵢ|`
+/// (see [`Bernstein::zero_tolerance`]) is round-off of an exact zero. Cell classification,
+/// the faces on which ψ ≡ 0 ([`Bernstein::vanishing_order`]) and the cut-cell rules all
+/// use it, so that they agree on which cells touch the interface.
+pub const ZERO_TOLERANCE: f64 = 1e-14;
+
 /// Length of the stack buffers used for one line of coefficients.
 const INLINE: usize = MAX_DEGREE + 1;
 
@@ -269,6 +276,151 @@ impl Bernstein {
         out.coeffs.reserve(coeff_count(degree));
         out.coeffs
             .extend(multi_indices(degree).map(|j| self.coeffs[flat_index(old, insert_axis(j, axis, fixed))]));
+    }
+
+    /// The absolute zero tolerance of this polynomial, [`ZERO_TOLERANCE`] times its largest
+    /// coefficient magnitude (units of the polynomial's values).
+    pub fn zero_tolerance(&self) -> f64 {
+        ZERO_TOLERANCE * self.coeffs.iter().fold(0.0f64, |m, c| m.max(c.abs()))
+    }
+
+    /// The coefficient layer `layer` along `axis` counted from the face `side` (0: the
+    /// lower face `x_axis = 0`, 1: the upper face), as a polynomial on the face's axes in
+    /// their original order; layer 0 is [`Bernstein::face`]. If the layers before it vanish,
+    /// ψ ≈ C(p, m) s^m L_m(y) near the face (s the distance to the face in local
+    /// coordinates, m = `layer`), so the sign of this layer is the sign of ψ next to the face.
+    ///
+    /// Requires `dim ≥ 2` and `layer ≤ p_axis` (debug assertions; release builds clamp the
+    /// layer and, for `dim = 1`, return the 1-D constant coefficient).
+    pub fn layer(&self, axis: usize, side: usize, layer: usize) -> Bernstein {
+        debug_assert!(axis < self.dim, "axis {axis} out of range");
+        debug_assert!(side <= 1, "side {side} is neither 0 nor 1");
+        let p = self.degree[axis];
+        debug_assert!(layer <= p, "layer {layer} beyond degree {p}");
+        let layer = layer.min(p);
+        let fixed = if side == 0 { layer } else { p - layer };
+        if self.dim == 1 {
+            debug_assert!(false, "layer of a 1-D polynomial: use the coefficient");
+            return Self::constant(1, self.coeffs[fixed]);
+        }
+        let degree = drop_axis(self.degree, axis);
+        let old = strides(self.degree);
+        Self {
+            dim: self.dim - 1,
+            degree,
+            coeffs: multi_indices(degree)
+                .map(|j| self.coeffs[flat_index(old, insert_axis(j, axis, fixed))])
+                .collect(),
+        }
+    }
+
+    /// The number m of coefficient layers along `axis`, counted from the face `side`, whose
+    /// coefficients all satisfy `|c| ≤ tol`: ψ vanishes to order m on that face (m = 0:
+    /// ψ ≢ 0 there; m = p_axis + 1: every layer vanishes, ψ ≡ 0 within `tol`).
+    pub fn vanishing_order(&self, axis: usize, side: usize, tol: f64) -> usize {
+        let p = self.degree[axis];
+        let step = strides(self.degree)[axis];
+        let starts: Vec<usize> = line_starts(self.degree, axis).collect();
+        (0..=p)
+            .take_while(|&layer| {
+                let i = if side == 0 { layer } else { p - layer };
+                starts.iter().all(|&start| self.coeffs[start + i * step].abs() <= tol)
+            })
+            .count()
+    }
+
+    /// Whether some face of the box could carry ψ ≡ 0 within `tol`: some corner coefficient
+    /// has `|c| ≤ tol` (a necessary condition, cheap: 2^dim coefficients).
+    pub fn may_vanish_on_a_face(&self, tol: f64) -> bool {
+        let st = strides(self.degree);
+        (0..1usize << self.dim).any(|corner| {
+            let k: usize = (0..self.dim)
+                .map(|a| {
+                    if corner >> a & 1 == 1 {
+                        self.degree[a] * st[a]
+                    } else {
+                        0
+                    }
+                })
+                .sum();
+            self.coeffs[k].abs() <= tol
+        })
+    }
+
+    /// The order to which the polynomial vanishes on each face of the box, `[axis][side]`
+    /// ([`Bernstein::vanishing_order`] with `tol`, 0 where it does not vanish); `None` when
+    /// it vanishes on no face, or on every layer of some axis (ψ ≡ 0 within `tol`).
+    pub fn zero_face_orders(&self, tol: f64) -> Option<[[usize; 2]; 3]> {
+        if !self.may_vanish_on_a_face(tol) {
+            return None;
+        }
+        let mut orders = [[0; 2]; 3];
+        for (k, order) in orders.iter_mut().enumerate().take(self.dim) {
+            for (side, m) in order.iter_mut().enumerate() {
+                *m = self.vanishing_order(k, side, tol);
+            }
+            if order[0] + order[1] > self.degree[k] {
+                return None;
+            }
+        }
+        orders.iter().flatten().any(|&m| m > 0).then_some(orders)
+    }
+
+    /// The polynomial with every face on which it vanishes (within `tol`) divided out
+    /// ([`Bernstein::deflate`] for each order of [`Bernstein::zero_face_orders`]); `None`
+    /// when there is no such face. On the open box the result has the sign and the zero set
+    /// of the polynomial.
+    pub fn without_zero_faces(&self, tol: f64) -> Option<Bernstein> {
+        let orders = self.zero_face_orders(tol)?;
+        let mut current = self.clone();
+        for (k, order) in orders.iter().enumerate().take(self.dim) {
+            for (side, &m) in order.iter().enumerate() {
+                if m > 0 {
+                    current = current.deflate(k, side, m);
+                }
+            }
+        }
+        Some(current)
+    }
+
+    /// Divides out the factor `x_axis^m` (`side` 0) or `(1 − x_axis)^m` (`side` 1): the
+    /// polynomial ψ̃ of degree `p − m` on `axis` with ψ = x^m ψ̃ (or (1 − x)^m ψ̃), exactly
+    /// in Bernstein form. The `m` layers next to that face are taken as zero (they are
+    /// dropped), so this is exact when they vanish, see [`Bernstein::vanishing_order`]. On
+    /// the open box ψ̃ has the sign and the zero set of ψ, with ∇ψ̃ parallel to ∇ψ on that
+    /// zero set.
+    ///
+    /// Coefficients: ψ = Σ_{i ≥ m} c_i B_{i,p} = x^m Σ_j c_{j+m} [p!/(p−m)!] [j!/(j+m)!] B_{j,p−m}
+    /// for `side` 0, and the mirror image for `side` 1. Requires `m ≤ p_axis` (debug
+    /// assertion; release builds clamp it).
+    pub fn deflate(&self, axis: usize, side: usize, m: usize) -> Bernstein {
+        debug_assert!(axis < self.dim, "axis {axis} out of range");
+        let p = self.degree[axis];
+        debug_assert!(m <= p, "cannot divide out {m} layers of degree {p}");
+        let m = m.min(p);
+        let mut degree = self.degree;
+        degree[axis] = p - m;
+        let old = strides(self.degree);
+        // p!/(p−m)! · j!/(j+m)! = C(p, j+m) / C(p−m, j), both exact in f64.
+        let binomials = &BINOMIALS;
+        let coeffs = multi_indices(degree)
+            .map(|i| {
+                let j = i[axis];
+                let mut source = i;
+                let (src, ratio) = if side == 0 {
+                    (j + m, binomials[p][j + m] / binomials[p - m][j])
+                } else {
+                    (j, binomials[p][j] / binomials[p - m][j])
+                };
+                source[axis] = src;
+                self.coeffs[flat_index(old, source)] * ratio
+            })
+            .collect();
+        Self {
+            dim: self.dim,
+            degree,
+            coeffs,
+        }
     }
 
     /// de Casteljau subdivision at `t` along `axis`: the polynomial reparametrised on
@@ -1410,6 +1562,47 @@ mod tests {
         for x in sample_points(3, 9) {
             assert!((poly.eval(&x) - f(&x)).abs() < 1e-14, "at {x:?}");
         }
+    }
+
+    #[test]
+    fn layers_orders_and_deflation_of_faces_on_which_the_polynomial_vanishes() {
+        // ψ = x² (1 − y) g(x, y, z) with g > 0: order 2 on x = 0, 1 on y = 1, 0 elsewhere.
+        let g = |x: &[f64]| 1.0 + 0.5 * x[0] - 0.25 * x[1] * x[2] + 0.1 * x[2];
+        let psi = Bernstein::interpolate(3, &[3, 2, 1], |x| x[0] * x[0] * (1.0 - x[1]) * g(x)).unwrap();
+        let tol = psi.zero_tolerance();
+        assert_eq!(psi.zero_face_orders(tol), Some([[2, 0], [0, 1], [0, 0]]));
+        assert_eq!(psi.vanishing_order(0, 0, tol), 2);
+        assert!(psi.may_vanish_on_a_face(tol));
+        // Layer 2 from x = 0 has the sign of ψ next to that face: > 0 on the open face.
+        let layer = psi.layer(0, 0, 2);
+        assert_eq!(layer.degree(), [2, 1, 0]);
+        assert!(layer.bounds().0 >= 0.0 && layer.bounds().1 > 0.0);
+        assert_eq!(psi.layer(0, 0, 0), psi.face(0, 0));
+        // Deflated: ψ̃ = ψ / (x² (1 − y)) = g, of degree (1, 1, 1), exactly.
+        let deflated = psi.without_zero_faces(tol).unwrap();
+        assert_eq!(deflated.degree(), [1, 1, 1]);
+        for x in sample_points(3, 5) {
+            assert!((deflated.eval(&x) - g(&x)).abs() < 1e-14, "at {x:?}");
+        }
+        let once = psi.deflate(0, 0, 2).deflate(1, 1, 1);
+        assert_eq!(once, deflated);
+        // No zero face: nothing to do.
+        let positive = Bernstein::interpolate(2, &[2, 2], |x| 1.0 + x[0] * x[1]).unwrap();
+        assert!(!positive.may_vanish_on_a_face(positive.zero_tolerance()));
+        assert_eq!(positive.zero_face_orders(0.0), None);
+        assert_eq!(positive.without_zero_faces(0.0), None);
+        // ψ ≡ 0 is not a polynomial with zero faces.
+        assert_eq!(
+            Bernstein::new(2, &[1, 1], vec![0.0; 4]).unwrap().zero_face_orders(0.0),
+            None
+        );
+        // Round-off counts as zero: a face at 1e-17 against coefficients of 1.
+        let almost = Bernstein::new(1, &[1], vec![1e-17, 1.0]).unwrap();
+        assert_eq!(
+            almost.zero_face_orders(almost.zero_tolerance()),
+            Some([[1, 0], [0, 0], [0, 0]])
+        );
+        assert_eq!(almost.zero_face_orders(0.0), None);
     }
 
     #[test]

@@ -26,16 +26,27 @@
 //! (exactly representable, dyadic) corners of the leaf, so leaves of one box sharing a
 //! corner see the same value.
 //!
-//! **Degenerate faces.** Pieces with no area (a zero set through a vertex or along an edge
-//! of a simplex) are skipped. When the linear interpolant vanishes on a whole facet of a
-//! simplex (ψ ≡ 0 on a face of the box, or on a diagonal plane of the triangulation), the
-//! facet is shared by two simplices and must be counted once: it belongs to the simplex
-//! lying on the *lower* side of the facet, "lower" with respect to the facet normal whose
-//! first non-zero component (axes in order) is positive. For a face of the box this is the
-//! rule of [`crate::Saye`]: the box for which the face is its *upper* face owns it, so of
-//! two boxes sharing a face exactly one returns the surface on it, whatever the sign of ψ
-//! on either side. The test is exact (the interpolant's gradient on such a simplex is made
-//! of differences with zeros). Volume rules are unaffected (a face has no volume).
+//! **Degenerate faces.** Corner values within the zero tolerance
+//! ([`ZERO_TOLERANCE`](crate::bernstein::ZERO_TOLERANCE) of ψ's largest coefficient) count
+//! as zero, and a box is one-signed only when its coefficients are beyond it, as in
+//! [`crate::Saye`] and the cell classification. Pieces with no area (a zero set through a
+//! vertex or along an edge of a simplex) are skipped. When the linear interpolant vanishes
+//! on a whole facet of a simplex (ψ ≡ 0 on a face of the box or of a leaf, or on a diagonal
+//! plane of the triangulation), the facet is shared by two simplices of the Kuhn
+//! triangulation of the lattice of leaves and must be counted once, by the simplex on the
+//! body's side: a simplex returns the facet when the value at its own vertex off the facet
+//! is > 0 and the value at the other simplex's vertex off the facet is ≤ 0. That vertex is
+//! a corner of the leaf, or of the neighbouring leaf, where ψ is evaluated at the same
+//! dyadic point. The test is exact (values compared with zero). Faces of the box itself on
+//! which ψ ≡ 0 are treated first, by the rule of [`crate::Saye`] (the box returns the part
+//! of the face on whose side ψ > 0, if ψ changes sign across it: of two boxes sharing a face
+//! with one polynomial on both sides exactly one returns it, neither when the body lies on
+//! both sides or on neither), with this octree's (d − 1)-dimensional volume rule on the face;
+//! the reconstruction then works on ψ with those faces divided out, so that edges and
+//! corners of a body lying on grid planes are exact too. (Inside the box, a simplex on
+//! which the interpolant vanishes at every vertex contributes nothing: where two zero planes
+//! of ψ meet inside a box, the octree may lose the facets next to their intersection.)
+//! Volume rules are unaffected (a face has no volume).
 
 use crate::bernstein::Bernstein;
 use crate::cut::{check_box, tensor_gauss_into, CutQuadrature, Phase};
@@ -100,7 +111,8 @@ impl CutQuadrature for Octree {
             // {ψ > 0} and {ψ < 0} are empty; skips 2^(dk) empty leaves.
             return Ok(out);
         }
-        traverse(psi, Node::ROOT, self.depth, &mut |node, cell| {
+        let tol = psi.zero_tolerance();
+        traverse(psi, Node::ROOT, self.depth, tol, &mut |node, cell| {
             let (blo, bhi) = node.physical_box(lo, hi);
             let (blo, bhi) = (&blo[..d], &bhi[..d]);
             match cell {
@@ -125,12 +137,71 @@ impl CutQuadrature for Octree {
             // ψ ≡ 0 on the whole box: no well-defined surface.
             return Ok(out);
         }
-        traverse(psi, Node::ROOT, self.depth, &mut |node, cell| {
+        let tol = psi.zero_tolerance();
+        let deflated = self.zero_faces(psi, lo, hi, tol, &mut out)?;
+        let psi = deflated.as_ref().unwrap_or(psi);
+        traverse(psi, Node::ROOT, self.depth, tol, &mut |node, cell| {
             if let Cell::Cut(_) = cell {
-                reconstruct_leaf(psi, node, lo, hi, &mut out);
+                reconstruct_leaf(psi, node, lo, hi, tol, &mut out);
             }
         });
         Ok(out)
+    }
+}
+
+impl Octree {
+    /// The surface on the faces of the box on which ψ ≡ 0 (within `tol`), appended to `out`
+    /// by the rule of [`crate::Saye`]: with m the order to which ψ vanishes on the face and
+    /// L_m the coefficient layer m from it, the box returns the part {L_m > 0} of the face
+    /// when m is odd (the body lies on this side there), as this octree's (d − 1)-
+    /// dimensional volume rule of {L_m > 0} with the outward normal of the face. Returns ψ
+    /// with those faces divided out, whose zero set in the open box is the rest of the
+    /// surface; `None` when there is no such face.
+    fn zero_faces(
+        &self,
+        psi: &Bernstein,
+        lo: &[f64],
+        hi: &[f64],
+        tol: f64,
+        out: &mut SurfaceRule,
+    ) -> Result<Option<Bernstein>, QuadratureError> {
+        let Some(orders) = psi.zero_face_orders(tol) else {
+            return Ok(None);
+        };
+        let d = psi.dim();
+        let mut current = psi.clone();
+        for (k, order) in orders.iter().enumerate().take(d) {
+            for (side, &m) in order.iter().enumerate() {
+                if m == 0 {
+                    continue;
+                }
+                if m % 2 == 1 {
+                    let mut x = [0.0; 3];
+                    x[k] = if side == 0 { lo[k] } else { hi[k] };
+                    let mut normal = [0.0; 3];
+                    normal[k] = if side == 0 { -1.0 } else { 1.0 };
+                    if d == 1 {
+                        let p = current.degree()[0];
+                        if current.coeffs()[if side == 0 { m } else { p - m }] > 0.0 {
+                            out.push(&x[..1], 1.0, &normal[..1]);
+                        }
+                    } else {
+                        let layer = current.layer(k, side, m);
+                        let flo: Vec<f64> = (0..d).filter(|&a| a != k).map(|a| lo[a]).collect();
+                        let fhi: Vec<f64> = (0..d).filter(|&a| a != k).map(|a| hi[a]).collect();
+                        let face = self.volume(&layer, &flo, &fhi, Phase::Inside)?;
+                        for j in 0..face.len() {
+                            for (a, &y) in (0..d).filter(|&a| a != k).zip(face.point(j)) {
+                                x[a] = y;
+                            }
+                            out.push(&x[..d], face.weights[j], &normal[..d]);
+                        }
+                    }
+                }
+                current = current.deflate(k, side, m);
+            }
+        }
+        Ok(Some(current))
     }
 }
 
@@ -178,19 +249,21 @@ impl Node {
 
 /// What the Bernstein bounds say about a box of the subdivision.
 enum Cell<'a> {
-    /// Every coefficient has this strict sign (+1 or −1), hence so has ψ on the box.
+    /// Every coefficient has this sign (+1 or −1) beyond the zero tolerance, hence so has ψ
+    /// on the box.
     OneSigned(i8),
     /// A leaf at the depth limit not proven one-signed, with ψ on its local coordinates.
     Cut(&'a Bernstein),
 }
 
 /// Visits the leaves of the subdivision of the box of `node` (with `poly` the polynomial on
-/// its local coordinates): one-signed boxes at any level, cut leaves at level `depth`.
-fn traverse<F: FnMut(Node, Cell<'_>)>(poly: &Bernstein, node: Node, depth: usize, visit: &mut F) {
+/// its local coordinates): one-signed boxes (coefficients beyond `tol`) at any level, cut
+/// leaves at level `depth`.
+fn traverse<F: FnMut(Node, Cell<'_>)>(poly: &Bernstein, node: Node, depth: usize, tol: f64, visit: &mut F) {
     let (min, max) = poly.bounds();
-    if min > 0.0 {
+    if min > tol {
         visit(node, Cell::OneSigned(1));
-    } else if max < 0.0 {
+    } else if max < -tol {
         visit(node, Cell::OneSigned(-1));
     } else if node.level >= depth {
         visit(node, Cell::Cut(poly));
@@ -205,7 +278,7 @@ fn traverse<F: FnMut(Node, Cell<'_>)>(poly: &Bernstein, node: Node, depth: usize
                 level: node.level + 1,
                 idx,
             };
-            traverse(child, child_node, depth, visit);
+            traverse(child, child_node, depth, tol, visit);
         }
     }
 }
@@ -257,17 +330,33 @@ impl LeafFrame {
     }
 }
 
-/// Appends the piecewise-linear reconstruction of {ψ = 0} on the cut leaf `node`.
-fn reconstruct_leaf(psi: &Bernstein, node: Node, lo: &[f64], hi: &[f64], out: &mut SurfaceRule) {
+/// ψ at the lattice point `node.idx + offset` of the leaves' level (local coordinates of
+/// the root box, exact dyadic numbers, possibly outside [0, 1]), with values within `tol`
+/// of zero set to zero. Leaves sharing a lattice point compute the same integer, hence the
+/// same value.
+fn lattice_value(psi: &Bernstein, node: Node, offset: [i64; 3], tol: f64) -> f64 {
+    let d = psi.dim();
+    let mut xi = [0.0; 3];
+    for a in 0..d {
+        xi[a] = (node.idx[a] as i64 + offset[a]) as f64 * node.scale();
+    }
+    let v = psi.eval(&xi[..d]);
+    if v.abs() <= tol {
+        0.0
+    } else {
+        v
+    }
+}
+
+/// Appends the piecewise-linear reconstruction of {ψ = 0} on the cut leaf `node`; corner
+/// values within `tol` of zero count as zero.
+fn reconstruct_leaf(psi: &Bernstein, node: Node, lo: &[f64], hi: &[f64], tol: f64, out: &mut SurfaceRule) {
     let d = psi.dim();
     let n_corners = 1usize << d;
     let mut f = [0.0; 8];
     for (c, v) in f.iter_mut().enumerate().take(n_corners) {
-        let mut xi = [0.0; 3];
-        for (a, x) in xi.iter_mut().enumerate().take(d) {
-            *x = node.local(node.idx[a] + ((c >> a) & 1) as u64);
-        }
-        *v = psi.eval(&xi[..d]);
+        let offset = std::array::from_fn(|a| ((c >> a) & 1) as i64);
+        *v = lattice_value(psi, node, offset, tol);
     }
     let f = &mut f[..n_corners];
     if f.iter().any(|v| !v.is_finite()) || f.iter().all(|&v| v > 0.0) || f.iter().all(|&v| v < 0.0) {
@@ -308,33 +397,44 @@ fn reconstruct_leaf(psi: &Bernstein, node: Node, lo: &[f64], hi: &[f64], out: &m
             }
             vals[j] = f[corners[j]];
         }
+        let n_zero = vals[..=d].iter().filter(|&&v| v == 0.0).count();
+        if n_zero == d {
+            // ℓ vanishes on the facet opposite the one vertex w = v_j off it: returned by
+            // this simplex iff ℓ(w) > 0 and ψ ≤ 0 at the vertex w' off the facet of the
+            // simplex on its other side. In the Kuhn triangulation of the lattice that one
+            // swaps π_{j−1} and π_j (0 < j < d: w' = v_{j−1} + e_{π_j}, a corner of this
+            // leaf), or is the simplex of the next leaf along π_0 (j = 0:
+            // w' = (1, …, 1) + e_{π_0}) or of the previous leaf along π_{d−1} (j = d:
+            // w' = −e_{π_{d−1}}).
+            let j = (0..=d).find(|&j| vals[j] != 0.0).unwrap_or(0);
+            let other = if j > 0 && j < d {
+                f[corners[j - 1] | (1 << perm[j])]
+            } else {
+                let mut offset = [0i64; 3];
+                if j == 0 {
+                    offset[..d].fill(1);
+                    offset[perm[0]] = 2;
+                } else {
+                    offset[perm[d - 1]] = -1;
+                }
+                lattice_value(psi, node, offset, tol)
+            };
+            if !(vals[j] > 0.0 && other <= 0.0) {
+                continue;
+            }
+        }
         march_simplex(&frame, &verts[..=d], &vals[..=d], &grad, out);
     }
 }
 
 /// Marching simplices on one simplex of the leaf (`d + 1` leaf-local vertices with the
-/// values of the linear interpolant ℓ, whose leaf-local gradient is `grad`).
+/// values of the linear interpolant ℓ, whose leaf-local gradient is `grad`). A facet on
+/// which ℓ vanishes is returned: the caller has decided that this simplex owns it.
 fn march_simplex(frame: &LeafFrame, verts: &[[f64; 3]], vals: &[f64], grad: &[f64; 3], out: &mut SurfaceRule) {
     let d = frame.d;
     let n_zero = vals.iter().filter(|&&v| v == 0.0).count();
     if n_zero == d + 1 {
         return; // ℓ ≡ 0 on the simplex: no well-defined surface
-    }
-    if n_zero == d {
-        // ℓ vanishes on the facet opposite the one non-zero vertex w; the facet belongs to
-        // the simplex on its lower side. The facet normal is ∇ℓ (leaf-local, exact here:
-        // differences with zeros) and w lies on the side of sign(ℓ(w)) along it, so the
-        // simplex is on the lower side of the lexicographically positive normal iff
-        // sign(ℓ(w)) ≠ sign(first non-zero component of ∇ℓ).
-        let Some(&fw) = vals.iter().find(|&&v| v != 0.0) else {
-            return;
-        };
-        let Some(&first) = grad[..d].iter().find(|&&g| g != 0.0) else {
-            return;
-        };
-        if (fw > 0.0) == (first > 0.0) {
-            return;
-        }
     }
     // The vertices of the zero set: the zero vertices, and one point on every edge from a
     // positive to a negative vertex (none when ℓ vanishes on a facet).
@@ -680,9 +780,10 @@ mod tests {
     }
 
     #[test]
-    fn surface_on_a_shared_face_is_owned_by_the_box_below_it() {
+    fn surface_on_a_shared_face_is_owned_by_the_box_on_the_body_side() {
         // ψ = ±(0.5 − x_axis) vanishes on the face x_axis = 0.5 shared by the boxes
-        // [0.25, 0.5] and [0.5, 0.75] along that axis (extent 0.25 along the others).
+        // [0.25, 0.5] and [0.5, 0.75] along that axis (extent 0.25 along the others): the
+        // box holding the body {ψ > 0} (below for +, above for −) returns it.
         for d in 1..=3 {
             for axis in 0..d {
                 for sign in [1.0, -1.0] {
@@ -703,10 +804,11 @@ mod tests {
                             surf.measure()
                         };
                         let (below, above) = (area(0.25), area(0.5));
+                        let (owner, other) = if sign > 0.0 { (below, above) } else { (above, below) };
                         let face = 0.25f64.powi(d as i32 - 1);
                         let case = format!("d={d} axis={axis} sign={sign} k={k}");
-                        assert!((below - face).abs() <= 1e-15, "{case}: {below}");
-                        assert_eq!(above, 0.0, "{case}");
+                        assert!((owner - face).abs() <= 1e-15, "{case}: {owner}");
+                        assert_eq!(other, 0.0, "{case}");
                     }
                 }
             }
@@ -714,13 +816,68 @@ mod tests {
     }
 
     #[test]
-    fn plane_on_the_lower_face_belongs_to_the_neighbour_and_on_the_upper_face_to_this_box() {
+    fn plane_on_a_face_belongs_to_this_box_exactly_when_the_body_is_inside_it() {
+        // ψ = x (body x > 0, inside the box) and ψ = 1 − z (body z < 1, inside): the lower
+        // and the upper face are returned; ψ = −x and ψ = z − 1 (body outside): nothing.
         let oct = Octree::new(2, 2).unwrap();
         let (lo, hi) = ([0.0; 3], [1.0; 3]);
-        let lower = oct.surface(&plane(&[1.0, 0.0, 0.0], 0.0, &lo, &hi), &lo, &hi).unwrap();
-        let upper = oct.surface(&plane(&[0.0, 0.0, 1.0], -1.0, &lo, &hi), &lo, &hi).unwrap();
-        assert!(lower.is_empty());
-        assert!((upper.measure() - 1.0).abs() < 1e-15);
+        for (a, b, owned) in [
+            ([1.0, 0.0, 0.0], 0.0, true),
+            ([0.0, 0.0, -1.0], 1.0, true),
+            ([-1.0, 0.0, 0.0], 0.0, false),
+            ([0.0, 0.0, 1.0], -1.0, false),
+        ] {
+            let surf = oct.surface(&plane(&a, b, &lo, &hi), &lo, &hi).unwrap();
+            let expected = if owned { 1.0 } else { 0.0 };
+            assert!(
+                (surf.measure() - expected).abs() < 1e-15,
+                "a={a:?} b={b}: {}",
+                surf.measure()
+            );
+        }
+    }
+
+    #[test]
+    fn zero_faces_with_the_body_on_both_sides_or_neither_belong_to_no_box() {
+        // ψ = ±(x − 0.5)²: zero on the face x = 0.5 shared by [0, 0.5] and [0.5, 1], one sign
+        // on both sides: no boundary there, neither box returns it; the cube ψ = (x − 0.5)³
+        // has the body above: the box above returns it.
+        for k in 0..=2 {
+            let oct = Octree::new(k, 2).unwrap();
+            for (power, sign) in [(2, 1.0), (2, -1.0), (3, 1.0)] {
+                let area = |start: f64| {
+                    let (lo, hi) = ([start, 0.0, 0.0], [start + 0.5, 1.0, 1.0]);
+                    let psi = Bernstein::interpolate(3, &[power, 1, 1], |xi| {
+                        sign * (lo[0] + xi[0] * (hi[0] - lo[0]) - 0.5).powi(power as i32)
+                    })
+                    .unwrap();
+                    oct.surface(&psi, &lo, &hi).unwrap().measure()
+                };
+                let (below, above) = (area(0.0), area(0.5));
+                let case = format!("k={k} power={power} sign={sign}: {below} + {above}");
+                if power == 3 {
+                    assert!((above - 1.0).abs() < 1e-15 && below == 0.0, "{case}");
+                } else {
+                    assert_eq!(below + above, 0.0, "{case}");
+                }
+                // The same plane inside the box [0, 1]³, on the faces of the leaves.
+                let (lo, hi) = ([0.0; 3], [1.0; 3]);
+                let psi =
+                    Bernstein::interpolate(3, &[power, 1, 1], |xi| sign * (xi[0] - 0.5).powi(power as i32)).unwrap();
+                let inner = oct.surface(&psi, &lo, &hi).unwrap();
+                // (k = 0: one leaf, whose corner values give the plane x = 0.5 exactly.)
+                let expected = if power == 3 { 1.0 } else { 0.0 };
+                assert!(
+                    (inner.measure() - expected).abs() < 1e-15,
+                    "inside, {case}: {}",
+                    inner.measure()
+                );
+                for j in 0..inner.len() {
+                    assert_eq!(inner.point(j)[0], 0.5);
+                    assert_eq!(inner.normal(j), &[-1.0, 0.0, 0.0]);
+                }
+            }
+        }
     }
 
     #[test]
@@ -739,12 +896,18 @@ mod tests {
                     "eps={eps} k={k}: {v}"
                 );
                 assert!((v + outside.measure() - 1.0).abs() <= 1e-15);
+                // Below the zero tolerance the plane counts as lying on the face x = 1, which
+                // then belongs to the box above (the body's side): found once over the two.
                 let surf = oct.surface(&psi, &[0.0; 3], &[1.0; 3]).unwrap();
+                let next = Bernstein::new(3, &[1, 0, 0], vec![eps, 1.0 + eps]).unwrap();
+                let above = oct.surface(&next, &[1.0, 0.0, 0.0], &[2.0, 1.0, 1.0]).unwrap();
                 assert!(
-                    (surf.measure() - 1.0).abs() < 1e-13,
-                    "eps={eps} k={k}: {}",
-                    surf.measure()
+                    (surf.measure() + above.measure() - 1.0).abs() < 1e-13,
+                    "eps={eps} k={k}: {} + {}",
+                    surf.measure(),
+                    above.measure()
                 );
+                assert!(surf.is_empty() || above.is_empty(), "eps={eps} k={k}");
                 assert!(surf.points.iter().chain(&surf.normals).all(|c| c.is_finite()));
                 for j in 0..surf.len() {
                     assert_eq!(surf.normal(j), &[-1.0, 0.0, 0.0]);

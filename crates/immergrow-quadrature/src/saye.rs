@@ -8,10 +8,22 @@
 //! n = −∇ψ/|∇ψ| (ψ > 0 is the body). For a smooth ψ the error falls exponentially with the
 //! order q of the one-dimensional Gauss rules.
 //!
-//! **Degenerate faces.** When ψ vanishes identically on a face of the box perpendicular to
-//! the height direction, the surface lying on that face is owned by the box for which the
-//! face is its *upper* face in that direction, so that of two boxes sharing the face
-//! exactly one returns it. Volume rules are unaffected (the face has no volume).
+//! **Degenerate faces.** When ψ vanishes identically on a face F of the box (all the face's
+//! Bernstein coefficients within the zero tolerance,
+//! [`ZERO_TOLERANCE`](crate::bernstein::ZERO_TOLERANCE) of the largest), the surface lying
+//! on F belongs to the box on whose side of F the body {ψ > 0} lies: with m the order to
+//! which ψ vanishes on F and L_m the first non-zero coefficient layer next to F, the box
+//! returns the part of F where L_m > 0 (ψ > 0 next to F inside the box) if m is odd (ψ
+//! continued across F then has the opposite sign), with the outward normal of the box's
+//! face and the face's measure as weights. Of two boxes sharing F with one polynomial on
+//! both sides, exactly one returns each part of F; neither does where the body lies on both
+//! sides or on neither (m even, or L_m < 0 in both). The rule is local: a box sees only its
+//! own polynomial, so for a level set that is only continuous across F (a discrete level set
+//! whose two cells are both positive next to F, as for two bodies touching along a grid
+//! plane) each side judges the other by its own continuation. Edges and corners have no
+//! area. The rest of the zero set is found with the zero faces divided out of ψ
+//! ([`Bernstein::deflate`]), which also keeps height directions available next to them;
+//! volume rules divide them out too and are otherwise unaffected (a face has no volume).
 
 use crate::bernstein::{eval_1d, Bernstein, MAX_DEGREE};
 use crate::cut::{check_box, tensor_gauss_into, CutQuadrature, Phase};
@@ -577,6 +589,23 @@ fn volume_recursive(
         tensor_gauss(ctx, lo, hi, out, |_| true);
         return;
     }
+    // A constraint vanishing on a face has no height direction near it other than the
+    // face's normal; divided out, it keeps its sign and zero set in the open box.
+    if list.iter().any(|c| c.poly.may_vanish_on_a_face(ctx.zero_tol)) {
+        let deflated: Vec<Option<Bernstein>> = list.iter().map(|c| c.poly.without_zero_faces(ctx.zero_tol)).collect();
+        if deflated.iter().any(Option::is_some) {
+            let list = list
+                .iter()
+                .zip(&deflated)
+                .map(|(c, p)| Constraint {
+                    poly: p.as_ref().unwrap_or(c.poly),
+                    sign: c.sign,
+                })
+                .collect();
+            volume_recursive(ctx, list, lo, hi, depth, out);
+            return;
+        }
+    }
     let d = lo.len();
     match height_direction(&list, d, &box_lengths(lo, hi)[..d]) {
         Some(k) => {
@@ -716,7 +745,17 @@ fn surface_recursive(ctx: &mut Context, psi: &Bernstein, lo: &[f64], hi: &[f64],
         return;
     }
     let (min, max) = psi.bounds();
-    if min > 0.0 || max < 0.0 {
+    if min > ctx.zero_tol || max < -ctx.zero_tol {
+        return; // one-signed, no face within round-off of ψ ≡ 0
+    }
+    // The surface on faces where ψ ≡ 0, then the rest of the zero set from ψ with those
+    // faces divided out (same zero set, sign and normals in the open box).
+    let deflated = degenerate_faces(ctx, psi, lo, hi, depth, out);
+    let psi = deflated.as_ref().unwrap_or(psi);
+    let (min, max) = psi.bounds();
+    if min >= 0.0 || max <= 0.0 {
+        // Coefficients ≥ 0, not all zero: ψ > 0 on the open box (and so on for ≤ 0); a
+        // zero on the boundary that is not a whole face has no area.
         return;
     }
     let d = lo.len();
@@ -729,7 +768,7 @@ fn surface_recursive(ctx: &mut Context, psi: &Bernstein, lo: &[f64], hi: &[f64],
                 level.reduced.push(&[], 1.0);
             } else if !reduce_surface(ctx, psi, k, lo, hi, depth, &mut level) {
                 ctx.levels[d - 1] = level;
-                return; // the surface on the lower face belongs to the box below it
+                return; // ψ ≡ 0 on a face normal to k: no root off that face
             }
             lift_surface(psi, k, lo, hi, &level.reduced, &mut level.lines, out);
             ctx.levels[d - 1] = level;
@@ -749,9 +788,93 @@ fn surface_recursive(ctx: &mut Context, psi: &Bernstein, lo: &[f64], hi: &[f64],
     }
 }
 
+/// The surface lying on the faces of the box on which ψ ≡ 0 (within the zero tolerance),
+/// appended to `out`; returns ψ with those faces divided out ([`Bernstein::deflate`]), or
+/// `None` when there is no such face.
+///
+/// Ownership (see the module documentation): with m the order to which ψ vanishes on the
+/// face F and L_m the first non-zero coefficient layer next to it, ψ ≈ C(p, m) s^m L_m
+/// near F (s ≥ 0 the distance into the box), and the polynomial continued across F has the
+/// sign (−1)^m L_m there. For odd m the body {ψ > 0} lies on this side where L_m > 0 and on
+/// the other side where L_m < 0, so this box returns the part {L_m > 0} of F, as the
+/// (d − 1)-dimensional volume rule of {L_m > 0} with the outward normal of the face. The
+/// box on the other side sees the opposite sign and returns the rest: of two boxes sharing
+/// F, exactly one returns each part of it. For even m the body lies on both sides of F or
+/// on neither, and F is no boundary: neither box returns it.
+fn degenerate_faces(
+    ctx: &mut Context,
+    psi: &Bernstein,
+    lo: &[f64],
+    hi: &[f64],
+    depth: usize,
+    out: &mut SurfaceRule,
+) -> Option<Bernstein> {
+    let orders = psi.zero_face_orders(ctx.zero_tol)?;
+    let mut current: Option<Bernstein> = None;
+    for (k, order) in orders.iter().enumerate().take(lo.len()) {
+        for (side, &m) in order.iter().enumerate() {
+            if m == 0 {
+                continue;
+            }
+            let poly = current.as_ref().unwrap_or(psi);
+            if m % 2 == 1 {
+                face_rule(ctx, poly, k, side, m, lo, hi, depth, out);
+            }
+            current = Some(poly.deflate(k, side, m));
+        }
+    }
+    current
+}
+
+/// Appends the part {L_m > 0} of the face `x_k = side` (L_m the coefficient layer `m` from
+/// that face), with weights of the face's measure and the unit normal ∓e_k pointing out of
+/// the box (the body lies inside it there).
+#[allow(clippy::too_many_arguments)]
+fn face_rule(
+    ctx: &mut Context,
+    psi: &Bernstein,
+    k: usize,
+    side: usize,
+    m: usize,
+    lo: &[f64],
+    hi: &[f64],
+    depth: usize,
+    out: &mut SurfaceRule,
+) {
+    let d = lo.len();
+    let mut normal = [0.0; 3];
+    normal[k] = if side == 0 { -1.0 } else { 1.0 };
+    let mut x = [0.0; 3];
+    x[k] = if side == 0 { lo[k] } else { hi[k] };
+    if d == 1 {
+        let p = psi.degree()[0];
+        let layer = psi.coeffs()[if side == 0 { m } else { p - m }];
+        if layer > 0.0 {
+            out.push(&x[..1], 1.0, &normal[..1]);
+        }
+        return;
+    }
+    let layer = psi.layer(k, side, m);
+    let (flo, fhi) = (without_axis(lo, k), without_axis(hi, k));
+    let mut face = VolumeRule::new(d - 1);
+    let list = vec![Constraint { poly: &layer, sign: 1 }];
+    volume_recursive(ctx, list, &flo[..d - 1], &fhi[..d - 1], depth, &mut face);
+    for j in 0..face.len() {
+        let y = face.point(j);
+        for (a, &ya) in (0..d).filter(|&a| a != k).zip(y) {
+            x[a] = ya;
+        }
+        push_coordinates(&mut out.points, &x, d);
+        push_coordinates(&mut out.normals, &normal, d);
+        out.weights.push(face.weights[j]);
+    }
+}
+
 /// Steps 3–4 for the surface: the reduced volume rule, in `level.reduced`, of the points
-/// above which ψ changes sign between the faces along `k`; `false` when ψ ≡ 0 on the
-/// lower face (that surface belongs to the box below).
+/// above which ψ changes sign between the faces along `k`; `false` when ψ ≡ 0 on one of
+/// the two faces. (ψ is strictly monotone along k, so its only root on each line is then
+/// on that face; [`surface_recursive`] has divided such faces out before, and a face of a
+/// sub-box that still vanishes is handled there too.)
 fn reduce_surface(
     ctx: &mut Context,
     psi: &Bernstein,
@@ -768,20 +891,19 @@ fn reduce_surface(
     };
     psi.face_into(k, 0, lower);
     psi.face_into(k, 1, upper);
-    if is_zero(lower, ctx.zero_tol) {
+    if is_zero(lower, ctx.zero_tol) || is_zero(upper, ctx.zero_tol) {
         return false;
     }
-    let mut reduced_list = Vec::with_capacity(2);
-    reduced_list.push(Constraint {
-        poly: lower,
-        sign: -sigma,
-    });
-    if !is_zero(upper, ctx.zero_tol) {
-        reduced_list.push(Constraint {
+    let reduced_list = vec![
+        Constraint {
+            poly: lower,
+            sign: -sigma,
+        },
+        Constraint {
             poly: upper,
             sign: sigma,
-        });
-    }
+        },
+    ];
     reduced_volume(ctx, reduced_list, lo, hi, k, depth, &mut level.reduced);
     true
 }
@@ -1006,33 +1128,186 @@ mod tests {
         }
     }
 
+    /// ψ = g(x) on the box, interpolated exactly at degree `degree` per axis.
+    fn on_box(lo: &[f64], hi: &[f64], degree: usize, g: impl Fn(&[f64]) -> f64) -> Bernstein {
+        let d = lo.len();
+        Bernstein::interpolate(d, &vec![degree; d], |xi| {
+            let x: Vec<f64> = (0..d).map(|a| lo[a] + xi[a] * (hi[a] - lo[a])).collect();
+            g(&x)
+        })
+        .unwrap()
+    }
+
     #[test]
-    fn surface_on_a_shared_face_is_owned_by_exactly_one_box() {
-        // ψ = 0.5 − x vanishes on the face x = 0.5 shared by [0.25, 0.5] and [0.5, 0.75].
+    fn surface_on_a_shared_face_is_owned_by_the_box_on_the_body_side() {
+        // ψ = ±(0.5 − x_axis) vanishes on the face x_axis = 0.5 shared by the boxes
+        // [0.25, 0.5] and [0.5, 0.75] along that axis (extent 0.25 along the others): the
+        // box holding the body {ψ > 0} returns the face, with the normal out of the body.
         let saye = Saye::new(3).unwrap();
-        let area = |lo: [f64; 3], hi: [f64; 3]| {
-            let psi = Bernstein::interpolate(3, &[1, 1, 1], |xi| 0.5 - (lo[0] + xi[0] * (hi[0] - lo[0]))).unwrap();
-            saye.surface(&psi, &lo, &hi).unwrap().measure()
-        };
-        let below = area([0.25, 0.0, 0.0], [0.5, 0.25, 0.25]);
-        let above = area([0.5, 0.0, 0.0], [0.75, 0.25, 0.25]);
-        assert!((below + above - 0.0625).abs() < 1e-15, "{below} + {above}");
-        assert!(below == 0.0 || above == 0.0);
+        for d in 1..=3 {
+            for axis in 0..d {
+                for sign in [1.0, -1.0] {
+                    let rule = |start: f64| {
+                        let mut lo = vec![0.0; d];
+                        let mut hi = vec![0.25; d];
+                        lo[axis] = start;
+                        hi[axis] = start + 0.25;
+                        let psi = on_box(&lo, &hi, 1, |x| sign * (0.5 - x[axis]));
+                        let (rule, stats) = saye.surface_with_stats(&psi, &lo, &hi).unwrap();
+                        assert_eq!(stats.fallbacks, 0);
+                        rule
+                    };
+                    let (below, above) = (rule(0.25), rule(0.5));
+                    let (owner, other) = if sign > 0.0 { (&below, &above) } else { (&above, &below) };
+                    let face = 0.25f64.powi(d as i32 - 1);
+                    let case = format!("d={d} axis={axis} sign={sign}");
+                    // Products of Gauss weights and lengths, summed: a few ε.
+                    assert!(
+                        (owner.measure() - face).abs() <= 8.0 * f64::EPSILON * face,
+                        "{case}: {}",
+                        owner.measure()
+                    );
+                    assert!(other.is_empty(), "{case}: the empty side returned {}", other.measure());
+                    for j in 0..owner.len() {
+                        assert_eq!(owner.point(j)[axis], 0.5, "{case}");
+                        let n: Vec<f64> = (0..d).map(|a| if a == axis { sign } else { 0.0 }).collect();
+                        assert_eq!(owner.normal(j), &n[..], "{case}");
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn zero_faces_with_the_body_on_both_sides_or_neither_belong_to_no_box() {
+        // ψ = ±(x − 0.5)^m vanishes to order m on x = 0.5. Odd m: the body lies on one
+        // side, whose box returns the face; even m: on both sides or on neither, and the
+        // plane is no boundary.
+        let saye = Saye::new(3).unwrap();
+        for m in 1..=4 {
+            for sign in [1.0, -1.0] {
+                let rule = |start: f64| {
+                    let (lo, hi) = ([start, 0.0], [start + 0.5, 1.0]);
+                    let psi = on_box(&lo, &hi, m, |x| sign * (x[0] - 0.5).powi(m as i32));
+                    let (rule, stats) = saye.surface_with_stats(&psi, &lo, &hi).unwrap();
+                    assert_eq!(stats.fallbacks, 0, "m={m} sign={sign}");
+                    rule.measure()
+                };
+                let (below, above) = (rule(0.0), rule(0.5));
+                let case = format!("m={m} sign={sign}: {below} + {above}");
+                if m % 2 == 1 {
+                    let (owner, other) = if sign > 0.0 { (above, below) } else { (below, above) };
+                    assert!((owner - 1.0).abs() <= 8.0 * f64::EPSILON, "{case}");
+                    assert_eq!(other, 0.0, "{case}");
+                } else {
+                    assert_eq!(below + above, 0.0, "{case}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn faces_at_edges_and_corners_of_a_box_body_are_returned_whole_and_exactly() {
+        // ψ = x y (z) on the unit box: the body fills the box and ψ ≡ 0 on the lower faces
+        // (the box is the corner cell of a box body); ψ has no height direction near the
+        // edge, which is no reason for a fallback. −ψ: the box is outside, nothing.
+        for q in [1, 4] {
+            let saye = Saye::new(q).unwrap();
+            for d in 2..=3 {
+                let (lo, hi) = (vec![0.0; d], vec![1.0, 0.5, 0.25][..d].to_vec());
+                for sign in [1.0, -1.0] {
+                    let psi = on_box(&lo, &hi, 1, |x| sign * x.iter().product::<f64>());
+                    let (surf, stats) = saye.surface_with_stats(&psi, &lo, &hi).unwrap();
+                    let (vol, vstats) = saye.volume_with_stats(&psi, &lo, &hi, Phase::Inside).unwrap();
+                    assert_eq!((stats.fallbacks, vstats.fallbacks), (0, 0), "q={q} d={d}");
+                    let volume: f64 = hi.iter().product();
+                    if sign < 0.0 {
+                        assert!(surf.is_empty() && vol.is_empty(), "q={q} d={d}");
+                        continue;
+                    }
+                    assert!((vol.measure() - volume).abs() <= 8.0 * f64::EPSILON * volume);
+                    // The lower face normal to each axis, with the outward normal −e_axis.
+                    for (axis, length) in hi.iter().enumerate() {
+                        let face = volume / length;
+                        let area: f64 = (0..surf.len())
+                            .filter(|&j| surf.normal(j)[axis] == -1.0)
+                            .map(|j| {
+                                assert_eq!(surf.point(j)[axis], 0.0);
+                                surf.weights[j]
+                            })
+                            .sum();
+                        assert!(
+                            (area - face).abs() <= 8.0 * f64::EPSILON * face,
+                            "q={q} d={d} axis={axis}: {area}"
+                        );
+                    }
+                    let faces: f64 = (0..d).map(|a| volume / hi[a]).sum();
+                    assert!(
+                        (surf.measure() - faces).abs() <= 16.0 * f64::EPSILON * faces,
+                        "q={q} d={d}"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_zero_face_met_by_a_transversal_surface_is_split_between_the_boxes() {
+        // ψ = x (y − 0.3) on [−1, 1] × [0, 1]: ψ ≡ 0 on the plane x = 0, the body {ψ > 0} is
+        // above it (x > 0) for y > 0.3 and below it for y < 0.3; the line y = 0.3 crosses.
+        // Right box [0, 1]²: the face part y > 0.3 (length 0.7) and the line (length 1);
+        // left box [−1, 0] × [0, 1]: the part y < 0.3 and its line. Volumes 0.7 and 0.3.
+        for q in [2, 5] {
+            let saye = Saye::new(q).unwrap();
+            for (lo, hi, face, volume) in [([0.0, 0.0], [1.0, 1.0], 0.7, 0.7), ([-1.0, 0.0], [0.0, 1.0], 0.3, 0.3)] {
+                let psi = on_box(&lo, &hi, 1, |x| x[0] * (x[1] - 0.3));
+                let (surf, stats) = saye.surface_with_stats(&psi, &lo, &hi).unwrap();
+                let (vol, vstats) = saye.volume_with_stats(&psi, &lo, &hi, Phase::Inside).unwrap();
+                assert_eq!((stats.fallbacks, vstats.fallbacks), (0, 0), "q={q} box {lo:?}");
+                let on_face: f64 = (0..surf.len())
+                    .filter(|&j| surf.point(j)[0] == 0.0 && surf.normal(j)[1] == 0.0)
+                    .map(|j| surf.weights[j])
+                    .sum();
+                // Points and weights from one root per line (exact for this plane) and a
+                // Gauss rule: round-off of a few ε per point.
+                let tol = 64.0 * f64::EPSILON;
+                assert!((on_face - face).abs() <= tol, "q={q} box {lo:?}: face {on_face}");
+                assert!(
+                    (surf.measure() - face - 1.0).abs() <= tol,
+                    "q={q} box {lo:?}: {}",
+                    surf.measure()
+                );
+                assert!(
+                    (vol.measure() - volume).abs() <= tol,
+                    "q={q} box {lo:?}: volume {}",
+                    vol.measure()
+                );
+            }
+        }
     }
 
     #[test]
     fn tiny_cuts_give_tiny_finite_rules() {
         // Plane x = 1 − ε through the unit cube: volume ε of {ψ > 0} with ψ = x − (1 − ε).
+        // For ε below the zero tolerance (1e-14 of the coefficients) the plane counts as
+        // lying on the face x = 1, which then belongs to the box [1, 2] above, where the body
+        // is: the area is found once over the two boxes.
         for eps in [1e-4, 1e-8, 1e-12, 1e-16] {
             let psi = Bernstein::new(3, &[1, 0, 0], vec![-(1.0 - eps), eps]).unwrap();
+            let next = Bernstein::new(3, &[1, 0, 0], vec![eps, 1.0 + eps]).unwrap();
             let saye = Saye::new(2).unwrap();
             let v = saye
                 .volume(&psi, &[0.0; 3], &[1.0; 3], Phase::Inside)
                 .unwrap()
                 .measure();
             let a = saye.surface(&psi, &[0.0; 3], &[1.0; 3]).unwrap().measure();
+            let b = saye
+                .surface(&next, &[1.0, 0.0, 0.0], &[2.0, 1.0, 1.0])
+                .unwrap()
+                .measure();
             assert!((v - eps).abs() <= 4.0 * f64::EPSILON, "eps={eps}: {v}");
-            assert!((a - 1.0).abs() < 1e-14, "eps={eps}: {a}");
+            assert!((a + b - 1.0).abs() < 1e-14, "eps={eps}: {a} + {b}");
+            assert!(a == 0.0 || b == 0.0, "eps={eps}: {a} + {b}");
         }
     }
 
