@@ -17,6 +17,12 @@ use crate::QuadratureError;
 /// Largest supported degree per axis.
 pub const MAX_DEGREE: usize = 31;
 
+/// Relative size, against the largest value, below which [`Bernstein::from_chebyshev_values`]
+/// drops a Chebyshev mode of the interpolant: 4 ε, the level of the rounding of the values
+/// (measured: the noise the values' rounding puts on the modes of a quadratic's interpolant
+/// stays below it at every degree up to [`MAX_DEGREE`] in 3D).
+pub const CHEBYSHEV_CHOP: f64 = 4.0 * f64::EPSILON;
+
 /// Relative tolerance below which a Bernstein coefficient counts as zero in the decisions
 /// that degenerate geometry needs: a coefficient `c` with `|c| ≤ ZERO_TOLERANCE · max|cᵢ|`
 /// (see [`Bernstein::zero_tolerance`]) is round-off of an exact zero. Cell classification,
@@ -117,6 +123,123 @@ impl Bernstein {
             })
             .collect();
         Self::from_equispaced_values(dim, degree, &values)
+    }
+
+    /// The polynomial of the given degrees interpolating the given values at the tensor
+    /// Chebyshev–Lobatto nodes `x_{i_a} =` [`chebyshev_lobatto_node`]`(p_a, i_a)` (the node
+    /// of an axis with `p_a = 0` is `1/2`), up to modes at the level of round-off; values are
+    /// ordered like the coefficients (axis 0 fastest).
+    ///
+    /// This is the stable way to approximate a smooth function by a high-degree polynomial
+    /// in Bernstein form. Interpolation at these nodes is near-best (Lebesgue constant
+    /// Λ_p ≤ (2/π) ln(p + 1) + 1, against ~2^p/(e p ln p) for equispaced nodes). Solving for
+    /// the Bernstein coefficients directly would reproduce the values but not the
+    /// coefficients: the rounding errors of the values (ε |v|) are interpolated too, and in
+    /// Bernstein form such noise has coefficients amplified by up to ~2^p per axis, so that
+    /// in 3D the coefficients of a smooth function carry noise of relative size 1e-9 at
+    /// degree 12 and 1e2 at degree 24 (and then the values, too, lose accuracy: ε times the
+    /// coefficients). Instead, for any degree above 2:
+    /// 1. the interpolant's Chebyshev coefficients `a_k` (of `Π_a T_{k_a}(2x_a − 1)`) are
+    ///    computed by the discrete cosine transform of the Lobatto points, axis by axis;
+    /// 2. modes with `|a_k| ≤` [`CHEBYSHEV_CHOP`]` · max|v|` (the level of the values'
+    ///    rounding) are dropped, and so are modes whose Bernstein coefficients are so large
+    ///    that their rounding would cost more than their content (`A_k · 8 d (p + 1) ε ≥ 1`,
+    ///    `A_k` the largest Bernstein coefficient of the mode; only for non-smooth data at
+    ///    degrees above ~20 in 3D);
+    /// 3. the rest is converted to Bernstein form with the exact Chebyshev-to-Bernstein
+    ///    matrix, `T_k(2x − 1) = Σ_i [Σ_j (−1)^(k−j) C(2k, 2j) C(p − k, i − j)/C(p, i)] B_{i,p}`.
+    ///
+    /// A face on which every value is exactly zero gets exactly zero coefficients. Each
+    /// dropped mode changes the polynomial by at most `|a_k|`; docs/geometry.md has the
+    /// measured accuracy against the degree. Degrees ≤ 2 (every axis) use the same nodes and
+    /// arithmetic as [`Bernstein::from_equispaced_values`] (the nodes coincide).
+    ///
+    /// # Errors
+    /// As for [`Bernstein::from_equispaced_values`].
+    pub fn from_chebyshev_values(dim: usize, degree: &[usize], values: &[f64]) -> Result<Self, QuadratureError> {
+        let degree = validated_degree(dim, degree)?;
+        check_length(degree, values.len())?;
+        check_finite(values)?;
+        let mut coeffs = values.to_vec();
+        if degree.iter().all(|&p| p <= 2) {
+            for axis in 0..dim {
+                convert_axis_to_bernstein(&mut coeffs, degree, axis);
+            }
+            return Ok(Self { dim, degree, coeffs });
+        }
+        // Chebyshev coefficients, and the largest Bernstein coefficient of each mode per axis.
+        let mut amplification = [[1.0f64; INLINE]; 3];
+        let mut matrices = Vec::with_capacity(dim);
+        for axis in 0..dim {
+            let p = degree[axis];
+            let matrix = chebyshev_to_bernstein_matrix(p);
+            if p > 0 {
+                values_to_chebyshev_axis(&mut coeffs, degree, axis);
+                for (k, a) in amplification[axis].iter_mut().enumerate().take(p + 1) {
+                    *a = (0..=p).map(|i| matrix[i * (p + 1) + k].abs()).fold(0.0, f64::max);
+                }
+            }
+            matrices.push(matrix);
+        }
+        let chop = CHEBYSHEV_CHOP * values.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let p_max = degree.iter().copied().max().unwrap_or(0);
+        let harmful = 1.0 / (8.0 * (dim * (p_max + 1)) as f64 * f64::EPSILON);
+        for (i, c) in multi_indices(degree).zip(coeffs.iter_mut()) {
+            let a: f64 = (0..dim).map(|axis| amplification[axis][i[axis]]).product();
+            if c.abs() <= chop || a >= harmful {
+                *c = 0.0;
+            }
+        }
+        for (axis, matrix) in matrices.iter().enumerate() {
+            if degree[axis] > 0 {
+                chebyshev_to_bernstein_axis(&mut coeffs, degree, axis, matrix);
+            }
+        }
+        // Faces of exactly zero values: exactly zero coefficients (the interpolant vanishes
+        // there; the dropped modes would leave round-off).
+        for axis in 0..dim {
+            let p = degree[axis];
+            for fixed in [0, p] {
+                let on_face = |i: &[usize; 3]| i[axis] == fixed;
+                if multi_indices(degree)
+                    .zip(values)
+                    .all(|(i, &v)| !on_face(&i) || v == 0.0)
+                {
+                    for (i, c) in multi_indices(degree).zip(coeffs.iter_mut()) {
+                        if on_face(&i) {
+                            *c = 0.0;
+                        }
+                    }
+                }
+            }
+        }
+        check_finite(&coeffs)?;
+        Ok(Self { dim, degree, coeffs })
+    }
+
+    /// Interpolates `f` at the tensor Chebyshev–Lobatto nodes (see
+    /// [`Bernstein::from_chebyshev_values`]); `f` receives the local coordinates of a node
+    /// as a slice of length `dim`.
+    ///
+    /// # Errors
+    /// As for [`Bernstein::from_chebyshev_values`]; [`QuadratureError::NonFinite`] also
+    /// when `f` returns NaN or an infinity.
+    pub fn interpolate_chebyshev(
+        dim: usize,
+        degree: &[usize],
+        mut f: impl FnMut(&[f64]) -> f64,
+    ) -> Result<Self, QuadratureError> {
+        let degree3 = validated_degree(dim, degree)?;
+        let values: Vec<f64> = multi_indices(degree3)
+            .map(|i| {
+                let mut x = [0.0; 3];
+                for (a, xa) in x.iter_mut().enumerate().take(dim) {
+                    *xa = chebyshev_lobatto_node(degree3[a], i[a]);
+                }
+                f(&x[..dim])
+            })
+            .collect();
+        Self::from_chebyshev_values(dim, degree, &values)
     }
 
     /// The dimension (1, 2 or 3).
@@ -774,6 +897,114 @@ fn equispaced_node(p: usize, i: usize) -> f64 {
         0.5
     } else {
         i as f64 / p as f64
+    }
+}
+
+/// Node `i` of the `p + 1` Chebyshev–Lobatto (Chebyshev extreme) points on [0, 1],
+/// `x_i = (1 − cos(iπ/p))/2 = sin²(iπ/(2p))`, in increasing order (the midpoint for
+/// `p = 0`). Computed as sin² for `i < p/2` and as `x_{p−i} = 1 − x_i` above, so that the
+/// set is symmetric, with `x_0 = 0`, `x_p = 1` and, for even `p`, `x_{p/2} = 1/2` exactly.
+///
+/// Requires `i ≤ p` (debug assertion; release builds clamp `i`).
+pub fn chebyshev_lobatto_node(p: usize, i: usize) -> f64 {
+    debug_assert!(i <= p, "node {i} of degree {p}");
+    if p == 0 {
+        return 0.5;
+    }
+    let i = i.min(p);
+    if 2 * i == p {
+        0.5
+    } else if 2 * i < p {
+        (std::f64::consts::FRAC_PI_2 * i as f64 / p as f64).sin().powi(2)
+    } else {
+        1.0 - chebyshev_lobatto_node(p, p - i)
+    }
+}
+
+/// `cos(mπ/p)` for `m = 0..2p`, with the values at multiples of π/2 exact.
+fn cosine_table(p: usize) -> Vec<f64> {
+    (0..2 * p)
+        .map(|m| {
+            if m == 0 {
+                1.0
+            } else if m == p {
+                -1.0
+            } else if 2 * m == p || 2 * m == 3 * p {
+                0.0
+            } else {
+                (std::f64::consts::PI * m as f64 / p as f64).cos()
+            }
+        })
+        .collect()
+}
+
+/// Replaces the values at the Chebyshev–Lobatto nodes `ξ_i` of every line along `axis`
+/// (degree `p ≥ 1`) by the coefficients `a_k` of the interpolant `Σ_k a_k T_k(2ξ − 1)`:
+/// `a_k = (w_k/p) Σ_i'' v_i T_k(2ξ_i − 1)` (discrete orthogonality on the Lobatto points;
+/// `Σ''` halves the end terms, `w_k` = 1 for k ∈ {0, p}, 2 otherwise), with
+/// `T_k(2ξ_i − 1) = cos(k (i + p) π/p)`.
+fn values_to_chebyshev_axis(coeffs: &mut [f64], degree: [usize; 3], axis: usize) {
+    let p = degree[axis];
+    let cosine = cosine_table(p);
+    let step = strides(degree)[axis];
+    for start in line_starts(degree, axis) {
+        let mut v = [0.0; INLINE];
+        gather(coeffs, start, step, &mut v[..=p]);
+        let mut a = [0.0; INLINE];
+        for (k, ak) in a.iter_mut().enumerate().take(p + 1) {
+            let mut sum = 0.0;
+            for (i, &vi) in v.iter().enumerate().take(p + 1) {
+                let half = if i == 0 || i == p { 0.5 } else { 1.0 };
+                sum += half * vi * cosine[(k * (i + p)) % (2 * p)];
+            }
+            *ak = sum * if k == 0 || k == p { 1.0 } else { 2.0 } / p as f64;
+        }
+        scatter(&a[..=p], start, step, coeffs);
+    }
+}
+
+/// `K[i][k]`, row-major: the Bernstein coefficient `i` of degree `p` of `T_k(2ξ − 1)`,
+/// `Σ_j (−1)^(k−j) C(2k, 2j) C(p − k, i − j) / C(p, i)` (the degree-k coefficients
+/// `(−1)^(k−j) C(2k, 2j)/C(k, j)` elevated to degree p).
+fn chebyshev_to_bernstein_matrix(p: usize) -> Vec<f64> {
+    let n = p + 1;
+    // Pascal's triangle to 2p in floating point (C(2k, 2j) exceeds 2^53 beyond 2k = 56:
+    // a relative error of a few ε).
+    let mut binom = vec![vec![0.0f64; 2 * p + 1]; 2 * p + 1];
+    for r in 0..=2 * p {
+        binom[r][0] = 1.0;
+        for c in 1..=r {
+            binom[r][c] = binom[r - 1][c - 1] + if c < r { binom[r - 1][c] } else { 0.0 };
+        }
+    }
+    let mut k_matrix = vec![0.0; n * n];
+    for i in 0..=p {
+        for k in 0..=p {
+            let mut sum = 0.0;
+            for j in i.saturating_sub(p - k)..=i.min(k) {
+                let sign = if (k - j) % 2 == 0 { 1.0 } else { -1.0 };
+                sum += sign * binom[2 * k][2 * j] * binom[p - k][i - j];
+            }
+            k_matrix[i * n + k] = sum / binom[p][i];
+        }
+    }
+    k_matrix
+}
+
+/// Replaces the Chebyshev coefficients of every line along `axis` by its Bernstein
+/// coefficients, with the matrix of [`chebyshev_to_bernstein_matrix`].
+fn chebyshev_to_bernstein_axis(coeffs: &mut [f64], degree: [usize; 3], axis: usize, k_matrix: &[f64]) {
+    let p = degree[axis];
+    let n = p + 1;
+    let step = strides(degree)[axis];
+    for start in line_starts(degree, axis) {
+        let mut a = [0.0; INLINE];
+        gather(coeffs, start, step, &mut a[..n]);
+        let mut c = [0.0; INLINE];
+        for (i, ci) in c.iter_mut().enumerate().take(n) {
+            *ci = (0..n).map(|k| k_matrix[i * n + k] * a[k]).sum();
+        }
+        scatter(&c[..n], start, step, coeffs);
     }
 }
 
@@ -1561,6 +1792,59 @@ mod tests {
         let poly = Bernstein::from_equispaced_values(3, &[2, 2, 2], &values).unwrap();
         for x in sample_points(3, 9) {
             assert!((poly.eval(&x) - f(&x)).abs() < 1e-14, "at {x:?}");
+        }
+    }
+
+    #[test]
+    fn chebyshev_lobatto_nodes_are_symmetric_and_exact_at_the_ends_and_the_middle() {
+        for p in 1..=MAX_DEGREE {
+            assert_eq!((chebyshev_lobatto_node(p, 0), chebyshev_lobatto_node(p, p)), (0.0, 1.0));
+            for i in 0..=p {
+                let x = chebyshev_lobatto_node(p, i);
+                let exact = 0.5 * (1.0 - (std::f64::consts::PI * i as f64 / p as f64).cos());
+                assert!((x - exact).abs() <= 2.0 * f64::EPSILON, "p={p} i={i}");
+                if 2 * i <= p {
+                    assert_eq!(chebyshev_lobatto_node(p, p - i), 1.0 - x, "p={p} i={i}");
+                }
+                if i > 0 {
+                    assert!(x > chebyshev_lobatto_node(p, i - 1));
+                }
+            }
+            if p % 2 == 0 {
+                assert_eq!(chebyshev_lobatto_node(p, p / 2), 0.5);
+            }
+        }
+        assert_eq!(chebyshev_lobatto_node(0, 0), 0.5);
+    }
+
+    proptest! {
+        #[test]
+        fn chebyshev_construction_reproduces_polynomials_of_its_degree(
+            a in proptest::collection::vec(-1.0f64..1.0, 4 * 3 * 5),
+            extra in 0usize..6,
+            x in arb_point(3),
+        ) {
+            // A tensor polynomial of degrees (3, 2, 4) in monomial form, interpolated with
+            // degrees raised by `extra`: the interpolant is the polynomial itself. Its
+            // Chebyshev modes beyond the degrees are round-off (dropped); the values are
+            // reproduced to the round-off of the sums (|a| ≤ 1, 60 terms, x ∈ [0, 1]).
+            let degree = [3, 2, 4];
+            let f = |x: &[f64]| eval_monomial(degree, &a, x);
+            let raised: Vec<usize> = degree.iter().map(|p| p + extra).collect();
+            let poly = Bernstein::interpolate_chebyshev(3, &raised, f).unwrap();
+            prop_assert!((poly.eval(&x) - f(&x)).abs() <= 1e-13, "{} vs {}", poly.eval(&x), f(&x));
+        }
+    }
+
+    #[test]
+    fn chebyshev_construction_keeps_zero_faces_exactly_zero() {
+        // f = x (1 − y) e^z vanishes on the faces x = 0 and y = 1 at every node there.
+        let f = |x: &[f64]| x[0] * (1.0 - x[1]) * x[2].exp();
+        for p in [3, 7, 15, MAX_DEGREE] {
+            let poly = Bernstein::interpolate_chebyshev(3, &[p, p, p], f).unwrap();
+            assert!(poly.face(0, 0).coeffs().iter().all(|&c| c == 0.0), "p={p}");
+            assert!(poly.face(1, 1).coeffs().iter().all(|&c| c == 0.0), "p={p}");
+            assert!(poly.face(2, 0).coeffs().iter().any(|&c| c != 0.0), "p={p}");
         }
     }
 
