@@ -7,6 +7,11 @@
 //! the cell's *local* coordinates ξ ∈ \[0,1\]^D (what a finite element needs); weights are
 //! physical (length^D for volumes, length^(D−1) for surfaces); normals are physical unit
 //! vectors pointing out of the body.
+//!
+//! Where the cut-cell method had to fall back to a low-order rule (Saye's method finds no
+//! height direction within its bisection limits, e.g. at a singular point of the level set
+//! on the interface), the count is kept ([`CellRules::quadrature_fallbacks`],
+//! [`CellRules::fallback_cells`]) and one warning is logged per build.
 
 use crate::{CellKind, GeometryError, LevelSet};
 use immergrow_mesh::Grid;
@@ -111,6 +116,33 @@ impl CellSurfaceRule<'_> {
     }
 }
 
+/// How often the cut-cell method fell back to its low-order rule while the rules of a
+/// [`CellRules`] were built: sums of [`VolumeRule::fallbacks`] and
+/// [`SurfaceRule::fallbacks`] over the cut cells (sub-boxes, not cells), and the number of
+/// cut cells concerned. All zero means every rule has the method's full accuracy.
+///
+/// For [`CellRules::build_in`] the counts cover the cells built here only (one process's
+/// share of a distributed run; sum them over processes).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct QuadratureFallbacks {
+    /// Sub-boxes with the low-order rule in the volume rules of the body {f > 0}.
+    pub volume: usize,
+    /// Sub-boxes with the low-order rule in the surface rules of Γ = {f = 0}.
+    pub surface: usize,
+    /// Sub-boxes with the low-order rule in the fictitious-part rules {f < 0}
+    /// ([`CellRules::build_fictitious`]; 0 until then).
+    pub fictitious: usize,
+    /// Cut cells with at least one such sub-box in any of their rules.
+    pub cells: usize,
+}
+
+impl QuadratureFallbacks {
+    /// `volume + surface + fictitious`.
+    pub fn total(&self) -> usize {
+        self.volume + self.surface + self.fictitious
+    }
+}
+
 /// Classification and quadrature rules of all cells of a grid.
 #[derive(Debug, Clone)]
 pub struct CellRules<const D: usize> {
@@ -128,7 +160,16 @@ pub struct CellRules<const D: usize> {
     method: String,
     /// The cells whose cut rules were built, when not all ([`CellRules::build_in`]).
     built: Option<std::ops::Range<usize>>,
+    /// Low-order fallbacks of the cut-cell rules.
+    fallbacks: QuadratureFallbacks,
+    /// The cut cells with a fallback in their volume or surface rule, ascending.
+    body_fallback_cells: Vec<usize>,
+    /// The cut cells with a fallback in any of their rules (fictitious ones too), ascending.
+    fallback_cells: Vec<usize>,
 }
+
+/// How many cells a fallback warning names.
+const NAMED_CELLS: usize = 5;
 
 /// The rules of one cut cell in local coordinates.
 type CutCellRules = (VolumeRule, Option<SurfaceRule>);
@@ -203,7 +244,15 @@ impl<const D: usize> CellRules<D> {
         }
         let mut volume = Packed::new();
         let mut surface = options.surface.then(Packed::new);
-        for (v, s) in per_cut {
+        let mut fallbacks = QuadratureFallbacks::default();
+        let mut fallback_cells = Vec::new();
+        for (&cell, (v, s)) in cut_cells.iter().zip(per_cut) {
+            let surface_fallbacks = s.as_ref().map_or(0, |s| s.fallbacks);
+            fallbacks.volume += v.fallbacks;
+            fallbacks.surface += surface_fallbacks;
+            if v.fallbacks + surface_fallbacks > 0 {
+                fallback_cells.push(cell);
+            }
             volume.points.extend_from_slice(&v.points);
             volume.weights.extend_from_slice(&v.weights);
             volume.offsets.push(volume.weights.len());
@@ -213,6 +262,18 @@ impl<const D: usize> CellRules<D> {
                 packed.normals.extend_from_slice(&s.normals);
                 packed.offsets.push(packed.weights.len());
             }
+        }
+        fallbacks.cells = fallback_cells.len();
+        if fallbacks.total() > 0 {
+            log::warn!(
+                "{}: the low-order fallback rule was used in {} sub-boxes ({} of volume rules, {} of surface rules) of {} cut cells, e.g. cells {:?}; the quadrature there is only first-order accurate (is there a singular point of the level set on the interface?)",
+                method.name(),
+                fallbacks.total(),
+                fallbacks.volume,
+                fallbacks.surface,
+                fallbacks.cells,
+                &fallback_cells[..fallback_cells.len().min(NAMED_CELLS)]
+            );
         }
         let g = gauss_legendre(options.interior_order);
         let mut interior = VolumeRule::new(D);
@@ -228,6 +289,9 @@ impl<const D: usize> CellRules<D> {
             fictitious: None,
             method: method.name(),
             built: cells,
+            fallbacks,
+            body_fallback_cells: fallback_cells.clone(),
+            fallback_cells,
         })
     }
 
@@ -257,13 +321,48 @@ impl<const D: usize> CellRules<D> {
             })
             .collect::<Result<_, GeometryError>>()?;
         let mut packed = Packed::new();
-        for rule in rules {
+        let mut fictitious = 0;
+        let mut cells = Vec::new();
+        for (&cell, rule) in self.cut_cells.iter().zip(rules) {
+            fictitious += rule.fallbacks;
+            if rule.fallbacks > 0 {
+                cells.push(cell);
+            }
             packed.points.extend_from_slice(&rule.points);
             packed.weights.extend_from_slice(&rule.weights);
             packed.offsets.push(packed.weights.len());
         }
         self.fictitious = Some(packed);
+        if fictitious > 0 {
+            log::warn!(
+                "{}: the low-order fallback rule was used in {fictitious} sub-boxes of the fictitious-part rules of {} cut cells, e.g. cells {:?}; the quadrature there is only first-order accurate",
+                method.name(),
+                cells.len(),
+                &cells[..cells.len().min(NAMED_CELLS)]
+            );
+        }
+        // A rebuild replaces the previous fictitious rules and their counts.
+        let mut all = self.body_fallback_cells.clone();
+        all.extend(&cells);
+        all.sort_unstable();
+        all.dedup();
+        self.fallbacks.fictitious = fictitious;
+        self.fallbacks.cells = all.len();
+        self.fallback_cells = all;
         Ok(())
+    }
+
+    /// How often the cut-cell method used its low-order fallback rule in the rules built so
+    /// far (volume and surface rules at build, fictitious-part rules once
+    /// [`CellRules::build_fictitious`] ran), and in how many cut cells; see
+    /// [`QuadratureFallbacks`]. Only these cells' rules lack the method's full accuracy.
+    pub fn quadrature_fallbacks(&self) -> QuadratureFallbacks {
+        self.fallbacks
+    }
+
+    /// The cut cells counted in [`QuadratureFallbacks::cells`], ascending.
+    pub fn fallback_cells(&self) -> &[usize] {
+        &self.fallback_cells
     }
 
     /// The cells whose cut rules were built, `None` for all ([`CellRules::build_in`]).
@@ -624,6 +723,96 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// The double cone f = x² + y² − z² (the body around the z axis' complement): a
+    /// singular point of f, the apex at the origin, lies on the interface. No height
+    /// direction exists near it at any depth, so Saye's rule falls back to its low-order
+    /// rule in the boxes that contain it.
+    struct Cone;
+
+    impl LevelSet<3> for Cone {
+        fn value(&self, x: [f64; 3]) -> f64 {
+            x[0] * x[0] + x[1] * x[1] - x[2] * x[2]
+        }
+        fn gradient(&self, x: [f64; 3]) -> [f64; 3] {
+            [2.0 * x[0], 2.0 * x[1], -2.0 * x[2]]
+        }
+    }
+
+    /// Records the warnings logged by each thread.
+    struct Recorder(std::sync::Mutex<Vec<(std::thread::ThreadId, String)>>);
+
+    impl log::Log for Recorder {
+        fn enabled(&self, metadata: &log::Metadata) -> bool {
+            metadata.level() <= log::Level::Warn
+        }
+        fn log(&self, record: &log::Record) {
+            if self.enabled(record.metadata()) {
+                if let Ok(mut v) = self.0.lock() {
+                    v.push((std::thread::current().id(), record.args().to_string()));
+                }
+            }
+        }
+        fn flush(&self) {}
+    }
+
+    static RECORDER: Recorder = Recorder(std::sync::Mutex::new(Vec::new()));
+
+    /// The warnings logged by this thread while `f` ran.
+    fn warnings_of<T>(f: impl FnOnce() -> T) -> (T, Vec<String>) {
+        // Another test may have installed the recorder already; that is fine.
+        let _ = log::set_logger(&RECORDER);
+        log::set_max_level(log::LevelFilter::Warn);
+        let me = std::thread::current().id();
+        let count = |v: &Vec<(std::thread::ThreadId, String)>| v.iter().filter(|(t, _)| *t == me).count();
+        let before = RECORDER.0.lock().map(|v| count(&v)).unwrap_or(0);
+        let out = f();
+        let mine: Vec<String> = RECORDER
+            .0
+            .lock()
+            .map(|v| v.iter().filter(|(t, _)| *t == me).map(|(_, m)| m.clone()).collect())
+            .unwrap_or_default();
+        (out, mine[before..].to_vec())
+    }
+
+    #[test]
+    fn fallbacks_of_the_cut_cell_rules_are_counted_and_reported() {
+        // The apex of the cone is the central node of the 4³ grid of [−0.5, 0.5]³: the eight
+        // cells around it get fallbacks, in their volume, surface and fictitious rules.
+        let grid = Grid::new([-0.5; 3], [0.5; 3], [4; 3]).unwrap();
+        let saye = Saye::new(3).unwrap();
+        let (mut rules, warnings) =
+            warnings_of(|| CellRules::build(&grid, &Cone, &saye, RuleOptions::default()).unwrap());
+        let counts = rules.quadrature_fallbacks();
+        assert!(counts.volume > 0 && counts.surface > 0, "{counts:?}");
+        assert_eq!((counts.fictitious, counts.cells), (0, 8), "{counts:?}");
+        let around_apex: Vec<usize> = (0..grid.n_cells())
+            .filter(|&c| grid.cell_multi_index(c).iter().all(|&i| i == 1 || i == 2))
+            .collect();
+        assert_eq!(rules.fallback_cells(), &around_apex[..]);
+        assert_eq!(warnings.len(), 1, "{warnings:?}");
+        assert!(
+            warnings[0].contains(&counts.total().to_string()) && warnings[0].contains(&around_apex[0].to_string()),
+            "{}",
+            warnings[0]
+        );
+        let ((), warnings) = warnings_of(|| rules.build_fictitious(&Cone, &saye, 2).unwrap());
+        let with_fictitious = rules.quadrature_fallbacks();
+        assert!(with_fictitious.fictitious > 0, "{with_fictitious:?}");
+        assert_eq!(
+            (with_fictitious.volume, with_fictitious.surface, with_fictitious.cells),
+            (counts.volume, counts.surface, 8)
+        );
+        assert_eq!(warnings.len(), 1, "{warnings:?}");
+        // A smooth sphere needs none, and nothing is logged.
+        let ball = Ellipsoid::new([0.0; 3], [1.0; 3]).unwrap();
+        let grid = Grid::new([0.0; 3], [1.25; 3], [8; 3]).unwrap();
+        let (mut rules, warnings) =
+            warnings_of(|| CellRules::build(&grid, &ball, &saye, RuleOptions::default()).unwrap());
+        rules.build_fictitious(&ball, &saye, 2).unwrap();
+        assert_eq!(rules.quadrature_fallbacks(), QuadratureFallbacks::default());
+        assert!(rules.fallback_cells().is_empty() && warnings.is_empty(), "{warnings:?}");
     }
 
     #[test]

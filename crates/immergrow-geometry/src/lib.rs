@@ -38,7 +38,7 @@ pub mod image;
 pub mod levelset;
 
 pub use analytic::{AxisBox, Cylinder, Ellipsoid, HalfSpace, Sphere, Torus};
-pub use cell_rules::{CellRules, CellSurfaceRule, CellVolumeRule, RuleOptions};
+pub use cell_rules::{CellRules, CellSurfaceRule, CellVolumeRule, QuadratureFallbacks, RuleOptions};
 pub use classify::{classify_cells, classify_cells_in, classify_polynomial, CellKind};
 pub use csg::{Complement, Difference, DynLevelSet, Intersection, RigidTransform, Union};
 pub use discrete::DiscreteLevelSet;

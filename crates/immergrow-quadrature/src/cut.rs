@@ -110,3 +110,63 @@ pub fn tensor_gauss_into(
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{Indicator, Octree, Saye};
+
+    /// ψ = x² + y² − z² on [0, 1]³: the apex of the cone, a singular point of ψ, is the corner
+    /// 0 of the box and lies on the interface.
+    fn cone() -> Bernstein {
+        Bernstein::interpolate(3, &[2, 2, 2], |x| x[0] * x[0] + x[1] * x[1] - x[2] * x[2]).unwrap()
+    }
+
+    /// ψ = 1 − |x|² on [0, 1.25]³: smooth, the eighth of the unit ball.
+    fn ball() -> Bernstein {
+        Bernstein::interpolate(3, &[2, 2, 2], |x| {
+            1.0 - 1.5625 * (x[0] * x[0] + x[1] * x[1] + x[2] * x[2])
+        })
+        .unwrap()
+    }
+
+    #[test]
+    fn fallbacks_reach_callers_of_the_trait() {
+        let saye = Saye::new(3).unwrap();
+        let methods: [(&dyn CutQuadrature, bool); 4] = [
+            (&saye, true),
+            // No bisection at all: every box without a height direction falls back.
+            (&Saye::new(3).unwrap().with_max_depth(0), true),
+            (&Octree::new(2, 2).unwrap(), false),
+            (&Indicator::new(3).unwrap(), false),
+        ];
+        let (lo, hi) = ([0.0; 3], [1.0; 3]);
+        for (method, has_fallbacks) in methods {
+            let volume = method.volume(&cone(), &lo, &hi, Phase::Inside).unwrap();
+            let outside = method.volume(&cone(), &lo, &hi, Phase::Outside).unwrap();
+            assert_eq!(
+                volume.fallbacks > 0,
+                has_fallbacks,
+                "{}: {}",
+                method.name(),
+                volume.fallbacks
+            );
+            assert_eq!(outside.fallbacks > 0, has_fallbacks, "{}", method.name());
+            if let Ok(surface) = method.surface(&cone(), &lo, &hi) {
+                assert_eq!(surface.fallbacks > 0, has_fallbacks, "{}", method.name());
+            }
+        }
+        // The counts are those of the statistics.
+        let (rule, stats) = saye.volume_with_stats(&cone(), &lo, &hi, Phase::Inside).unwrap();
+        assert_eq!(rule.fallbacks, stats.fallbacks);
+        let (rule, stats) = saye.surface_with_stats(&cone(), &lo, &hi).unwrap();
+        assert_eq!(rule.fallbacks, stats.fallbacks);
+        // A smooth interface needs none with the default depth, but some without bisection
+        // (the eighth ball's box has no well-conditioned height direction).
+        let (lo, hi) = ([0.0; 3], [1.25; 3]);
+        assert_eq!(saye.volume(&ball(), &lo, &hi, Phase::Inside).unwrap().fallbacks, 0);
+        assert_eq!(saye.surface(&ball(), &lo, &hi).unwrap().fallbacks, 0);
+        let shallow = saye.with_max_depth(0);
+        assert!(shallow.volume(&ball(), &lo, &hi, Phase::Inside).unwrap().fallbacks > 0);
+    }
+}

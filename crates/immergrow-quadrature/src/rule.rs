@@ -1,4 +1,8 @@
 //! Quadrature rules stored as structures of arrays.
+//!
+//! A rule also says how it was made: `fallbacks` counts the sub-boxes for which the method
+//! had to give up its accuracy and use a low-order rule ([`crate::Saye`]: no height
+//! direction within its bisection limits). Methods without such a fallback leave it 0.
 
 /// A volume rule in `dim` dimensions: ∫ g dV ≈ Σⱼ wⱼ g(xⱼ).
 /// Point j occupies `points[j*dim .. (j+1)*dim]`; weights are in the units of the box
@@ -11,6 +15,9 @@ pub struct VolumeRule {
     pub points: Vec<f64>,
     /// One weight per point.
     pub weights: Vec<f64>,
+    /// Sub-boxes that got the method's low-order fallback rule while this rule was built
+    /// (0: the rule has the method's full accuracy).
+    pub fallbacks: usize,
 }
 
 impl VolumeRule {
@@ -20,6 +27,7 @@ impl VolumeRule {
             dim,
             points: Vec::new(),
             weights: Vec::new(),
+            fallbacks: 0,
         }
     }
     /// Number of points.
@@ -62,6 +70,9 @@ pub struct SurfaceRule {
     pub weights: Vec<f64>,
     /// Unit outward normals, `dim` per point.
     pub normals: Vec<f64>,
+    /// Sub-boxes that got the method's low-order fallback rule while this rule was built
+    /// (0: the rule has the method's full accuracy).
+    pub fallbacks: usize,
 }
 
 impl SurfaceRule {

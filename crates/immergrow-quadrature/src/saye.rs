@@ -34,7 +34,9 @@ use crate::QuadratureError;
 /// Counters of what the recursion had to do; `fallbacks > 0` means some sub-box got the
 /// low-order rule because no height direction was found within `max_depth` bisections or
 /// the budget of [`Saye::MAX_SUBDIVISIONS`] bisections per rule was spent (e.g. at a
-/// singular point of ψ lying on the interface).
+/// singular point of ψ lying on the interface). The same count travels with the rule
+/// itself ([`VolumeRule::fallbacks`], [`SurfaceRule::fallbacks`]), so that it also reaches
+/// callers that use the [`CutQuadrature`] trait.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct SayeStats {
     /// Boxes bisected because no height direction existed.
@@ -161,7 +163,9 @@ impl Saye {
             sign: phase.sign(),
         }];
         volume_recursive(&mut ctx, list, lo, hi, 0, &mut out);
-        Ok((out, ctx.finish()))
+        let stats = ctx.finish();
+        out.fallbacks = stats.fallbacks;
+        Ok((out, stats))
     }
 
     /// The surface rule of `{ψ = 0}` within `[lo, hi]`, normals out of `{ψ > 0}`, with the
@@ -181,7 +185,9 @@ impl Saye {
         out.normals.reserve(expected * lo.len());
         out.weights.reserve(expected);
         surface_recursive(&mut ctx, psi, lo, hi, 0, &mut out);
-        Ok((out, ctx.finish()))
+        let stats = ctx.finish();
+        out.fallbacks = stats.fallbacks;
+        Ok((out, stats))
     }
 
     fn context<'a>(&self, psi: &Bernstein, nodes: &'a [f64], weights: &'a [f64]) -> Context<'a> {
