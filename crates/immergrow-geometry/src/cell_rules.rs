@@ -266,7 +266,7 @@ impl<const D: usize> CellRules<D> {
         fallbacks.cells = fallback_cells.len();
         if fallbacks.total() > 0 {
             log::warn!(
-                "{}: the low-order fallback rule was used in {} sub-boxes ({} of volume rules, {} of surface rules) of {} cut cells, e.g. cells {:?}; the quadrature there is only first-order accurate (is there a singular point of the level set on the interface?)",
+                "{}: the low-order fallback rule was used in {} sub-boxes ({} of volume rules, {} of surface rules) of {} cut cells, e.g. cells {:?}; those rules are of low order there (is there a singular point of the level set on the interface?)",
                 method.name(),
                 fallbacks.total(),
                 fallbacks.volume,
@@ -335,7 +335,7 @@ impl<const D: usize> CellRules<D> {
         self.fictitious = Some(packed);
         if fictitious > 0 {
             log::warn!(
-                "{}: the low-order fallback rule was used in {fictitious} sub-boxes of the fictitious-part rules of {} cut cells, e.g. cells {:?}; the quadrature there is only first-order accurate",
+                "{}: the low-order fallback rule was used in {fictitious} sub-boxes of the fictitious-part rules of {} cut cells, e.g. cells {:?}; those rules are of low order there",
                 method.name(),
                 cells.len(),
                 &cells[..cells.len().min(NAMED_CELLS)]
@@ -725,8 +725,8 @@ mod tests {
         }
     }
 
-    /// The double cone f = x² + y² − z² (the body around the z axis' complement): a
-    /// singular point of f, the apex at the origin, lies on the interface. No height
+    /// The double cone f = x² + y² − z² (the body is the outside of the cone about the z
+    /// axis): a singular point of f, the apex at the origin, lies on the interface. No height
     /// direction exists near it at any depth, so Saye's rule falls back to its low-order
     /// rule in the boxes that contain it.
     struct Cone;
