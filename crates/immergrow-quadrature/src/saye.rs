@@ -23,7 +23,8 @@
 //! plane) each side judges the other by its own continuation. Edges and corners have no
 //! area. The rest of the zero set is found with the zero faces divided out of ψ
 //! ([`Bernstein::deflate`]), which also keeps height directions available next to them;
-//! volume rules divide them out too and are otherwise unaffected (a face has no volume).
+//! volume rules divide them out too where a box has no height direction, and are otherwise
+//! unaffected (a face has no volume).
 
 use crate::bernstein::{eval_1d, Bernstein, MAX_DEGREE};
 use crate::cut::{check_box, tensor_gauss_into, CutQuadrature, Phase};
@@ -595,23 +596,6 @@ fn volume_recursive(
         tensor_gauss(ctx, lo, hi, out, |_| true);
         return;
     }
-    // A constraint vanishing on a face has no height direction near it other than the
-    // face's normal; divided out, it keeps its sign and zero set in the open box.
-    if list.iter().any(|c| c.poly.may_vanish_on_a_face(ctx.zero_tol)) {
-        let deflated: Vec<Option<Bernstein>> = list.iter().map(|c| c.poly.without_zero_faces(ctx.zero_tol)).collect();
-        if deflated.iter().any(Option::is_some) {
-            let list = list
-                .iter()
-                .zip(&deflated)
-                .map(|(c, p)| Constraint {
-                    poly: p.as_ref().unwrap_or(c.poly),
-                    sign: c.sign,
-                })
-                .collect();
-            volume_recursive(ctx, list, lo, hi, depth, out);
-            return;
-        }
-    }
     let d = lo.len();
     match height_direction(&list, d, &box_lengths(lo, hi)[..d]) {
         Some(k) => {
@@ -646,6 +630,7 @@ fn volume_recursive(
             lift_volume(ctx, &list, k, lo, hi, &mut level, out);
             ctx.levels[d - 1] = level;
         }
+        None if deflate_zero_faces(ctx, &list, lo, hi, depth, out) => {}
         None if out_of_budget(ctx, depth) => {
             ctx.stats.fallbacks += 1;
             tensor_gauss(ctx, lo, hi, out, |xi| satisfies(&list, xi));
@@ -659,6 +644,40 @@ fn volume_recursive(
             volume_recursive(ctx, with_polys(&list, &right), &rlo, &rhi, depth + 1, out);
         }
     }
+}
+
+/// For a box without a height direction: when a constraint vanishes on a face of the box
+/// (which leaves no height direction near that face but the face's normal, and none at all
+/// along an edge of two such faces), appends the volume rule of `list` with those faces
+/// divided out of the constraints ([`Bernstein::without_zero_faces`]: the same signs and
+/// zero sets in the open box) and returns `true`; `false` when no constraint has such a
+/// face. (Where a height direction exists a zero face needs nothing: its roots lie on the
+/// box's boundary.)
+fn deflate_zero_faces(
+    ctx: &mut Context,
+    list: &[Constraint],
+    lo: &[f64],
+    hi: &[f64],
+    depth: usize,
+    out: &mut VolumeRule,
+) -> bool {
+    if !list.iter().any(|c| c.poly.may_vanish_on_a_face(ctx.zero_tol)) {
+        return false;
+    }
+    let deflated: Vec<Option<Bernstein>> = list.iter().map(|c| c.poly.without_zero_faces(ctx.zero_tol)).collect();
+    if deflated.iter().all(Option::is_none) {
+        return false;
+    }
+    let list = list
+        .iter()
+        .zip(&deflated)
+        .map(|(c, p)| Constraint {
+            poly: p.as_ref().unwrap_or(c.poly),
+            sign: c.sign,
+        })
+        .collect();
+    volume_recursive(ctx, list, lo, hi, depth, out);
+    true
 }
 
 /// Local coordinates of the line through the reduced point `xt` (physical, axis k removed).
