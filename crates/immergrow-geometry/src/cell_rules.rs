@@ -7,6 +7,11 @@
 //! the cell's *local* coordinates ξ ∈ \[0,1\]^D (what a finite element needs); weights are
 //! physical (length^D for volumes, length^(D−1) for surfaces); normals are physical unit
 //! vectors pointing out of the body.
+//!
+//! Where the cut-cell method had to fall back to a low-order rule (Saye's method finds no
+//! height direction within its bisection limits, e.g. at a singular point of the level set
+//! on the interface), the count is kept ([`CellRules::quadrature_fallbacks`],
+//! [`CellRules::fallback_cells`]) and one warning is logged per build.
 
 use crate::{CellKind, GeometryError, LevelSet};
 use immergrow_mesh::Grid;
@@ -111,6 +116,33 @@ impl CellSurfaceRule<'_> {
     }
 }
 
+/// How often the cut-cell method fell back to its low-order rule while the rules of a
+/// [`CellRules`] were built: sums of [`VolumeRule::fallbacks`] and
+/// [`SurfaceRule::fallbacks`] over the cut cells (sub-boxes, not cells), and the number of
+/// cut cells concerned. All zero means every rule has the method's full accuracy.
+///
+/// For [`CellRules::build_in`] the counts cover the cells built here only (one process's
+/// share of a distributed run; sum them over processes).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct QuadratureFallbacks {
+    /// Sub-boxes with the low-order rule in the volume rules of the body {f > 0}.
+    pub volume: usize,
+    /// Sub-boxes with the low-order rule in the surface rules of Γ = {f = 0}.
+    pub surface: usize,
+    /// Sub-boxes with the low-order rule in the fictitious-part rules {f < 0}
+    /// ([`CellRules::build_fictitious`]; 0 until then).
+    pub fictitious: usize,
+    /// Cut cells with at least one such sub-box in any of their rules.
+    pub cells: usize,
+}
+
+impl QuadratureFallbacks {
+    /// `volume + surface + fictitious`.
+    pub fn total(&self) -> usize {
+        self.volume + self.surface + self.fictitious
+    }
+}
+
 /// Classification and quadrature rules of all cells of a grid.
 #[derive(Debug, Clone)]
 pub struct CellRules<const D: usize> {
@@ -128,7 +160,16 @@ pub struct CellRules<const D: usize> {
     method: String,
     /// The cells whose cut rules were built, when not all ([`CellRules::build_in`]).
     built: Option<std::ops::Range<usize>>,
+    /// Low-order fallbacks of the cut-cell rules.
+    fallbacks: QuadratureFallbacks,
+    /// The cut cells with a fallback in their volume or surface rule, ascending.
+    body_fallback_cells: Vec<usize>,
+    /// The cut cells with a fallback in any of their rules (fictitious ones too), ascending.
+    fallback_cells: Vec<usize>,
 }
+
+/// How many cells a fallback warning names.
+const NAMED_CELLS: usize = 5;
 
 /// The rules of one cut cell in local coordinates.
 type CutCellRules = (VolumeRule, Option<SurfaceRule>);
@@ -203,7 +244,15 @@ impl<const D: usize> CellRules<D> {
         }
         let mut volume = Packed::new();
         let mut surface = options.surface.then(Packed::new);
-        for (v, s) in per_cut {
+        let mut fallbacks = QuadratureFallbacks::default();
+        let mut fallback_cells = Vec::new();
+        for (&cell, (v, s)) in cut_cells.iter().zip(per_cut) {
+            let surface_fallbacks = s.as_ref().map_or(0, |s| s.fallbacks);
+            fallbacks.volume += v.fallbacks;
+            fallbacks.surface += surface_fallbacks;
+            if v.fallbacks + surface_fallbacks > 0 {
+                fallback_cells.push(cell);
+            }
             volume.points.extend_from_slice(&v.points);
             volume.weights.extend_from_slice(&v.weights);
             volume.offsets.push(volume.weights.len());
@@ -213,6 +262,18 @@ impl<const D: usize> CellRules<D> {
                 packed.normals.extend_from_slice(&s.normals);
                 packed.offsets.push(packed.weights.len());
             }
+        }
+        fallbacks.cells = fallback_cells.len();
+        if fallbacks.total() > 0 {
+            log::warn!(
+                "{}: the low-order fallback rule was used in {} sub-boxes ({} of volume rules, {} of surface rules) of {} cut cells, e.g. cells {:?}; those rules are of low order there (is there a singular point of the level set on the interface?)",
+                method.name(),
+                fallbacks.total(),
+                fallbacks.volume,
+                fallbacks.surface,
+                fallbacks.cells,
+                &fallback_cells[..fallback_cells.len().min(NAMED_CELLS)]
+            );
         }
         let g = gauss_legendre(options.interior_order);
         let mut interior = VolumeRule::new(D);
@@ -228,6 +289,9 @@ impl<const D: usize> CellRules<D> {
             fictitious: None,
             method: method.name(),
             built: cells,
+            fallbacks,
+            body_fallback_cells: fallback_cells.clone(),
+            fallback_cells,
         })
     }
 
@@ -257,13 +321,48 @@ impl<const D: usize> CellRules<D> {
             })
             .collect::<Result<_, GeometryError>>()?;
         let mut packed = Packed::new();
-        for rule in rules {
+        let mut fictitious = 0;
+        let mut cells = Vec::new();
+        for (&cell, rule) in self.cut_cells.iter().zip(rules) {
+            fictitious += rule.fallbacks;
+            if rule.fallbacks > 0 {
+                cells.push(cell);
+            }
             packed.points.extend_from_slice(&rule.points);
             packed.weights.extend_from_slice(&rule.weights);
             packed.offsets.push(packed.weights.len());
         }
         self.fictitious = Some(packed);
+        if fictitious > 0 {
+            log::warn!(
+                "{}: the low-order fallback rule was used in {fictitious} sub-boxes of the fictitious-part rules of {} cut cells, e.g. cells {:?}; those rules are of low order there",
+                method.name(),
+                cells.len(),
+                &cells[..cells.len().min(NAMED_CELLS)]
+            );
+        }
+        // A rebuild replaces the previous fictitious rules and their counts.
+        let mut all = self.body_fallback_cells.clone();
+        all.extend(&cells);
+        all.sort_unstable();
+        all.dedup();
+        self.fallbacks.fictitious = fictitious;
+        self.fallbacks.cells = all.len();
+        self.fallback_cells = all;
         Ok(())
+    }
+
+    /// How often the cut-cell method used its low-order fallback rule in the rules built so
+    /// far (volume and surface rules at build, fictitious-part rules once
+    /// [`CellRules::build_fictitious`] ran), and in how many cut cells; see
+    /// [`QuadratureFallbacks`]. Only these cells' rules lack the method's full accuracy.
+    pub fn quadrature_fallbacks(&self) -> QuadratureFallbacks {
+        self.fallbacks
+    }
+
+    /// The cut cells counted in [`QuadratureFallbacks::cells`], ascending.
+    pub fn fallback_cells(&self) -> &[usize] {
+        &self.fallback_cells
     }
 
     /// The cells whose cut rules were built, `None` for all ([`CellRules::build_in`]).
@@ -423,9 +522,9 @@ fn to_local<const D: usize>(points: &mut [f64], lo: [f64; D], hi: [f64; D]) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::{DiscreteLevelSet, Ellipsoid, HalfSpace};
+    use crate::{AxisBox, DiscreteLevelSet, Ellipsoid, HalfSpace};
     use immergrow_mesh::LagrangeSpace;
-    use immergrow_quadrature::{Indicator, Saye};
+    use immergrow_quadrature::{Indicator, Octree, Saye};
     use std::f64::consts::PI;
 
     #[test]
@@ -498,6 +597,222 @@ mod tests {
             );
             assert!((rules.total_volume() - 0.5).abs() < 1e-13);
         }
+    }
+
+    /// Surface points of `rules` whose normal is ±e_axis (sign `side` 0: −, 1: +), with the
+    /// coordinate `plane` along that axis: (area, points, whether every owning cell holds
+    /// body volume).
+    fn face_area<const D: usize>(rules: &CellRules<D>, axis: usize, side: usize, plane: f64) -> (f64, usize, bool) {
+        let grid = rules.grid();
+        let (mut area, mut points, mut owners_hold_volume) = (0.0, 0, true);
+        for &cell in rules.cut_cells() {
+            let s = rules.surface(cell);
+            for j in 0..s.len() {
+                let n = &s.normals[D * j..D * j + D];
+                let expected = if side == 0 { -1.0 } else { 1.0 };
+                if n[axis] != expected {
+                    continue;
+                }
+                let xi: [f64; D] = std::array::from_fn(|a| s.points[D * j + a]);
+                let x = grid.to_physical(cell, xi);
+                assert!(
+                    (x[axis] - plane).abs() <= 1e-15,
+                    "cell {cell}: point {x:?} off the plane {plane}"
+                );
+                area += s.weights[j];
+                points += 1;
+                owners_hold_volume &= !rules.volume(cell).is_empty();
+            }
+        }
+        (area, points, owners_hold_volume)
+    }
+
+    /// Checks the six faces of the box body [a, b]³ and its volume: each face is counted
+    /// exactly once, by cells on the body's side, to round-off.
+    fn assert_box_rules(rules: &CellRules<3>, a: f64, b: f64, case: &str) {
+        let face = (b - a) * (b - a);
+        let mut total_points = 0;
+        for axis in 0..3 {
+            for (side, plane) in [(0, a), (1, b)] {
+                let (area, points, on_body_side) = face_area(rules, axis, side, plane);
+                // Sum of `points` positive weights, each a product of a few Gauss weights and
+                // lengths (relative error ≤ 4ε): error ≤ (points + 4) ε × area.
+                let tol = (points + 4) as f64 * f64::EPSILON * face;
+                assert!(
+                    (area - face).abs() <= tol,
+                    "{case}: face axis {axis} side {side}: area {area} vs {face}"
+                );
+                assert!(
+                    on_body_side,
+                    "{case}: face axis {axis} side {side} owned by an empty cell"
+                );
+                total_points += points;
+            }
+        }
+        let (_, surface_points) = rules.cut_points();
+        assert_eq!(total_points, surface_points, "{case}: surface points off the box faces");
+        let volume = (b - a).powi(3);
+        assert!(
+            (rules.total_volume() - volume).abs() <= 1e3 * f64::EPSILON * volume,
+            "{case}: volume {} vs {volume}",
+            rules.total_volume()
+        );
+    }
+
+    #[test]
+    fn box_faces_on_grid_planes_are_counted_once_by_the_cells_inside_the_body() {
+        // The box [0.25, 0.625]³ on the 8³ grid of the unit cube: all six faces lie on node
+        // planes, three are lower faces of the cells inside, three upper faces. The nodal
+        // interpolants (Q1, Q2) of its signed distance vanish exactly on the faces and are
+        // positive inside, so the discrete body is the box itself.
+        let grid = Grid::new([0.0; 3], [1.0; 3], [8; 3]).unwrap();
+        let (a, b) = (0.25, 0.625);
+        let body = AxisBox::new([a; 3], [b; 3]).unwrap();
+        for degree in [1, 2] {
+            let options = RuleOptions {
+                geometry_degree: degree,
+                ..Default::default()
+            };
+            let f_h = DiscreteLevelSet::interpolate(LagrangeSpace::new(grid.clone(), degree).unwrap(), &body);
+            for q in [1, 3] {
+                let saye = Saye::new(q).unwrap();
+                let rules = CellRules::build(&grid, &f_h, &saye, options).unwrap();
+                assert_box_rules(&rules, a, b, &format!("Q{degree} saye q={q}"));
+                let rules = CellRules::build(&grid, &body, &saye, options).unwrap();
+                assert_box_rules(&rules, a, b, &format!("analytic degree {degree} saye q={q}"));
+            }
+            let rules = CellRules::build(&grid, &f_h, &Octree::new(2, 2).unwrap(), options).unwrap();
+            assert_box_rules(&rules, a, b, &format!("Q{degree} octree"));
+        }
+    }
+
+    #[test]
+    fn slab_faces_off_and_on_grid_planes_are_exact() {
+        // Control: the slab a < x_axis < b across the whole grid, with faces off the node
+        // planes (cut cells) and on them; the nodal interpolant is exact (linear across each
+        // face), so the area is 2 and the volume b − a, to round-off.
+        let grid = Grid::new([0.0; 3], [1.0; 3], [8; 3]).unwrap();
+        for (a, b) in [(0.3, 0.7), (0.25, 0.625)] {
+            for axis in 0..3 {
+                let mut lo = [-1.0; 3];
+                let mut hi = [2.0; 3];
+                lo[axis] = a;
+                hi[axis] = b;
+                let slab = AxisBox::new(lo, hi).unwrap();
+                for degree in [1, 2] {
+                    let options = RuleOptions {
+                        geometry_degree: degree,
+                        ..Default::default()
+                    };
+                    let f_h = DiscreteLevelSet::interpolate(LagrangeSpace::new(grid.clone(), degree).unwrap(), &slab);
+                    let rules = CellRules::build(&grid, &f_h, &Saye::new(3).unwrap(), options).unwrap();
+                    let case = format!("slab ({a}, {b}) axis {axis} Q{degree}");
+                    for (side, plane) in [(0, a), (1, b)] {
+                        let (area, points, on_body_side) = face_area(&rules, axis, side, plane);
+                        let tol = (points + 4) as f64 * f64::EPSILON;
+                        assert!((area - 1.0).abs() <= tol, "{case} side {side}: {area}");
+                        assert!(on_body_side, "{case} side {side}");
+                    }
+                    let tol = 1e3 * f64::EPSILON;
+                    assert!(
+                        (rules.total_area() - 2.0).abs() <= tol,
+                        "{case}: {}",
+                        rules.total_area()
+                    );
+                    assert!((rules.total_volume() - (b - a)).abs() <= tol, "{case}");
+                }
+            }
+        }
+    }
+
+    /// The double cone f = x² + y² − z² (the body is the outside of the cone about the z
+    /// axis): a singular point of f, the apex at the origin, lies on the interface. No height
+    /// direction exists near it at any depth, so Saye's rule falls back to its low-order
+    /// rule in the boxes that contain it.
+    struct Cone;
+
+    impl LevelSet<3> for Cone {
+        fn value(&self, x: [f64; 3]) -> f64 {
+            x[0] * x[0] + x[1] * x[1] - x[2] * x[2]
+        }
+        fn gradient(&self, x: [f64; 3]) -> [f64; 3] {
+            [2.0 * x[0], 2.0 * x[1], -2.0 * x[2]]
+        }
+    }
+
+    /// Records the warnings logged by each thread.
+    struct Recorder(std::sync::Mutex<Vec<(std::thread::ThreadId, String)>>);
+
+    impl log::Log for Recorder {
+        fn enabled(&self, metadata: &log::Metadata) -> bool {
+            metadata.level() <= log::Level::Warn
+        }
+        fn log(&self, record: &log::Record) {
+            if self.enabled(record.metadata()) {
+                if let Ok(mut v) = self.0.lock() {
+                    v.push((std::thread::current().id(), record.args().to_string()));
+                }
+            }
+        }
+        fn flush(&self) {}
+    }
+
+    static RECORDER: Recorder = Recorder(std::sync::Mutex::new(Vec::new()));
+
+    /// The warnings logged by this thread while `f` ran.
+    fn warnings_of<T>(f: impl FnOnce() -> T) -> (T, Vec<String>) {
+        // Another test may have installed the recorder already; that is fine.
+        let _ = log::set_logger(&RECORDER);
+        log::set_max_level(log::LevelFilter::Warn);
+        let me = std::thread::current().id();
+        let count = |v: &Vec<(std::thread::ThreadId, String)>| v.iter().filter(|(t, _)| *t == me).count();
+        let before = RECORDER.0.lock().map(|v| count(&v)).unwrap_or(0);
+        let out = f();
+        let mine: Vec<String> = RECORDER
+            .0
+            .lock()
+            .map(|v| v.iter().filter(|(t, _)| *t == me).map(|(_, m)| m.clone()).collect())
+            .unwrap_or_default();
+        (out, mine[before..].to_vec())
+    }
+
+    #[test]
+    fn fallbacks_of_the_cut_cell_rules_are_counted_and_reported() {
+        // The apex of the cone is the central node of the 4³ grid of [−0.5, 0.5]³: the eight
+        // cells around it get fallbacks, in their volume, surface and fictitious rules.
+        let grid = Grid::new([-0.5; 3], [0.5; 3], [4; 3]).unwrap();
+        let saye = Saye::new(3).unwrap();
+        let (mut rules, warnings) =
+            warnings_of(|| CellRules::build(&grid, &Cone, &saye, RuleOptions::default()).unwrap());
+        let counts = rules.quadrature_fallbacks();
+        assert!(counts.volume > 0 && counts.surface > 0, "{counts:?}");
+        assert_eq!((counts.fictitious, counts.cells), (0, 8), "{counts:?}");
+        let around_apex: Vec<usize> = (0..grid.n_cells())
+            .filter(|&c| grid.cell_multi_index(c).iter().all(|&i| i == 1 || i == 2))
+            .collect();
+        assert_eq!(rules.fallback_cells(), &around_apex[..]);
+        assert_eq!(warnings.len(), 1, "{warnings:?}");
+        assert!(
+            warnings[0].contains(&counts.total().to_string()) && warnings[0].contains(&around_apex[0].to_string()),
+            "{}",
+            warnings[0]
+        );
+        let ((), warnings) = warnings_of(|| rules.build_fictitious(&Cone, &saye, 2).unwrap());
+        let with_fictitious = rules.quadrature_fallbacks();
+        assert!(with_fictitious.fictitious > 0, "{with_fictitious:?}");
+        assert_eq!(
+            (with_fictitious.volume, with_fictitious.surface, with_fictitious.cells),
+            (counts.volume, counts.surface, 8)
+        );
+        assert_eq!(warnings.len(), 1, "{warnings:?}");
+        // A smooth sphere needs none, and nothing is logged.
+        let ball = Ellipsoid::new([0.0; 3], [1.0; 3]).unwrap();
+        let grid = Grid::new([0.0; 3], [1.25; 3], [8; 3]).unwrap();
+        let (mut rules, warnings) =
+            warnings_of(|| CellRules::build(&grid, &ball, &saye, RuleOptions::default()).unwrap());
+        rules.build_fictitious(&ball, &saye, 2).unwrap();
+        assert_eq!(rules.quadrature_fallbacks(), QuadratureFallbacks::default());
+        assert!(rules.fallback_cells().is_empty() && warnings.is_empty(), "{warnings:?}");
     }
 
     #[test]
