@@ -1601,7 +1601,13 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
     /// face shared with an inactive cell, the active cell is used ([`DofMap::locate_active`]);
     /// the stress is that of the first active cell found.
     pub fn probe(&self, u: &[f64], t: f64, x: [f64; 3]) -> Result<Option<ProbeValues>, SolverError> {
-        let local = self.probe_local(u, t, x);
+        self.probe_within(u, t, x, 0.0)
+    }
+
+    /// As [`Problem::probe`], with the cell located by [`DofMap::locate_active_within`]: for a
+    /// material point carried by a mapping to within `reach` cells of the active cells.
+    pub fn probe_within(&self, u: &[f64], t: f64, x: [f64; 3], reach: f64) -> Result<Option<ProbeValues>, SolverError> {
+        let local = self.probe_local(u, t, x, reach);
         if self.comm.is_none() {
             return local;
         }
@@ -1611,8 +1617,8 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
         Ok(ProbeValues::from_array(&packed))
     }
 
-    fn probe_local(&self, u: &[f64], t: f64, x: [f64; 3]) -> Result<Option<ProbeValues>, SolverError> {
-        let Some((cell, xi)) = self.dofs.locate_active(self.space, x) else {
+    fn probe_local(&self, u: &[f64], t: f64, x: [f64; 3], reach: f64) -> Result<Option<ProbeValues>, SolverError> {
+        let Some((cell, xi)) = self.dofs.locate_active_within(self.space, x, reach) else {
             return Ok(None);
         };
         if self.own_cells.is_some() && self.cells().binary_search(&cell).is_err() {

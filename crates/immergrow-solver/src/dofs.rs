@@ -164,10 +164,67 @@ impl DofMap {
             .find(|(cell, _)| self.active_cells.binary_search(cell).is_ok())
     }
 
+    /// As [`DofMap::locate_active`], and where no active cell contains `x`, the active cell
+    /// nearest to it among the neighbours of the cell holding it, if its box is within `reach`
+    /// cells (× the largest cell size) of `x`; the local coordinates then lie outside
+    /// [0, 1]³ by at most `reach` (an extrapolation of that cell's polynomials). For material
+    /// points that a mapping carried to within its projection error of the body.
+    pub fn locate_active_within(&self, space: &LagrangeSpace<3>, x: [f64; 3], reach: f64) -> Option<(usize, [f64; 3])> {
+        if let Some(found) = self.locate_active(space, x) {
+            return Some(found);
+        }
+        let grid = space.grid();
+        let (home, _) = grid.locate(x)?;
+        let centre = grid.cell_multi_index(home);
+        let counts = grid.cells_per_axis();
+        let h = grid.cell_size().iter().cloned().fold(0.0, f64::max);
+        let mut best: Option<(f64, usize)> = None;
+        for offset in 0..27usize {
+            let shift = [offset % 3, (offset / 3) % 3, offset / 9];
+            let mut multi = [0usize; 3];
+            let mut inside = true;
+            for a in 0..3 {
+                match (centre[a] + shift[a]).checked_sub(1) {
+                    Some(m) if m < counts[a] => multi[a] = m,
+                    _ => inside = false,
+                }
+            }
+            if !inside {
+                continue;
+            }
+            let cell = grid.cell_index(multi);
+            if self.active_cells.binary_search(&cell).is_err() {
+                continue;
+            }
+            let (lo, hi) = grid.cell_box(cell);
+            let distance = (0..3)
+                .map(|a| (lo[a] - x[a]).max(x[a] - hi[a]).max(0.0).powi(2))
+                .sum::<f64>()
+                .sqrt();
+            if distance <= reach * h && best.is_none_or(|(d, _)| distance < d) {
+                best = Some((distance, cell));
+            }
+        }
+        let (_, cell) = best?;
+        let (lo, hi) = grid.cell_box(cell);
+        Some((cell, std::array::from_fn(|a| (x[a] - lo[a]) / (hi[a] - lo[a]))))
+    }
+
     /// The finite element displacement at the physical point `x` from the dof vector `u`;
     /// `None` when no active cell contains `x` (see [`DofMap::locate_active`]).
     pub fn displacement_at(&self, space: &LagrangeSpace<3>, u: &[f64], x: [f64; 3]) -> Option<[f64; 3]> {
-        let (cell, xi) = self.locate_active(space, x)?;
+        self.displacement_within(space, u, x, 0.0)
+    }
+
+    /// As [`DofMap::displacement_at`], located by [`DofMap::locate_active_within`].
+    pub fn displacement_within(
+        &self,
+        space: &LagrangeSpace<3>,
+        u: &[f64],
+        x: [f64; 3],
+        reach: f64,
+    ) -> Option<[f64; 3]> {
+        let (cell, xi) = self.locate_active_within(space, x, reach)?;
         let mut values = vec![0.0; space.basis().n_local()];
         space.basis().values(xi, &mut values);
         let mut out = [0.0; 3];

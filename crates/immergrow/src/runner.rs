@@ -48,6 +48,11 @@ pub const MAPPING_OUTSIDE_CELLS: f64 = 3.0;
 /// when the grown body is mapped back onto the grid.
 pub const MAPPING_REACH_CELLS: f64 = 2.0;
 
+/// How far (in cells) from the active cells a probe carried through a mapping may lie and
+/// still take the nearest cell's values: the mapped surface moves by the projection error,
+/// O(h^{p+1}), so a probe on the surface can end up just outside the active cells.
+pub const PROBE_REACH_CELLS: f64 = 0.5;
+
 /// Sub-divisions per cell axis of the interface triangulation written to VTK.
 pub const INTERFACE_SUBDIVISIONS: usize = 3;
 
@@ -153,6 +158,8 @@ pub struct Summary {
     /// L² errors against the growing-sphere reference, when it applies.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub errors: Option<Errors>,
+    /// The cut-cell rule and the sub-boxes that got its low-order fallback, over every stage.
+    pub quadrature: QuadratureSummary,
     /// Linear solver used per Newton iteration, counted.
     pub linear_solver: String,
     /// Stabilisation applied (`ghost_penalty`, `alpha`, `none`) and its face count.
@@ -183,12 +190,29 @@ impl Summary {
             },
             timings: Timings::default(),
             errors: None,
+            quadrature: QuadratureSummary::default(),
             linear_solver: String::new(),
             stabilization: String::new(),
             failure: None,
             files: Vec::new(),
         }
     }
+}
+
+/// The cut-cell quadrature of a run (`summary.json`'s `quadrature`).
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+pub struct QuadratureSummary {
+    /// The rule, e.g. `saye(q=4)`.
+    pub method: String,
+    /// Sub-boxes of the volume rules that got Saye's low-order fallback (no height direction
+    /// within the depth or subdivision budget), summed over the stages; 0 is the normal case.
+    pub volume_fallbacks: usize,
+    /// The same for the surface rules.
+    pub surface_fallbacks: usize,
+    /// The same for the α-method's fictitious-part rules.
+    pub fictitious_fallbacks: usize,
+    /// Cut cells with a fallback in any of their rules, summed over the stages.
+    pub cells_with_fallbacks: usize,
 }
 
 /// Cell counts.
@@ -1228,6 +1252,27 @@ impl StagesRun<'_> {
             if let (None, Stabilization::Alpha { .. }) = (comm, &scene.stabilization) {
                 fictitious_rules(scene, &body, method.as_ref(), &mut rules)?;
             }
+            // Low-order fallbacks of the cut-cell rule (CellRules logs a warning at build).
+            let fallbacks = rules.quadrature_fallbacks();
+            let mut counts = [
+                fallbacks.volume,
+                fallbacks.surface,
+                fallbacks.fictitious,
+                fallbacks.cells,
+            ]
+            .map(|c| c as f64);
+            if let Some(c) = comm {
+                c.sum(&mut counts)?;
+            }
+            let quadrature = &mut self.summary.quadrature;
+            quadrature.method = method.name();
+            // A resumed stage's counts are in the checkpoint's summary already.
+            if resumed_stage.is_none() {
+                quadrature.volume_fallbacks += counts[0] as usize;
+                quadrature.surface_fallbacks += counts[1] as usize;
+                quadrature.fictitious_fallbacks += counts[2] as usize;
+                quadrature.cells_with_fallbacks += counts[3] as usize;
+            }
             let mut dofs = match (&partition, comm) {
                 (Some(p), Some(c)) => {
                     DofMap::from_active_cells(&space, distributed_active_cells(&rules, p, c)?, &symmetry)?
@@ -1268,7 +1313,7 @@ impl StagesRun<'_> {
                 (Some(p), Some(c)) => Problem::new_partitioned(&space, &rules, &dofs, &material, p, c)?,
                 _ => Problem::new(&space, &rules, &dofs, &material)?,
             }
-            .with_dilatation(scene.mesh.dilatation.solver());
+            .with_dilatation(scene.dilatation());
             if stage > 1 {
                 problem = problem.with_reference_map(&map)?;
             }
@@ -1576,7 +1621,8 @@ impl StagesRun<'_> {
                 for p in probe_positions.iter_mut() {
                     *p = p.and_then(|x| {
                         let inside = stage > 1 || body.value(x) >= -PROBE_BOUNDARY_TOLERANCE * h_min;
-                        let d = dofs.displacement_at(&space, u, x).filter(|_| inside)?;
+                        let reach = if stage > 1 { PROBE_REACH_CELLS } else { 0.0 };
+                        let d = dofs.displacement_within(&space, u, x, reach).filter(|_| inside)?;
                         Some([x[0] + d[0], x[1] + d[1], x[2] + d[2]])
                     });
                 }
@@ -1610,7 +1656,12 @@ impl StagesRun<'_> {
                         // On the boundary up to round-off of the level-set evaluation: inside;
                         // after a mapping, every carried probe is a point of the body.
                         let inside = stages > 1 || level_set >= -PROBE_BOUNDARY_TOLERANCE * h_min;
-                        let probe = if inside { problem.probe(u, 1.0, *x)? } else { None };
+                        let reach = if stages > 1 { PROBE_REACH_CELLS } else { 0.0 };
+                        let probe = if inside {
+                            problem.probe_within(u, 1.0, *x, reach)?
+                        } else {
+                            None
+                        };
                         (level_set, probe, *x)
                     }
                     None => (f64::NEG_INFINITY, None, original),

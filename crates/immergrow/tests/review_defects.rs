@@ -98,3 +98,43 @@ fn q3_cells_grow_in_stages() {
         }
     }
 }
+
+#[test]
+fn low_order_fallbacks_of_the_cut_cell_rule_are_counted_in_the_summary() {
+    use immergrow::geometry::image::{write_nifti, VoxelImage};
+    // A 2³ checkerboard of gray values 1 and 0 at threshold 0.5: the trilinear image is
+    // 0.5 (2ξ − 1)(2η − 1)(2ζ − 1) between the voxel centres, whose zero set is three planes
+    // meeting in lines. On a cell that does not bisect onto them no height direction exists
+    // near the lines: Saye bisects to its budget and takes the low-order rule there.
+    let dir = Scratch::new("fallbacks");
+    std::fs::create_dir_all(&dir.0).unwrap();
+    let data: Vec<f32> = (0..8)
+        .map(|i| ((i & 1) + ((i >> 1) & 1) + (i >> 2)) % 2)
+        .map(|v| 1.0 - v as f32)
+        .collect();
+    let image = VoxelImage::new([2; 3], [0.5; 3], [0.25; 3], data).unwrap();
+    write_nifti(&dir.0.join("board.nii"), &image).unwrap();
+    std::fs::write(
+        dir.0.join("scene.toml"),
+        "[mesh]\nmin = [0.25, 0.25, 0.25]\nmax = [0.8, 0.8, 0.8]\ncells = [1, 1, 1]\n\
+         [geometry]\nshape = \"image\"\npath = \"board.nii\"\nthreshold = 0.5\nlevelset = \"exact\"\nexact_degree = 3\n\
+         [growth]\ntheta = \"1\"\n[boundary]\nfixed = [\"x_min\", \"y_min\", \"z_min\"]\n[solver]\nload_steps = 1\n\
+         [output]\nvtk = false\n",
+    )
+    .unwrap();
+    let scene = Scene::from_path(&dir.0.join("scene.toml")).unwrap();
+    let rules = scene.cell_rules().unwrap();
+    let expected = rules.quadrature_fallbacks();
+    assert!(
+        expected.total() > 0,
+        "the checkerboard should need the fallback: {expected:?}"
+    );
+    let summary = run(&scene, &dir.0.join("out"), &mut |_| {}).unwrap();
+    let q = &summary.quadrature;
+    assert_eq!(
+        (q.volume_fallbacks, q.surface_fallbacks, q.cells_with_fallbacks),
+        (expected.volume, expected.surface, expected.cells)
+    );
+    let written = std::fs::read_to_string(dir.0.join("out/summary.json")).unwrap();
+    assert!(written.contains("\"volume_fallbacks\""), "{written}");
+}

@@ -237,6 +237,10 @@ cells = [{n}, {n}, {n}]
 theta = "1 + 0.3*r"
 [boundary]
 symmetry = ["x_min", "y_min", "z_min"]
+[quadrature]
+# The order is written: the default depends on whether the scene has surface terms, and a
+# scene with a far obstacle is compared with one without.
+order = 3
 [solver]
 load_steps = 4
 line_search = "{line_search}"

@@ -124,7 +124,11 @@ fn a_minimal_scene_takes_the_documented_defaults() {
             radius: 1.0
         }
     );
-    assert_eq!(scene.quadrature, Quadrature::Saye { order: 4 });
+    // Q1 without surface terms: degree + 1 points per segment.
+    assert_eq!(scene.quadrature, Quadrature::Saye { order: 2 });
+    assert_eq!(scene.mesh.dilatation, immergrow::scene::DilatationMethod::Auto);
+    // λ/μ = 10: the projected dilatation.
+    assert_eq!(scene.dilatation(), immergrow::solver::Dilatation::Projected);
     assert_eq!(scene.material, Material::default());
     assert_eq!(
         scene.material.model,
@@ -135,15 +139,21 @@ fn a_minimal_scene_takes_the_documented_defaults() {
     assert_eq!(scene.growth.theta.source(), "1 + 0.3*r");
     assert!(scene.boundary.fixed.is_empty() && scene.boundary.surface.is_none());
     assert_eq!(scene.stabilization, Stabilization::GhostPenalty { gamma: 0.1 });
-    assert_eq!(scene.solver.load_steps, 5);
+    assert_eq!(scene.solver.load_steps, 1);
     assert_eq!(scene.solver.tolerance, 1e-10);
     assert_eq!(scene.solver.max_iterations, 25);
     assert_eq!(scene.solver.linear, LinearMethod::Auto);
+    assert!(scene.solver.reuse_factor);
+    assert_eq!(scene.solver.factor_precision, immergrow::scene::FactorPrecisionMethod::Single);
     assert_eq!(scene.output.dir, PathBuf::from("out"));
     assert!(scene.output.vtk && scene.output.probes.is_empty());
     // Defaults of the other variants.
     let s = parse(&format!("[quadrature]\nmethod = \"octree\"\n{SYMMETRY}"));
-    assert_eq!(s.quadrature, Quadrature::Octree { depth: 3, order: 4 });
+    assert_eq!(s.quadrature, Quadrature::Octree { depth: 3, order: 2 });
+    // Q3 with a surface condition: degree + 2; Q3 at λ/μ = 10: pointwise.
+    let s = parse(&format!("[mesh]\ndegree = 3\n{SYMMETRY}[boundary.surface]\n"));
+    assert_eq!(s.quadrature, Quadrature::Saye { order: 5 });
+    assert_eq!(s.dilatation(), immergrow::solver::Dilatation::Pointwise);
     let s = parse(&format!("[stabilization]\nmethod = \"alpha\"\n{SYMMETRY}"));
     assert_eq!(s.stabilization, Stabilization::Alpha { alpha: 1e-6 });
     let s = parse(&format!("{SYMMETRY}[boundary.surface]\n"));

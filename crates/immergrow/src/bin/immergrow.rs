@@ -29,7 +29,8 @@ Usage:
       Parse and validate the scene; print the grid, cell and unknown counts, then \"ok\".
   immergrow quadrature SCENE.toml [--method saye|octree|indicator] [--order Q] [--depth K]
       Build the cut-cell rules of the scene's body (with the given overrides) and print one
-      JSON line: volume, area (null without surface rule), points, cut_cells, seconds. Only
+      JSON line: volume, area (null without surface rule), points, cut_cells, seconds,
+      method, fallbacks (sub-boxes with the low-order rule). Only
       [mesh], [geometry] and [quadrature] need to be valid (and the file a scene file).
   immergrow run SCENE.toml [--out DIR] [--resume]
       Run the simulation; DIR overrides [output] dir. After every converged load step
@@ -254,6 +255,8 @@ struct QuadratureLine {
     seconds: f64,
     /// The rule, e.g. `saye(q=4)`.
     method: String,
+    /// Sub-boxes of the rules that got Saye's low-order fallback (volume, surface); 0 normally.
+    fallbacks: usize,
 }
 
 /// `immergrow quadrature`: volume, area, points and time of the cut-cell rules.
@@ -284,6 +287,7 @@ fn quadrature(path: &Path, method: Option<&str>, order: Option<usize>, depth: Op
         cut_cells: rules.cut_cells().len(),
         seconds,
         method: rule.name(),
+        fallbacks: rules.quadrature_fallbacks().total(),
     };
     println!("{}", serde_json::to_string(&line).map_err(Failure::run)?);
     Ok(())

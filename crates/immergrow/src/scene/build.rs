@@ -332,13 +332,22 @@ impl Scene {
         quadrature_of(&self.quadrature).map_err(|p| self.error(p))
     }
 
-    /// Whether the run needs surface rules (for `[boundary.surface]`).
+    /// The dilatation of the run: `[mesh] dilatation` with `auto` resolved for the scene's
+    /// material and degree ([`super::DilatationMethod::solver`]).
+    pub fn dilatation(&self) -> immergrow_solver::Dilatation {
+        self.mesh
+            .dilatation
+            .solver(self.material.model.lambda_over_mu(), self.mesh.degree)
+    }
+
+    /// Whether the run needs surface rules: an embedded condition or contact.
     pub fn needs_surface(&self) -> bool {
         self.boundary.surface.is_some() || self.contact.is_some()
     }
 
     /// The rigid obstacles of `[contact]` (none without it): a `plane` or `sphere` as the
-    /// exact signed distance, any other shape through its level set (d = −f).
+    /// exact signed distance, any other shape through its level set, with the first-order
+    /// distance −f/|∇f| as the gap.
     pub fn obstacles(&self) -> Result<Vec<Box<dyn Obstacle>>, SceneError> {
         let Some(contact) = &self.contact else {
             return Ok(Vec::new());

@@ -88,10 +88,13 @@ fn toml_error(e: &toml::de::Error, name: &str, locator: &Locator, default_kind: 
 /// The typed scene of a raw one: applies defaults, rejects keys that do not apply to the
 /// selected variant, parses expressions and face names.
 pub(crate) fn scene(raw: &RawScene) -> Result<Scene, Problem> {
+    let mesh = mesh(raw.mesh.as_ref());
+    let surface = raw.boundary.as_ref().is_some_and(|b| b.surface.is_some()) || raw.contact.is_some();
+    let default_order = Quadrature::default_order(mesh.degree, surface);
     Ok(Scene {
-        mesh: mesh(raw.mesh.as_ref()),
+        mesh,
         geometry: geometry(raw.geometry.as_ref())?,
-        quadrature: quadrature(raw.quadrature.as_ref())?,
+        quadrature: quadrature(raw.quadrature.as_ref(), default_order)?,
         material: material(raw.material.as_ref())?,
         growth: growth(raw.growth.as_ref())?,
         boundary: boundary(raw.boundary.as_ref())?,
@@ -316,12 +319,13 @@ fn shape_word(name: ShapeName) -> &'static str {
     }
 }
 
-fn quadrature(raw: Option<&RawQuadrature>) -> Result<Quadrature, Problem> {
+/// The rule of `[quadrature]`, with `default_order` where `order` is not written.
+fn quadrature(raw: Option<&RawQuadrature>, default_order: usize) -> Result<Quadrature, Problem> {
     let Some(raw) = raw else {
-        return Ok(Quadrature::default());
+        return Ok(Quadrature::Saye { order: default_order });
     };
     let method = raw.method.unwrap_or(QuadratureName::Saye);
-    let order = raw.order.unwrap_or(Quadrature::default().order());
+    let order = raw.order.unwrap_or(default_order);
     if raw.depth.is_some() && method != QuadratureName::Octree {
         return Err(not_applicable(
             "quadrature",

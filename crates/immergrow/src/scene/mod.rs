@@ -208,9 +208,10 @@ pub struct Mesh {
     /// Lagrange degree of the displacement (and of the discrete level set): 1 (Q1), 2 (Q2)
     /// or 3 (Q3). Default 1.
     pub degree: usize,
-    /// How J = det F enters the energy: `pointwise` (the standard displacement element,
-    /// default) or `projected` (J projected onto P_{k−1} per cell: the mean dilatation for
-    /// Q1, Q2/P1 for Q2, Q3/P2 for Q3; for λ/μ ≳ 10, see docs/solver.md).
+    /// How J = det F enters the energy: `pointwise` (the standard displacement element),
+    /// `projected` (J projected onto P_{k−1} per cell: the mean dilatation for Q1, Q2/P1 for
+    /// Q2, Q3/P2 for Q3) or `auto` (default: projected where λ/μ calls for it, see
+    /// [`DilatationMethod::solver`]).
     pub dilatation: DilatationMethod,
 }
 
@@ -219,19 +220,40 @@ pub struct Mesh {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum DilatationMethod {
-    /// J at every quadrature point. Default.
+    /// The projected element from λ/μ ≥ [`DilatationMethod::PROJECTED_FROM`] of the degree
+    /// on, the pointwise one below. Default.
     #[default]
+    Auto,
+    /// J at every quadrature point.
     Pointwise,
     /// J replaced by its L² projection onto P_{k−1} over each cell's part of the body.
     Projected,
 }
 
 impl DilatationMethod {
-    /// The solver's setting.
-    pub fn solver(self) -> immergrow_solver::Dilatation {
+    /// The λ/μ from which `auto` takes the projected element, for Q1, Q2 and Q3: where it
+    /// is the more accurate of the two on the growing sphere (relative L² error and the
+    /// largest probe error, `examples/dilatation_tradeoff.rs --lambdas 0.5,1,3,10,30,100
+    /// --degrees 1,2,3 --n 16,8,6`). Q1 and Q2: both errors smaller from λ/μ = 10 on (the
+    /// probe errors 2.7× and 6.8× there; at λ/μ = 3 the pointwise L² error is smaller). Q3:
+    /// the pointwise element is the more accurate up to λ/μ = 30, the projected one's L²
+    /// error is smaller at 100.
+    pub const PROJECTED_FROM: [f64; 3] = [10.0, 10.0, 100.0];
+
+    /// The solver's setting for a material with ratio `lambda_over_mu` (λ/μ, for the nearly
+    /// incompressible law (κ − 2μ/3)/μ) and elements of degree `degree`.
+    pub fn solver(self, lambda_over_mu: f64, degree: usize) -> immergrow_solver::Dilatation {
         match self {
             DilatationMethod::Pointwise => immergrow_solver::Dilatation::Pointwise,
             DilatationMethod::Projected => immergrow_solver::Dilatation::Projected,
+            DilatationMethod::Auto => {
+                let from = Self::PROJECTED_FROM[degree.clamp(1, 3) - 1];
+                if lambda_over_mu >= from {
+                    immergrow_solver::Dilatation::Projected
+                } else {
+                    immergrow_solver::Dilatation::Pointwise
+                }
+            }
         }
     }
 }
@@ -243,7 +265,7 @@ impl Default for Mesh {
             max: [1.25; 3],
             cells: [8; 3],
             degree: 1,
-            dilatation: DilatationMethod::Pointwise,
+            dilatation: DilatationMethod::Auto,
         }
     }
 }
@@ -452,12 +474,27 @@ pub enum Quadrature {
 }
 
 impl Default for Quadrature {
+    /// Saye's rule at the order of the default scene (Q1, no surface terms): 2.
     fn default() -> Self {
-        Quadrature::Saye { order: 4 }
+        Quadrature::Saye {
+            order: Self::default_order(1, false),
+        }
     }
 }
 
 impl Quadrature {
+    /// The order a scene gets when it does not write `order`: degree + 1 Gauss points per
+    /// segment, the interior rule's, and one more when the scene has surface terms (an
+    /// embedded condition or contact). Measured on the growing sphere (one load step,
+    /// `examples/scenes`): the volume terms gain nothing beyond degree + 1 (Q1 n = 16:
+    /// relative L² 1.533e-3 at q = 2, 1.553e-3 at 3 and 4; Q2 n = 8: 4.75e-4 at q = 2, 2.49e-4
+    /// at 3, 2.51e-4 at 4; Q3 n = 6: 4.91e-5 at 3, 4.86e-5 at 4 and 5) while each order costs
+    /// 15–25 % of the run; surface terms need the discrete divergence theorem of the volume
+    /// and surface rules (Nitsche's patch test 1.5e-6 at q = 2, 5e-9 at 3 for Q1; the contact
+    /// force of the contact benchmark 0.5 % off at q = 2, within 0.1 % from q = 3 on).
+    pub fn default_order(degree: usize, surface: bool) -> usize {
+        degree + 1 + usize::from(surface)
+    }
     /// The octree depth used when `depth` is not given.
     pub const DEFAULT_DEPTH: usize = 3;
 
@@ -549,6 +586,15 @@ impl MaterialModel {
     pub fn mu(&self) -> f64 {
         match *self {
             MaterialModel::NeoHookean { mu, .. } | MaterialModel::NearlyIncompressible { mu, .. } => mu,
+        }
+    }
+
+    /// λ/μ, the ratio that decides volumetric locking: λ of the Neo-Hookean law, or
+    /// λ = κ − 2μ/3 of the nearly incompressible one.
+    pub fn lambda_over_mu(&self) -> f64 {
+        match *self {
+            MaterialModel::NeoHookean { lambda, mu } => lambda / mu,
+            MaterialModel::NearlyIncompressible { mu, kappa } => (kappa - 2.0 * mu / 3.0) / mu,
         }
     }
 }
@@ -887,13 +933,13 @@ pub enum LineSearchMethod {
 impl Default for Solver {
     fn default() -> Self {
         Self {
-            load_steps: 5,
+            load_steps: 1,
             tolerance: 1e-10,
             max_iterations: 25,
             linear: LinearMethod::Auto,
             line_search: LineSearchMethod::Auto,
-            reuse_factor: false,
-            factor_precision: FactorPrecisionMethod::Double,
+            reuse_factor: true,
+            factor_precision: FactorPrecisionMethod::Single,
             predictor: PredictorMethod::Auto,
             petsc: PetscSettings::default(),
         }
