@@ -161,16 +161,18 @@ fn nitsche_reproduces_a_homogeneous_deformation() {
 #[test]
 fn penalty_error_falls_with_beta() {
     // The penalty method is not consistent: with q = 8 (quadrature exact enough, see above)
-    // the error of the homogeneous deformation is the penalty's alone. Measured: 5.1e-3,
-    // 6.5e-4, 1.9e-4, 1.7e-5 for β = 1e2, 1e3, 1e4, 1e6: between 1/β and 1/√β, the latter
-    // at large β (the constraint u = g at every surface point over-determines Q1 cut cells).
+    // the error of the homogeneous deformation is the penalty's alone. The penalty is
+    // β E₀/h with E₀ = λ + 2μ = 12 μ here. Measured: 5.8e-4, 1.6e-4, 3.2e-5, 5.2e-6 for
+    // β = 1e2, 1e3, 1e4, 1e6: about 1/√β at first, slower at large β (the constraint u = g at
+    // every surface point over-determines Q1 cut cells).
     let e: Vec<f64> = [1e2, 1e3, 1e4, 1e6]
         .iter()
         .map(|&b| dirichlet_error(DirichletMethod::Penalty, b, 1, 8))
         .collect();
+    eprintln!("penalty errors for β = 1e2, 1e3, 1e4, 1e6: {e:?}");
     assert!(e[0] > 1e-4, "the penalty error should be visible at β = 100: {e:?}");
     assert!(e[1] < e[0] && e[2] < e[1], "{e:?}");
-    // At least 1/√β: a factor 10 per factor 100 in β (measured 11).
+    // Still falling at large β: a factor 5 per factor 100 in β (measured 6).
     assert!(e[3] < e[2] / 5.0, "{e:?}");
 }
 
