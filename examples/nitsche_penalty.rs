@@ -49,6 +49,9 @@ const PROBES: [[f64; 3]; 5] = [
     [0.5196152422706632, 0.5196152422706632, 0.5196152422706632],
 ];
 
+/// The exact displacement of a problem at a reference point (length).
+type ExactField = Box<dyn Fn([f64; 3]) -> [f64; 3]>;
+
 fn scene_text(element: &str, lambda: f64, penalty: f64, theta: &str, displacement: [String; 3]) -> String {
     let (degree, dilatation, n) = match element {
         "Q1" => (1, "pointwise", 12),
@@ -79,7 +82,7 @@ fn measure(
         "E0" => beta_hat,
         _ => beta_hat / (lambda + 2.0),
     };
-    let (text, exact): (String, Box<dyn Fn([f64; 3]) -> [f64; 3]>) = match problem {
+    let (text, exact): (String, ExactField) = match problem {
         "patch" => (
             scene_text(
                 element,

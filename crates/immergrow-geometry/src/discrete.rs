@@ -1,5 +1,5 @@
 //! Discrete level sets on the background grid: f_h(x) = Σᵢ Nᵢ(x) Cᵢ (the paper's eq 9),
-//! with Nᵢ the continuous Q1 or Q2 Lagrange basis of an [`immergrow_mesh::LagrangeSpace`].
+//! with Nᵢ the continuous Lagrange basis (Q1–Q3 in the solver) of an [`immergrow_mesh::LagrangeSpace`].
 //!
 //! Coefficients come from
 //! - nodal interpolation Cᵢ = φ(xᵢ) of any level set (eq 22): optimal, O(h^(p+1));
@@ -114,8 +114,19 @@ impl<const D: usize> DiscreteLevelSet<D> {
                 den[node] += sd;
             }
         }
-        // Every node's support has positive measure and the Q1/Q2 bases have positive
-        // integrals (1D: 1/2 for Q1; 1/6, 2/3 for Q2), so den > 0.
+        // Every node's support has positive measure and the equispaced Lagrange bases up to
+        // degree 7 have positive integrals (the Newton–Cotes weights: 1/2 for Q1; 1/6, 2/3
+        // for Q2; 1/8, 3/8 for Q3), so den > 0 there; from degree 8 on some are negative.
+        if let Some(node) = den.iter().position(|d| d.is_nan() || *d <= 0.0) {
+            return Err(GeometryError::InvalidParameter {
+                name: "degree",
+                reason: format!(
+                    "the average of eq 10 divides by the integral of each basis function, and node {node}'s is {}                      (degree {}: equispaced Lagrange bases from degree 8 on have negative integrals)",
+                    den[node],
+                    space.degree()
+                ),
+            });
+        }
         let coeffs = num.iter().zip(&den).map(|(a, b)| a / b).collect();
         Ok(Self { space, coeffs })
     }

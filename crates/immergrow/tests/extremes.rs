@@ -161,8 +161,8 @@ fn growth_by_three_in_stages() {
     assert_eq!(summary.stages.len(), 4);
     for p in &summary.probes {
         let d = p.displacement.unwrap();
-        for k in 0..3 {
-            assert!((d[k] - 2.0 * p.point[k]).abs() < 1e-9, "{p:?}");
+        for (dk, xk) in d.iter().zip(p.point) {
+            assert!((dk - 2.0 * xk).abs() < 1e-9, "{p:?}");
         }
         assert!((p.theta.unwrap() - 3.0).abs() < 1e-12);
     }
@@ -225,8 +225,8 @@ fn contact_at_a_penalty_of_1e10() {
     for p in &summary.probes {
         let d = p.displacement.unwrap();
         let exact = [(a - 1.0) * p.point[0], (a - 1.0) * p.point[1], (c - 1.0) * p.point[2]];
-        for k in 0..3 {
-            assert!((d[k] - exact[k]).abs() < 1e-9, "{p:?} against {exact:?}");
+        for (dk, ek) in d.iter().zip(exact) {
+            assert!((dk - ek).abs() < 1e-9, "{p:?} against {exact:?}");
         }
     }
     let contact = summary.steps.last().unwrap().contact.as_ref().unwrap();

@@ -144,7 +144,10 @@ fn a_minimal_scene_takes_the_documented_defaults() {
     assert_eq!(scene.solver.max_iterations, 25);
     assert_eq!(scene.solver.linear, LinearMethod::Auto);
     assert!(scene.solver.reuse_factor);
-    assert_eq!(scene.solver.factor_precision, immergrow::scene::FactorPrecisionMethod::Single);
+    assert_eq!(
+        scene.solver.factor_precision,
+        immergrow::scene::FactorPrecisionMethod::Single
+    );
     assert_eq!(scene.output.dir, PathBuf::from("out"));
     assert!(scene.output.vtk && scene.output.probes.is_empty());
     // Defaults of the other variants.
