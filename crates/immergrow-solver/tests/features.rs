@@ -158,6 +158,49 @@ fn nitsche_reproduces_a_homogeneous_deformation() {
     }
 }
 
+/// The homogeneous field prescribed by Nitsche's method on projected Q2 at λ/μ = `lambda`
+/// (β̂ = `penalty`, 6³ cells, q = 4, one load step, at most one cut-back): the largest nodal
+/// error, or the solver's failure.
+fn projected_nitsche_patch(lambda: f64, penalty: f64) -> Result<f64, String> {
+    let s = setup_with_order(6, 2, true, false, 4);
+    let mat = material(lambda, 1.0, |_| 1.0);
+    let ghost = GhostPenalty::new(&s.space, &s.dofs, &s.rules, 0.1, 1.0).unwrap();
+    let problem = Problem::new(&s.space, &s.rules, &s.dofs, &mat)
+        .unwrap()
+        .with_dilatation(Dilatation::Projected)
+        .with_constant_form(&ghost)
+        .unwrap()
+        .with_embedded_dirichlet(EmbeddedDirichlet {
+            method: DirichletMethod::Nitsche,
+            penalty,
+            displacement: &homogeneous,
+        })
+        .unwrap();
+    let options = NewtonOptions {
+        max_cutbacks: 1,
+        ..Default::default()
+    };
+    let r = solve(&problem, &options).map_err(|e| e.to_string())?;
+    if r.cutbacks > 0 {
+        return Err(format!("{} cut-backs", r.cutbacks));
+    }
+    Ok(max_nodal_error(&s, &r.displacement, |x| homogeneous(x, 1.0)))
+}
+
+#[test]
+fn nitsche_holds_a_nearly_incompressible_body() {
+    // The penalty is β̂ E₀/h with E₀ = λ + 2μ, so the condition stays coercive as λ grows. The
+    // field is in the space; what is left is the discrete divergence theorem's error at q = 4
+    // (P is constant), which acts on the deviatoric modes that only μ holds: the error grows at
+    // most like λ/μ. From λ/μ = 10 to 1e4 it may therefore grow by 1e3 and no more, and Newton
+    // needs no cut-back. (Scaled by μ instead, as earlier versions did, β̂ = 100 μ/E₀, Newton
+    // fails at λ/μ = 1e4: examples/nitsche_penalty.rs.)
+    let soft = projected_nitsche_patch(10.0, 100.0).unwrap();
+    let stiff = projected_nitsche_patch(1e4, 100.0).unwrap();
+    assert!(stiff <= 1e3 * soft, "{soft:e} {stiff:e}");
+    assert!(soft < 1e-5, "{soft:e}");
+}
+
 #[test]
 fn penalty_error_falls_with_beta() {
     // The penalty method is not consistent: with q = 8 (quadrature exact enough, see above)

@@ -138,3 +138,66 @@ fn low_order_fallbacks_of_the_cut_cell_rule_are_counted_in_the_summary() {
     let written = std::fs::read_to_string(dir.0.join("out/summary.json")).unwrap();
     assert!(written.contains("\"volume_fallbacks\""), "{written}");
 }
+
+#[test]
+fn nitsche_with_the_projected_dilatation_converges_like_the_traction_free_run() {
+    // The growing sphere at λ/μ = 1000 (projected Q2, n = 6, 5 load steps) with its own
+    // reference surface displacement u_ref(1) X t prescribed by Nitsche's method: the solution
+    // is the traction-free one. With the pointwise stress in the flux (the locking λ ln J term
+    // back on Γ) Newton did not converge (8 cut-backs at t = 0.57); with the bulk's P_eff it
+    // converges without a cut-back (3, 2, 2, 2, 2 iterations), to the traction-free error.
+    use immergrow::benchmarks::growing_sphere::GrowingSphere;
+    use immergrow::material::EnergyConvention;
+    let reference = GrowingSphere::paper(1000.0, 1.0, EnergyConvention::PerReferenceVolume)
+        .unwrap()
+        .solve(1e-11)
+        .unwrap();
+    let c = reference.displacement(1.0);
+    let scene = |surface: &str| {
+        format!(
+            "[mesh]\ncells = [6, 6, 6]\ndegree = 2\ndilatation = \"projected\"\n[quadrature]\norder = 4\n\
+             [material]\nlambda = 1000.0\n[boundary]\nsymmetry = [\"x_min\", \"y_min\", \"z_min\"]\n{surface}\
+             [solver]\nload_steps = 5\n[output]\nvtk = false\n\
+             probes = [[0.5, 0.0, 0.0], [0.5, 0.5, 0.0], [0.3, 0.3, 0.3]]\n"
+        )
+    };
+    let nitsche = format!(
+        "[boundary.surface]\nmethod = \"nitsche\"\ndisplacement = [\"{c:?}*t*x\", \"{c:?}*t*y\", \"{c:?}*t*z\"]\n"
+    );
+    let error = |s: &immergrow::runner::Summary| {
+        s.probes
+            .iter()
+            .map(|p| {
+                let d = p.displacement.unwrap();
+                let r = (p.point[0].powi(2) + p.point[1].powi(2) + p.point[2].powi(2)).sqrt();
+                let ur = reference.displacement(r) / r;
+                (0..3).map(|k| (d[k] - ur * p.point[k]).powi(2)).sum::<f64>().sqrt()
+            })
+            .fold(0.0, f64::max)
+    };
+    let dir = Scratch::new("nitsche-projected");
+    let free = run(&Scene::from_toml_str(&scene(""), "free").unwrap(), &dir.0, &mut |_| {}).unwrap();
+    let held = run(
+        &Scene::from_toml_str(&scene(&nitsche), "held").unwrap(),
+        &dir.0,
+        &mut |_| {},
+    )
+    .unwrap();
+    let iterations = |s: &immergrow::runner::Summary| s.steps.iter().map(|st| st.residuals.len() - 1).sum::<usize>();
+    eprintln!(
+        "traction-free: {} Newton iterations, probe error {:.3e}; Nitsche: {} iterations in {} steps, {:.3e}",
+        iterations(&free),
+        error(&free),
+        iterations(&held),
+        held.steps.len(),
+        error(&held)
+    );
+    assert_eq!(held.steps.len(), 5, "no cut-back");
+    assert!(iterations(&held) <= iterations(&free) + 5);
+    assert!(
+        error(&held) < 2.0 * error(&free),
+        "{:e} against {:e}",
+        error(&held),
+        error(&free)
+    );
+}
