@@ -875,10 +875,21 @@ fn factor_keys_are_errors_where_nitsche_makes_auto_use_lu() {
         // The penalty method keeps the tangent symmetric.
         parse(&format!("[boundary.surface]\nmethod = \"penalty\"\n[solver]\n{key}\n"));
     }
-    // With "cholesky" the precision applies whatever the surface condition.
-    parse(&format!(
-        "{nitsche}[solver]\nlinear = \"cholesky\"\nfactor_precision = \"single\"\n"
-    ));
+    // "cholesky" and "cg" need a symmetric tangent: an error at solver.linear with Nitsche (it
+    // was accepted, and Cholesky factored one triangle of the unsymmetric tangent).
+    for linear in ["cholesky", "cg"] {
+        let e = error(&format!("{nitsche}[solver]\nlinear = \"{linear}\"\n"));
+        expect(
+            &e,
+            SceneErrorKind::InvalidValue,
+            "solver.linear",
+            4,
+            "needs a symmetric tangent",
+        );
+        parse(&format!(
+            "[boundary.surface]\nmethod = \"penalty\"\n[solver]\nlinear = \"{linear}\"\n"
+        ));
+    }
 }
 
 #[test]

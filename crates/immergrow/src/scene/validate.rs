@@ -388,6 +388,16 @@ fn solver(scene: &Scene) -> Result<(), Problem> {
             Problem::invalid("solver.max_iterations", "at least 1 Newton iteration is needed").with_value(0usize),
         );
     }
+    if !scene.has_symmetric_tangent() && matches!(s.linear, super::LinearMethod::Cholesky | super::LinearMethod::Cg) {
+        return Err(Problem::invalid(
+            "solver.linear",
+            format!(
+                "\"{}\" needs a symmetric tangent, and [boundary.surface] method = \"nitsche\" makes it \
+                 unsymmetric: use \"auto\" or \"lu\" (LU), \"petsc\", or the \"penalty\" method",
+                s.linear.name()
+            ),
+        ));
+    }
     let p = &scene.solver.petsc;
     if !(p.rtol > 0.0 && p.rtol < 1.0) {
         return Err(
