@@ -22,7 +22,7 @@ use immergrow::geometry::{CellRules, DiscreteLevelSet, LevelSet, RuleOptions, Sp
 use immergrow::material::{EnergyConvention, GrowthMaterial, NeoHookean, PrescribedGrowth};
 use immergrow::mesh::{Grid, LagrangeSpace};
 use immergrow::quadrature::Saye;
-use immergrow::solver::mapping::{project_level_set, DeformedMesh, MassMatrix, ProjectionOptions, ReferenceMap};
+use immergrow::solver::mapping::{next_stage, MassMatrix, ProjectionOptions, ReferenceMap};
 use immergrow::solver::stabilization::GhostPenalty;
 use immergrow::solver::{default_linear_solver, solve_from, DofMap, NewtonOptions, Problem};
 use std::time::Instant;
@@ -133,33 +133,22 @@ fn grow(
             .iter()
             .map(|c| c.deformed_volume)
             .sum();
+        // Map the grown body back onto the grid, with the map to the original configuration;
+        // after the last stage too, for the final body's radius and volume as the next stage
+        // would see it.
+        let mapping_clock = Instant::now();
+        let options = ProjectionOptions {
+            mass,
+            outside: -3.0 * h,
+            reach: 2.0,
+            order: 3,
+        };
+        let old = &body;
+        let next = next_stage(&space, &dofs, &result.displacement, &|x| old.value(x), &map, &options)?;
+        body = next.level_set;
         if stage < stages {
-            let mapping_clock = Instant::now();
-            let deformed = DeformedMesh::new(&space, &dofs, &result.displacement)?;
-            let options = ProjectionOptions {
-                mass,
-                outside: -3.0 * h,
-                reach: 2.0,
-                order: 3,
-            };
-            let old = &body;
-            let projected = project_level_set(&deformed, &|x| old.value(x), &options)?;
-            let (next, _) = map.transfer(&deformed, 2.0)?;
-            map = next;
-            body = projected.level_set;
+            map = next.map;
             mapping_seconds += mapping_clock.elapsed().as_secs_f64();
-        } else {
-            // The final body: the last stage's deformed configuration mapped once more (for the
-            // radius and volume of the level set, as the next stage would see it).
-            let deformed = DeformedMesh::new(&space, &dofs, &result.displacement)?;
-            let options = ProjectionOptions {
-                mass,
-                outside: -3.0 * h,
-                reach: 2.0,
-                order: 3,
-            };
-            let old = &body;
-            body = project_level_set(&deformed, &|x| old.value(x), &options)?.level_set;
         }
         stage_seconds.push(stage_clock.elapsed().as_secs_f64());
     }

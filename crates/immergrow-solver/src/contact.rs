@@ -178,6 +178,58 @@ impl ContactTerm {
     }
 }
 
+/// The Uzawa loop of the augmented Lagrangian for one load step after another (see
+/// [`ContactTerm::augment`]): after each converged Newton solve, [`UzawaLoop::update`]
+/// either updates the multipliers and asks for another solve (`true`), or ends the step's
+/// loop (`false`) once the largest penetration is at most `tolerance` (length) or
+/// `max_updates` updates were made; the count restarts with the next step.
+#[derive(Debug)]
+pub struct UzawaLoop<'t> {
+    term: &'t ContactTerm,
+    tolerance: f64,
+    max_updates: usize,
+    updates: usize,
+}
+
+impl ContactTerm {
+    /// The Uzawa loop of this term: penetration tolerance (length) and updates per load step.
+    pub fn augment(&self, tolerance: f64, max_updates: usize) -> UzawaLoop<'_> {
+        UzawaLoop {
+            term: self,
+            tolerance,
+            max_updates,
+            updates: 0,
+        }
+    }
+}
+
+impl UzawaLoop<'_> {
+    /// After a converged solve `u` of `problem`: whether the multipliers were updated and the
+    /// step is to be solved again. Logs a warning when the loop ends above the tolerance.
+    pub fn update<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
+        &mut self,
+        problem: &Problem<'_, H, L>,
+        u: &[f64],
+    ) -> Result<bool, SolverError> {
+        let report = self.term.report(problem, u)?;
+        if report.max_penetration <= self.tolerance || self.updates >= self.max_updates {
+            if report.max_penetration > self.tolerance {
+                log::warn!(
+                    "penetration {:.3e} above the contact tolerance {:.3e} after {} multiplier updates",
+                    report.max_penetration,
+                    self.tolerance,
+                    self.updates
+                );
+            }
+            self.updates = 0;
+            return Ok(false);
+        }
+        self.updates += 1;
+        self.term.update_multipliers(problem, u)?;
+        Ok(true)
+    }
+}
+
 /// da/dA = J |F⁻ᵀ N| at a surface point (Nanson's formula), the current area of a unit of
 /// reference area; 1 where F is singular (a failed point has no meaningful area).
 fn area_ratio(point: &SurfacePoint) -> f64 {

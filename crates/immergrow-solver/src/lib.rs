@@ -68,7 +68,7 @@ pub mod surface_load;
 pub use assembly::{
     Assembled, CellFields, ConstantForm, DirichletMethod, EmbeddedDirichlet, GrowthPrediction, ProbeValues, Problem,
 };
-pub use contact::{ContactPointState, ContactReport, ContactTerm};
+pub use contact::{ContactPointState, ContactReport, ContactTerm, UzawaLoop};
 pub use dilatation::Dilatation;
 pub use dofs::DofMap;
 pub use error::SolverError;

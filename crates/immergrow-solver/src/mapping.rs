@@ -575,3 +575,42 @@ impl ReferenceMap {
         ))
     }
 }
+
+/// The state a staged growth continues from after one stage (see [`next_stage`]).
+#[derive(Debug, Clone)]
+pub struct NextStage {
+    /// The grown body on the background grid (the projection of the carried level set).
+    pub level_set: DiscreteLevelSet<3>,
+    /// The map from the grown body's reference configuration to the original one.
+    pub map: ReferenceMap,
+    /// Quadrature points of the projection: covered, reached by continuation, outside.
+    pub points: [usize; 3],
+    /// Grid nodes whose original position came from a continued map.
+    pub nodes_continued: usize,
+    /// Grid nodes no deformed cell reaches (far outside the body; not used).
+    pub nodes_outside: usize,
+}
+
+/// One stage of a staged growth to the next (docs/mapping.md): the body `level_set` of the
+/// stage, deformed by its solution `u`, projected back onto the grid
+/// ([`project_level_set`]), and the stage's `map` to the original configuration carried
+/// through the deformation ([`ReferenceMap::transfer`], continued `options.reach` cells).
+pub fn next_stage(
+    space: &LagrangeSpace<3>,
+    dofs: &DofMap,
+    u: &[f64],
+    level_set: &(dyn Fn([f64; 3]) -> f64 + Sync),
+    map: &ReferenceMap,
+    options: &ProjectionOptions,
+) -> Result<NextStage, SolverError> {
+    let deformed = DeformedMesh::new(space, dofs, u)?;
+    let projection = project_level_set(&deformed, level_set, options)?;
+    let (map, [nodes_continued, nodes_outside]) = map.transfer(&deformed, options.reach)?;
+    Ok(NextStage {
+        level_set: projection.level_set,
+        map,
+        points: projection.points,
+        nodes_continued,
+        nodes_outside,
+    })
+}

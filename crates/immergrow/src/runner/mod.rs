@@ -1,0 +1,363 @@
+//! `immergrow run`: a scene solved end to end, with its summary and VTK output.
+//!
+//! A run is a short sequence of named steps ([`run`]):
+//! 1. begin: the output directory, the summary (or the one of the checkpoint resumed from);
+//! 2. per stage ([`setup::StageSetup`]): cell rules, dofs, material, stabilisation,
+//!    conditions, contact, then the [`Problem`] borrowing them and its linear solver;
+//! 3. solve the stage's load steps ([`stage`]): after every converged step its summary
+//!    entry, VTK files, `summary.json` and the checkpoint are written;
+//! 4. between stages, map the grown body back onto the grid ([`mapping`]);
+//! 5. after the last stage: probes, volumes and errors ([`report`]), then the summary's
+//!    status `complete` (or `failed` with the reason, and the run's error returned).
+//!
+//! Phases (each timed in the summary): `setup` (grid, level set, classification and cut-cell
+//! rules, dofs, stabilisation, sparsity pattern), `newton` (assembly and linear solves of
+//! every load step), `mapping`, `output` (probes, fields and files).
+//!
+//! Growth: the scene's ϑ expression is ramped over the load (see
+//! [`crate::scene::Growth::theta_at`]); isotropic F_g = ϑ I, or fibre growth
+//! F_g = I + (ϑ − 1) d₀ ⊗ d₀ along the scene's uniform fibre d₀.
+
+mod distributed;
+mod mapping;
+mod output;
+mod report;
+mod resume;
+mod setup;
+mod solvers;
+mod stage;
+mod summary;
+mod timing;
+
+pub use summary::{
+    CellCounts, ContactStepSummary, Errors, MappingSummary, ProbeSummary, QuadratureSummary, RunStatus, StageSummary,
+    StageTimings, StepSummary, Summary, Timings, Volumes,
+};
+
+use crate::checkpoint::{self, Checkpoint, CheckpointError, CHECKPOINT_FILE};
+use crate::scene::{MaterialModel, Scene};
+use immergrow_io::IoError;
+use immergrow_material::{Hyperelastic, NearlyIncompressibleNeoHookean, NeoHookean};
+use immergrow_solver::{Communicator, SolverError};
+use output::Output;
+use setup::{Carried, RunContext, StageSetup};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+use summary::write_summary;
+
+/// A probe with level set ψ ≥ −this × h counts as on the body's boundary (round-off).
+pub const PROBE_BOUNDARY_TOLERANCE: f64 = 1e-12;
+
+/// The level set's value where no deformed cell reaches, in cells (× h_min, negative).
+pub const MAPPING_OUTSIDE_CELLS: f64 = 3.0;
+
+/// How far (in cells) the nearest deformed cell's map is continued beyond the covered region
+/// when the grown body is mapped back onto the grid.
+pub const MAPPING_REACH_CELLS: f64 = 2.0;
+
+/// How far (in cells) from the active cells a probe carried through a mapping may lie and
+/// still take the nearest cell's values: the mapped surface moves by the projection error,
+/// O(h^{p+1}), so a probe on the surface can end up just outside the active cells.
+pub const PROBE_REACH_CELLS: f64 = 0.5;
+
+/// Sub-divisions per cell axis of the interface triangulation written to VTK.
+pub const INTERFACE_SUBDIVISIONS: usize = 3;
+
+/// Everything that can stop a run.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    /// The scene could not be built.
+    #[error("{0}")]
+    Scene(#[from] crate::scene::SceneError),
+    /// The solver failed (after the summary was written).
+    #[error("solver: {0}")]
+    Solver(#[from] SolverError),
+    /// Output could not be written.
+    #[error("output: {0}")]
+    Io(#[from] IoError),
+    /// The scene asks for something `run` does not do.
+    #[error("`{key}`: {reason}")]
+    Unsupported {
+        /// Scene key.
+        key: &'static str,
+        /// Why.
+        reason: String,
+    },
+    /// The output directory could not be created.
+    #[error("cannot create the output directory {path}: {source}")]
+    OutputDir {
+        /// The directory.
+        path: PathBuf,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// A run cannot be resumed from the checkpoint (missing, damaged, another scene).
+    #[error("{0}")]
+    Checkpoint(#[from] CheckpointError),
+}
+
+impl RunError {
+    /// Whether the input is at fault (the scene, a setting `run` does not support, the
+    /// checkpoint to resume from), rather than the run: the `immergrow` program exits with
+    /// 2 for these and 1 for a run that failed.
+    pub fn is_bad_input(&self) -> bool {
+        matches!(
+            self,
+            RunError::Scene(_) | RunError::Unsupported { .. } | RunError::Checkpoint(_)
+        )
+    }
+}
+
+/// What a run reports while it goes (for a progress bar or log lines).
+#[derive(Debug, Clone, PartialEq)]
+pub enum RunEvent {
+    /// A phase starts.
+    Phase(&'static str),
+    /// A load (sub-)step converged: load parameter reached, Newton iterations, final |R|.
+    Step {
+        /// Load parameter reached.
+        t: f64,
+        /// Newton iterations.
+        iterations: usize,
+        /// Final residual norm.
+        residual: f64,
+    },
+}
+
+/// Runs `scene`, writing into `out_dir` (created if needed); reports progress to `events`.
+/// After every converged load step `summary.json` (status `running`) and the checkpoint
+/// `checkpoint.bin` are rewritten atomically; at the end the summary has status `complete`,
+/// or `failed` with the reason (and the function returns the error).
+pub fn run(scene: &Scene, out_dir: &Path, events: &mut dyn FnMut(RunEvent)) -> Result<Summary, RunError> {
+    run_from(scene, out_dir, events, Start::Fresh)
+}
+
+/// Continues the run of `scene` in `out_dir` from its checkpoint (`out_dir/checkpoint.bin`,
+/// the last converged load step of a run that was killed or failed), on the path the
+/// uninterrupted run takes: the same scene gives the same results bit for bit. A checkpoint
+/// of another scene or program version, a missing or a damaged one is
+/// [`RunError::Checkpoint`].
+pub fn resume(scene: &Scene, out_dir: &Path, events: &mut dyn FnMut(RunEvent)) -> Result<Summary, RunError> {
+    let checkpoint = Checkpoint::read(&out_dir.join(CHECKPOINT_FILE))?;
+    run_from(scene, out_dir, events, Start::Resumed(Box::new(checkpoint)))
+}
+
+fn run_from(
+    scene: &Scene,
+    out_dir: &Path,
+    events: &mut dyn FnMut(RunEvent),
+    start: Start,
+) -> Result<Summary, RunError> {
+    match scene.material.model {
+        MaterialModel::NeoHookean { lambda, mu } => {
+            let elastic = NeoHookean::new(lambda, mu).map_err(|e| RunError::Unsupported {
+                key: "material",
+                reason: e.to_string(),
+            })?;
+            run_with(scene, elastic, out_dir, events, start)
+        }
+        MaterialModel::NearlyIncompressible { mu, kappa } => {
+            let elastic = NearlyIncompressibleNeoHookean::new(mu, kappa).map_err(|e| RunError::Unsupported {
+                key: "material",
+                reason: e.to_string(),
+            })?;
+            run_with(scene, elastic, out_dir, events, start)
+        }
+    }
+}
+
+/// Where a run starts: afresh, or from a checkpoint of an earlier run of the same scene.
+enum Start {
+    Fresh,
+    Resumed(Box<Checkpoint>),
+}
+
+fn run_with<H: Hyperelastic + Sync + Send + Clone + 'static>(
+    scene: &Scene,
+    elastic: H,
+    out_dir: &Path,
+    events: &mut dyn FnMut(RunEvent),
+    start_from: Start,
+) -> Result<Summary, RunError> {
+    let start = Instant::now();
+    let distributed = distributed::distribution(scene)?;
+    let comm = distributed.as_deref();
+    distributed::check_supported(scene, comm)?;
+    let (mut run, resumed) = Run::begin(scene, comm, out_dir, start, start_from)?;
+    let result = run.stages(elastic, events, resumed);
+    run.finish(result)
+}
+
+/// A run between its set-up and its end: what every stage reads and the output it adds to.
+struct Run<'a> {
+    scene: &'a Scene,
+    /// The processes of a distributed run (every process computes everything collectively;
+    /// rank 0 writes the files, each process its own piece of the quadrature points).
+    comm: Option<&'a dyn Communicator>,
+    is_root: bool,
+    out_dir: &'a Path,
+    hash: u64,
+    start: Instant,
+    /// Seconds of the runs this one continues (resumed from a checkpoint).
+    earlier_seconds: f64,
+    output: Output<'a>,
+    summary: Summary,
+}
+
+impl<'a> Run<'a> {
+    /// The output directory, the scene's hash and the summary the run starts with (that of
+    /// the checkpoint when resumed, which is checked against the scene).
+    fn begin(
+        scene: &'a Scene,
+        comm: Option<&'a dyn Communicator>,
+        out_dir: &'a Path,
+        start: Instant,
+        start_from: Start,
+    ) -> Result<(Self, Option<Box<Checkpoint>>), RunError> {
+        let is_root = comm.is_none_or(|c| c.rank() == 0);
+        std::fs::create_dir_all(out_dir).map_err(|source| RunError::OutputDir {
+            path: out_dir.to_path_buf(),
+            source,
+        })?;
+        let hash = checkpoint::scene_hash(scene);
+        let resumed = match start_from {
+            Start::Fresh => None,
+            Start::Resumed(c) => {
+                c.check_scene(&out_dir.join(CHECKPOINT_FILE), hash)?;
+                Some(c)
+            }
+        };
+        let mut output = Output::new(out_dir, is_root);
+        let mut summary = match &resumed {
+            None => Summary::new(scene, comm.map_or(1, |c| c.size())),
+            Some(c) => resume::restore_output(c, out_dir, &mut output)?,
+        };
+        summary.status = summary::RunStatus::Running;
+        summary.failure = None;
+        let earlier_seconds = summary.timings.total;
+        let run = Run {
+            scene,
+            comm,
+            is_root,
+            out_dir,
+            hash,
+            start,
+            earlier_seconds,
+            output,
+            summary,
+        };
+        Ok((run, resumed))
+    }
+
+    /// The stages, from the first (or the checkpoint's) to the last.
+    fn stages<H: Hyperelastic + Sync + Send + Clone + 'static>(
+        &mut self,
+        elastic: H,
+        events: &mut dyn FnMut(RunEvent),
+        resumed: Option<Box<Checkpoint>>,
+    ) -> Result<(), RunError> {
+        events(RunEvent::Phase("setup"));
+        let context = RunContext::new(self.scene)?;
+        let mut carried = Carried::new(self.scene, &context.space)?;
+        let (first_stage, mut resumed_stage) = match resumed {
+            None => (1, None),
+            Some(c) => (c.header.stage, Some(self.restore(&c, &context, &mut carried)?)),
+        };
+        self.summary.timings.setup += self.start.elapsed().as_secs_f64();
+        for stage in first_stage..=context.stages {
+            let stage_start = Instant::now();
+            let setup = StageSetup::build(self.scene, &context, &carried.body, stage, elastic.clone(), self.comm)?;
+            let (problem, stabilization) = setup.problem(self.scene, &context, &carried.map, self.comm)?;
+            let mut linear = solvers::linear_solver(self.scene, &context.space, &setup, &problem)?;
+            let reference_volume =
+                self.record_setup(&context, &setup, &problem, linear.name(), stabilization, &resumed_stage)?;
+            let stage_setup = stage_start.elapsed().as_secs_f64();
+            self.summary.timings.setup += stage_setup;
+            let start = stage::start_of_stage(&context, &setup, &problem, resumed_stage.take())?;
+            let solved = self.solve_stage(&context, &setup, &problem, &carried, start, linear.as_mut(), events)?;
+            let mut stage_summary = self.stage_summary(&setup, &problem, &solved, reference_volume, stage_setup)?;
+            if stage < context.stages {
+                events(RunEvent::Phase("mapping"));
+                let mapped = mapping::to_next_stage(self.scene, &context, &setup, &solved.displacement, &carried)?;
+                stage_summary.timings.mapping = mapped.summary.seconds;
+                self.summary.timings.mapping += mapped.summary.seconds;
+                stage_summary.mapping = Some(mapped.summary);
+                self.summary.stages.push(stage_summary);
+                carried = mapped.carried;
+                continue;
+            }
+            self.summary.stages.push(stage_summary);
+            let (reported, seconds) = timing::timed(|| self.report(&context, &setup, &problem, &carried, &solved));
+            reported?;
+            self.summary.timings.output += seconds;
+        }
+        self.finish_files()
+    }
+
+    /// The summary's status and failure, written (rank 0); the run's result.
+    fn finish(self, result: Result<(), RunError>) -> Result<Summary, RunError> {
+        let Run {
+            mut summary,
+            output,
+            scene,
+            comm,
+            is_root,
+            out_dir,
+            earlier_seconds,
+            start,
+            ..
+        } = self;
+        summary.timings.total = earlier_seconds + start.elapsed().as_secs_f64();
+        match result {
+            Ok(()) => {
+                summary.status = summary::RunStatus::Complete;
+                if is_root {
+                    write_summary(out_dir, &summary)?;
+                }
+                Ok(summary)
+            }
+            Err(e) => {
+                summary.status = summary::RunStatus::Failed;
+                summary.failure.get_or_insert_with(|| e.to_string());
+                summary.files = output.files.clone();
+                if is_root {
+                    // Best effort: the run's own error is the one to report.
+                    if scene.output.vtk && !output.collection.entries().is_empty() {
+                        if let Err(w) = output.collection.write(out_dir.join("steps.pvd")) {
+                            log::error!("steps.pvd could not be written: {w}");
+                        }
+                    }
+                    if let Err(w) = write_summary(out_dir, &summary) {
+                        log::error!("the summary of the failed run could not be written: {w}");
+                    }
+                }
+                if let (Some(c), RunError::Solver(s)) = (comm, &e) {
+                    if !matches!(s, SolverError::OtherProcess { .. }) {
+                        // Newton fails on every rank together; the others wait here until rank 0
+                        // has written the summary, since a failing rank ends the whole job.
+                        c.sum(&mut [0.0])?;
+                    }
+                }
+                Err(e)
+            }
+        }
+    }
+
+    /// The series file and the list of files written, at the end of the last stage.
+    fn finish_files(&mut self) -> Result<(), RunError> {
+        if self.scene.output.vtk && self.is_root {
+            self.output.collection.write(self.out_dir.join("steps.pvd"))?;
+            if !self.output.files.iter().any(|f| f == "steps.pvd") {
+                self.output.files.push("steps.pvd".into());
+            }
+        }
+        let summary = &mut self.summary;
+        summary.files = self.output.files.clone();
+        for name in ["summary.json", CHECKPOINT_FILE] {
+            if self.is_root && !summary.files.iter().any(|f| f == name) {
+                summary.files.push(name.into());
+            }
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,220 @@
+//! The VTK output of a run: per converged step the cells with their fields, the interface
+//! moved by u and the contact points; at the end the quadrature points; the `.pvd` series.
+
+use super::{RunError, INTERFACE_SUBDIVISIONS};
+use crate::scene::BodyLevelSet;
+use immergrow_geometry::{CellRules, LevelSet};
+use immergrow_io::interface::{triangulate_interface_with, TriangleSurface};
+use immergrow_io::vtk::{BackgroundMesh, Collection, Field, PolyData};
+use immergrow_material::{GrowthLaw, Hyperelastic};
+use immergrow_solver::{ContactReport, Problem};
+use std::path::Path;
+
+/// The load parameter of a step twice: as the stage's problem sees it (its material maps it to
+/// the whole growth) and of the whole growth (what the output series is indexed by).
+#[derive(Debug, Clone, Copy)]
+pub(super) struct StepLoad {
+    /// t ∈ (0, 1] of the stage.
+    pub stage: f64,
+    /// t0 + span · stage, of the whole growth.
+    pub global: f64,
+}
+
+/// The files of a run's output directory, as they are written.
+pub(super) struct Output<'a> {
+    dir: &'a Path,
+    /// The `.pvd` series: (load parameter, part, file).
+    pub collection: Collection,
+    /// Every file written, relative to the directory.
+    pub files: Vec<String>,
+    /// The interface in the reference configuration, triangulated at a stage's first step.
+    interface: Option<TriangleSurface>,
+    /// Whether this process writes the files (rank 0 of a distributed run).
+    is_root: bool,
+}
+
+impl<'a> Output<'a> {
+    /// Nothing written yet into `dir`.
+    pub fn new(dir: &'a Path, is_root: bool) -> Self {
+        Self {
+            dir,
+            collection: Collection::new(),
+            files: Vec::new(),
+            interface: None,
+            is_root,
+        }
+    }
+
+    /// A new stage's body: its interface is triangulated again at its first step.
+    pub fn new_stage(&mut self) {
+        self.interface = None;
+    }
+}
+
+impl Output<'_> {
+    pub fn write_step<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
+        &mut self,
+        problem: &Problem<'_, H, L>,
+        body: &BodyLevelSet,
+        u: &[f64],
+        load: StepLoad,
+        index: usize,
+    ) -> Result<(), RunError> {
+        let space = problem.space;
+        let cells = problem.dofs.active_cells();
+        let t = load.global;
+        // Collective in a distributed run: every process takes part, rank 0 writes. The
+        // problem's material maps its own (stage) load parameter to the whole growth.
+        let fields = problem.cell_fields(u, load.stage)?;
+        if !self.is_root {
+            return Ok(());
+        }
+        let mut mesh = BackgroundMesh::new(space, cells)?;
+        mesh.add_node_field(&Field::vector("u", problem.dofs.nodal_displacements(u)))?;
+        let psi: Vec<f64> = (0..space.n_nodes()).map(|n| body.value(space.node_coords(n))).collect();
+        mesh.add_node_field(&Field::scalar("psi", psi))?;
+        let column = |f: &dyn Fn(&immergrow_solver::CellFields) -> f64| fields.iter().map(f).collect::<Vec<f64>>();
+        mesh.add_cell_field(&Field::scalar("theta", column(&|c| c.theta)))?;
+        mesh.add_cell_field(&Field::tensor(
+            "sigma",
+            fields
+                .iter()
+                .map(|c| {
+                    let s = c.cauchy_stress;
+                    [[s[0], s[1], s[2]], [s[3], s[4], s[5]], [s[6], s[7], s[8]]]
+                })
+                .collect(),
+        ))?;
+        mesh.add_cell_field(&Field::scalar("von_mises", column(&|c| c.von_mises)))?;
+        mesh.add_cell_field(&Field::scalar("J", column(&|c| c.jacobian)))?;
+        mesh.add_cell_field(&Field::scalar("J_g", column(&|c| c.growth_jacobian)))?;
+        mesh.add_cell_field(&Field::scalar("J_e", column(&|c| c.elastic_jacobian)))?;
+        let name = format!("cells_{index:04}.vtu");
+        mesh.write(self.dir.join(&name))?;
+        self.collection.push_part(t, 0, name.clone())?;
+        self.files.push(name);
+
+        // The deformed interface: triangles in the reference configuration moved by u_h.
+        // The reference interface is the same for every step: triangulated once.
+        if self.interface.is_none() {
+            let grid = space.grid();
+            let degree = space.degree().max(1);
+            self.interface = Some(triangulate_interface_with(
+                grid,
+                problem.rules.cut_cells(),
+                INTERFACE_SUBDIVISIONS,
+                |cell| {
+                    let (lo, hi) = grid.cell_box(cell);
+                    body.restrict(lo, hi, degree)
+                },
+            )?);
+        }
+        let surface = self.interface.as_ref().expect("triangulated above");
+        let displacement: Vec<[f64; 3]> = surface
+            .points
+            .iter()
+            .map(|&x| problem.dofs.displacement_at(space, u, x).unwrap_or([0.0; 3]))
+            .collect();
+        let deformed: Vec<[f64; 3]> = surface
+            .points
+            .iter()
+            .zip(&displacement)
+            .map(|(x, d)| [x[0] + d[0], x[1] + d[1], x[2] + d[2]])
+            .collect();
+        let mut poly = PolyData::new(deformed)?;
+        poly.set_triangles(surface.triangles.clone())?;
+        poly.add_point_field(Field::vector("u", displacement))?;
+        let name = format!("interface_{index:04}.vtp");
+        poly.write(self.dir.join(&name))?;
+        self.collection.push_part(t, 1, name.clone())?;
+        self.files.push(name);
+        Ok(())
+    }
+}
+
+impl Output<'_> {
+    /// The surface points at their deformed positions with the contact gap and pressure.
+    pub fn write_contact(&mut self, report: &ContactReport, t: f64, index: usize) -> Result<(), RunError> {
+        let mut poly = PolyData::new(report.points.iter().map(|p| p.spatial_position).collect())?;
+        poly.set_vertices(true);
+        poly.add_point_field(Field::scalar(
+            "nominal_pressure",
+            report.points.iter().map(|p| p.nominal_pressure).collect(),
+        ))?;
+        poly.add_point_field(Field::scalar(
+            "cauchy_pressure",
+            report.points.iter().map(|p| p.cauchy_pressure).collect(),
+        ))?;
+        poly.add_point_field(Field::scalar("gap", report.points.iter().map(|p| p.gap).collect()))?;
+        let name = format!("contact_{index:04}.vtp");
+        poly.write(self.dir.join(&name))?;
+        self.collection.push_part(t, 2, name.clone())?;
+        self.files.push(name);
+        Ok(())
+    }
+}
+
+/// The quadrature points of the volume rules of `cells` (physical, reference configuration)
+/// with their weights, and the surface points with normals when surface rules exist. In a
+/// distributed run (`piece` = (rank, size)) every process writes its own cells' points as
+/// `quadrature_points_<rank>.vtp` (and `surface_points_<rank>.vtp`); rank 0 lists them all.
+pub(super) fn write_quadrature_points(
+    rules: &CellRules<3>,
+    cells: &[usize],
+    dir: &Path,
+    piece: Option<(usize, usize)>,
+    files: &mut Vec<String>,
+) -> Result<(), RunError> {
+    let name = |base: &str, rank: usize| match piece {
+        Some(_) => format!("{base}_{rank}.vtp"),
+        None => format!("{base}.vtp"),
+    };
+    let (rank, size) = piece.unwrap_or((0, 1));
+    let mut list = |base: &str| {
+        if rank == 0 {
+            files.extend((0..size).map(|r| name(base, r)));
+        }
+    };
+    let grid = rules.grid();
+    let (mut points, mut weights) = (Vec::new(), Vec::new());
+    for &cell in cells {
+        let rule = rules.volume(cell);
+        for (q, w) in rule.weights.iter().enumerate() {
+            points.push(grid.to_physical(
+                cell,
+                [rule.points[3 * q], rule.points[3 * q + 1], rule.points[3 * q + 2]],
+            ));
+            weights.push(rule.scale * w);
+        }
+    }
+    let mut poly = PolyData::new(points)?;
+    poly.set_vertices(true);
+    poly.add_point_field(Field::scalar("weight", weights))?;
+    poly.write(dir.join(name("quadrature_points", rank)))?;
+    list("quadrature_points");
+    if rules.has_surface() {
+        let (mut points, mut weights, mut normals) = (Vec::new(), Vec::new(), Vec::new());
+        for &cell in rules
+            .cut_cells()
+            .iter()
+            .filter(|c| piece.is_none() || cells.binary_search(c).is_ok())
+        {
+            let rule = rules.surface(cell);
+            for (q, w) in rule.weights.iter().enumerate() {
+                points.push(grid.to_physical(
+                    cell,
+                    [rule.points[3 * q], rule.points[3 * q + 1], rule.points[3 * q + 2]],
+                ));
+                weights.push(*w);
+                normals.push([rule.normals[3 * q], rule.normals[3 * q + 1], rule.normals[3 * q + 2]]);
+            }
+        }
+        let mut poly = PolyData::new(points)?;
+        poly.set_vertices(true);
+        poly.add_point_field(Field::scalar("weight", weights))?;
+        poly.add_point_field(Field::vector("normal", normals))?;
+        poly.write(dir.join(name("surface_points", rank)))?;
+        list("surface_points");
+    }
+    Ok(())
+}

@@ -1,0 +1,313 @@
+//! Building a stage: what every stage shares ([`RunContext`]), what is carried from one stage
+//! to the next ([`Carried`]), and the owner of one stage's pieces ([`StageSetup`]) with the
+//! [`Problem`] that borrows them.
+
+use super::distributed;
+use super::RunError;
+use crate::scene::{BodyLevelSet, ContactMethod, GrowthKind, LineSearchMethod, Scene, Stabilization, SurfaceMethod};
+use immergrow_contact::ContactLaw;
+use immergrow_geometry::CellRules;
+use immergrow_material::{GrowthMaterial, GrowthState, GrowthTensor, Hyperelastic, PrescribedGrowth};
+use immergrow_mesh::LagrangeSpace;
+use immergrow_quadrature::CutQuadrature;
+use immergrow_solver::mapping::ReferenceMap;
+use immergrow_solver::stabilization::GhostPenalty;
+use immergrow_solver::{
+    Communicator, ContactTerm, DirichletMethod, DofMap, EmbeddedDirichlet, LineSearch, NewtonOptions, Problem,
+    SlabPartition,
+};
+use nalgebra::Vector3;
+
+/// What every stage of a run shares.
+pub(super) struct RunContext {
+    /// The displacement space on the background grid.
+    pub space: LagrangeSpace<3>,
+    /// The cut-cell rule.
+    pub method: Box<dyn CutQuadrature>,
+    /// Newton's settings from `[solver]`.
+    pub options: NewtonOptions,
+    /// The symmetry faces and the fixed faces (names as `x_min`).
+    pub symmetry: Vec<String>,
+    pub fixed: Vec<String>,
+    /// The smallest cell size (length).
+    pub h_min: f64,
+    /// The number of stages (1 without `[stages]`).
+    pub stages: usize,
+}
+
+impl RunContext {
+    pub fn new(scene: &Scene) -> Result<Self, RunError> {
+        let space = scene.space()?;
+        let h_min = space.grid().cell_size().iter().cloned().fold(f64::INFINITY, f64::min);
+        let options = NewtonOptions {
+            load_steps: scene.solver.load_steps,
+            relative_tolerance: scene.solver.tolerance,
+            max_iterations: scene.solver.max_iterations,
+            line_search: match (scene.solver.line_search, scene.contact.is_some()) {
+                (LineSearchMethod::Residual, _) | (LineSearchMethod::Auto, false) => LineSearch::Residual,
+                (LineSearchMethod::Energy, _) | (LineSearchMethod::Auto, true) => LineSearch::Energy,
+            },
+            predictor: scene.solver.predictor.solver(scene.contact.is_some()),
+            ..Default::default()
+        };
+        Ok(Self {
+            method: scene.quadrature()?,
+            options,
+            symmetry: scene.boundary.symmetry.iter().map(|f| f.to_string()).collect(),
+            fixed: scene.boundary.fixed.iter().map(|f| f.to_string()).collect(),
+            h_min,
+            stages: scene.stages.count,
+            space,
+        })
+    }
+
+    fn faces(names: &[String]) -> Vec<&str> {
+        names.iter().map(String::as_str).collect()
+    }
+}
+
+/// What is carried from stage to stage: the body, the map back to the original
+/// configuration and the probes' current reference positions (`None`: not in the body).
+pub(super) struct Carried {
+    pub body: BodyLevelSet,
+    pub map: ReferenceMap,
+    pub probes: Vec<Option<[f64; 3]>>,
+}
+
+impl Carried {
+    /// The state of the first stage: the scene's body, the identity map, the scene's probes.
+    pub fn new(scene: &Scene, space: &LagrangeSpace<3>) -> Result<Self, RunError> {
+        Ok(Self {
+            body: scene.discrete_level_set()?,
+            map: ReferenceMap::identity(space),
+            probes: scene.output.probes.iter().map(|&p| Some(p)).collect(),
+        })
+    }
+}
+
+/// g(X, t) of `[boundary.surface]`.
+type SurfaceDisplacement = Box<dyn Fn([f64; 3], f64) -> [f64; 3] + Sync>;
+
+/// The owner of one stage's pieces, which its [`Problem`] borrows.
+pub(super) struct StageSetup<H> {
+    /// Stage number, from 1.
+    pub stage: usize,
+    /// The load parameter of the whole growth at the stage's start, and its span: the stage's
+    /// t ∈ (0, 1] is t0 + span · t of the whole growth.
+    pub t0: f64,
+    pub span: f64,
+    pub rules: CellRules<3>,
+    /// This process's slab (a distributed run).
+    pub partition: Option<SlabPartition>,
+    pub dofs: DofMap,
+    pub material: GrowthMaterial<H, PrescribedGrowth>,
+    pub ghost: Option<GhostPenalty>,
+    displacement: Option<SurfaceDisplacement>,
+    pub contact: Option<ContactTerm>,
+    /// Low-order fallbacks of the cut-cell rule (volume, surface, fictitious, cells), summed
+    /// over the processes.
+    pub fallbacks: [usize; 4],
+}
+
+impl<H: Hyperelastic + Sync + Send + Clone + 'static> StageSetup<H> {
+    /// Cell rules of `body`, dofs, the stage's material, stabilisation, surface condition and
+    /// contact of stage `stage`.
+    pub fn build(
+        scene: &Scene,
+        context: &RunContext,
+        body: &BodyLevelSet,
+        stage: usize,
+        elastic: H,
+        comm: Option<&dyn Communicator>,
+    ) -> Result<Self, RunError> {
+        let space = &context.space;
+        let (rules, partition) = cell_rules(scene, context, body, comm)?;
+        let fallbacks = fallbacks(&rules, comm)?;
+        let symmetry = RunContext::faces(&context.symmetry);
+        let mut dofs = match (&partition, comm) {
+            (Some(p), Some(c)) => {
+                DofMap::from_active_cells(space, distributed::active_cells(&rules, p, c)?, &symmetry)?
+            }
+            _ => DofMap::new(space, &rules, &symmetry)?,
+        };
+        dofs.fix_faces(space, &RunContext::faces(&context.fixed))?;
+        // Stage k runs the load parameter of the whole growth from its start to its end
+        // ((k − 1)/N to k/N, or the scene's targets).
+        let t0 = scene.stages.end_of(stage - 1);
+        let span = scene.stages.end_of(stage) - t0;
+        let growth = scene.growth.clone();
+        let material = GrowthMaterial::new(
+            elastic,
+            PrescribedGrowth::new(move |x, t| growth.theta_at(x, t0 + span * t)),
+            scene.material.energy.convention(),
+        );
+        let ghost = match scene.stabilization {
+            Stabilization::GhostPenalty { gamma } => {
+                let penalty = GhostPenalty::new(space, &dofs, &rules, gamma, scene.material.model.mu())?;
+                Some(match &partition {
+                    Some(p) => penalty.restricted_to(p),
+                    None => penalty,
+                })
+            }
+            _ => None,
+        };
+        let displacement = scene.boundary.surface.as_ref().map(|c| {
+            let e = c.displacement.clone();
+            Box::new(move |x: [f64; 3], t: f64| [e[0].eval(x, t), e[1].eval(x, t), e[2].eval(x, t)])
+                as SurfaceDisplacement
+        });
+        Ok(Self {
+            stage,
+            t0,
+            span,
+            rules,
+            partition,
+            dofs,
+            material,
+            ghost,
+            displacement,
+            contact: contact_term(scene, context.h_min)?,
+            fallbacks,
+        })
+    }
+
+    /// The stage's problem, borrowing this set-up, the context's space and the map back to
+    /// the original configuration (used from stage 2 on); with the stabilisation's
+    /// description for the summary.
+    pub fn problem<'s>(
+        &'s self,
+        scene: &Scene,
+        context: &'s RunContext,
+        map: &'s ReferenceMap,
+        comm: Option<&'s dyn Communicator>,
+    ) -> Result<(Problem<'s, H, PrescribedGrowth>, String), RunError> {
+        let space = &context.space;
+        let mut problem = match (&self.partition, comm) {
+            (Some(p), Some(c)) => Problem::new_partitioned(space, &self.rules, &self.dofs, &self.material, p, c)?,
+            _ => Problem::new(space, &self.rules, &self.dofs, &self.material)?,
+        }
+        .with_dilatation(scene.dilatation());
+        if self.stage > 1 {
+            problem = problem.with_reference_map(map)?;
+        }
+        if let GrowthKind::Fibre { fibre } = scene.growth.kind {
+            // F_g = I + (ϑ − 1) d₀ ⊗ d₀ with the scene's (uniform) fibre d₀.
+            let tensor =
+                GrowthTensor::transversely_isotropic(1.0, Vector3::from(fibre)).map_err(|e| RunError::Unsupported {
+                    key: "growth.fibre",
+                    reason: e.to_string(),
+                })?;
+            problem = problem.with_initial_growth_state(GrowthState::new(tensor));
+        }
+        let mut stabilization = "none".to_string();
+        if let Some(g) = self.ghost.as_ref() {
+            problem = problem.with_constant_form(g)?;
+            let mut faces = [g.faces() as f64];
+            if let Some(c) = comm {
+                c.sum(&mut faces)?;
+            }
+            stabilization = format!("ghost_penalty ({} faces)", faces[0]);
+        }
+        if let Stabilization::Alpha { alpha } = scene.stabilization {
+            problem = problem.with_fictitious_material(alpha)?;
+            stabilization = format!("alpha ({alpha:e})");
+        }
+        if let (Some(c), Some(g)) = (scene.boundary.surface.as_ref(), self.displacement.as_ref()) {
+            problem = problem.with_embedded_dirichlet(EmbeddedDirichlet {
+                method: match c.method {
+                    SurfaceMethod::Nitsche => DirichletMethod::Nitsche,
+                    SurfaceMethod::Penalty => DirichletMethod::Penalty,
+                },
+                penalty: c.penalty,
+                displacement: g.as_ref(),
+            })?;
+        }
+        if let Some(c) = self.contact.as_ref() {
+            problem = problem.with_surface_load(c)?;
+        }
+        Ok((problem, stabilization))
+    }
+}
+
+/// The cell rules of `body` (of this process's slab in a distributed run, with the slab),
+/// with the fictitious-part rules of the α-method.
+fn cell_rules(
+    scene: &Scene,
+    context: &RunContext,
+    body: &BodyLevelSet,
+    comm: Option<&dyn Communicator>,
+) -> Result<(CellRules<3>, Option<SlabPartition>), RunError> {
+    let method = context.method.as_ref();
+    let Some(c) = comm else {
+        let mut rules = scene.cell_rules_for(body, method, scene.needs_surface())?;
+        if let Stabilization::Alpha { .. } = &scene.stabilization {
+            fictitious_rules(scene, body, method, &mut rules)?;
+        }
+        return Ok((rules, None));
+    };
+    let grid = context.space.grid();
+    let (kinds, seconds) = super::timing::timed(|| distributed::classification(scene, body, grid, c));
+    let kinds = kinds?;
+    let partition = SlabPartition::balanced(grid, &kinds, c.rank(), c.size())?;
+    log::debug!(
+        "rank {}: classified in {seconds:.2} s, slab layers {:?}",
+        c.rank(),
+        partition.layers_of(c.rank())
+    );
+    let cells = partition.cells();
+    let (rules, seconds) = super::timing::timed(|| {
+        let mut rules = scene
+            .cell_rules_from_kinds(body, method, scene.needs_surface(), kinds, cells)
+            .map_err(RunError::from);
+        if let (Ok(r), Stabilization::Alpha { .. }) = (rules.as_mut(), &scene.stabilization) {
+            if let Err(e) = fictitious_rules(scene, body, method, r) {
+                rules = Err(e);
+            }
+        }
+        distributed::agree(c, rules)
+    });
+    log::debug!("rank {}: rules in {seconds:.2} s", c.rank());
+    Ok((rules?, Some(partition)))
+}
+
+/// The finite cell's fictitious-part rules of the cut cells (of a process's slab in a
+/// distributed run).
+fn fictitious_rules(
+    scene: &Scene,
+    body: &BodyLevelSet,
+    method: &dyn CutQuadrature,
+    rules: &mut CellRules<3>,
+) -> Result<(), RunError> {
+    rules
+        .build_fictitious(body, method, scene.geometry_degree())
+        .map_err(|e| RunError::Unsupported {
+            key: "stabilization",
+            reason: format!("fictitious-domain rules: {e}"),
+        })
+}
+
+/// Low-order fallbacks of the cut-cell rule (CellRules logs a warning at build), summed over
+/// the processes.
+fn fallbacks(rules: &CellRules<3>, comm: Option<&dyn Communicator>) -> Result<[usize; 4], RunError> {
+    let f = rules.quadrature_fallbacks();
+    let mut counts = [f.volume, f.surface, f.fictitious, f.cells].map(|c| c as f64);
+    if let Some(c) = comm {
+        c.sum(&mut counts)?;
+    }
+    Ok(counts.map(|c| c as usize))
+}
+
+/// The contact term of `[contact]`: the scene's obstacles, β = β̂ μ / h_min.
+fn contact_term(scene: &Scene, h_min: f64) -> Result<Option<ContactTerm>, RunError> {
+    let Some(c) = &scene.contact else { return Ok(None) };
+    let method = match c.method {
+        ContactMethod::Penalty => immergrow_contact::ContactMethod::Penalty,
+        ContactMethod::AugmentedLagrangian => immergrow_contact::ContactMethod::AugmentedLagrangian,
+    };
+    let law =
+        ContactLaw::new(c.penalty * scene.material.model.mu() / h_min, method).map_err(|e| RunError::Unsupported {
+            key: "contact.penalty",
+            reason: e.to_string(),
+        })?;
+    Ok(Some(ContactTerm::new(scene.obstacles()?, law)))
+}
