@@ -1,12 +1,12 @@
-//! A body from a voxel image, grown in stages against a rigid obstacle (MATH.md §5 eq 10, §7,
-//! §8): the whole path from an image to a grown organ, through a scene file.
+//! A body from a voxel image, grown in stages against a rigid obstacle (docs/model.md (M24),
+//! (M25), §13, §11): the whole path from an image to a grown organ, through a scene file.
 //!
 //! 1. Builds an organ-like phantom: a voxelised union of two ellipsoids resting on the plane
 //!    z = 0 (a "liver" with a lobe), gray value 1 inside, 0 outside, with uniform noise of
 //!    ±0.15 (a fixed seed), 48³ voxels of 0.025 on [0, 1.2]³; writes it as
 //!    `out/image_growth/phantom.nii.gz` (NIfTI-1, gzip).
 //! 2. Writes the scene `out/image_growth/organ.toml`: `shape = "image"` with threshold 0.5
-//!    and the eq-10 average level set, the base z = 0 fixed, ϑ = 1.3 (isotropic, total) in 2
+//!    and the average level set (M24), the base z = 0 fixed, ϑ = 1.3 (isotropic, total) in 2
 //!    stages, a rigid plane z > 0.36 above the organ (a neighbouring organ), penalty contact.
 //! 3. Runs it (`immergrow::runner`), printing per stage and step the Newton iterations, the
 //!    active contact points and force, and the volumes; VTK in `out/image_growth/`.

@@ -1,8 +1,8 @@
 //! How well does a discrete level set on the background grid represent a sphere?
 //!
 //! The ball R = 1 about the origin on [0, 1.25]³ (an eighth of it lies in the box), meshed
-//! by n³ cells, n = 8, 16, 32, 64. For each construction of f_h (the paper's eqs 9, 10,
-//! 20, 22) we measure
+//! by n³ cells, n = 8, 16, 32, 64. For each construction of f_h (docs/model.md
+//! (M22)–(M25)) we measure
 //! - the interface error: the largest | |x| − R | over the roots of f_h on the edges of
 //!   the cut cells;
 //! - the relative error of the enclosed volume, |V_h − π/6| / (π/6), with V_h integrated
@@ -29,9 +29,9 @@ use std::f64::consts::PI;
 
 #[derive(Clone, Copy)]
 enum Construction {
-    /// eq 22: Cᵢ = φ(xᵢ), φ = R − |x| (eq 21).
+    /// (M23): Cᵢ = φ(xᵢ), φ = R − |x| ((M26)).
     Nodal,
-    /// eq 10 with the indicator of eq 20 at 4 Gauss points per axis.
+    /// (M24) with the indicator of (M25) at 4 Gauss points per axis.
     Average,
 }
 
@@ -55,7 +55,7 @@ struct Row {
     seconds: f64,
 }
 
-/// Gauss points per axis of the eq-10 average.
+/// Gauss points per axis of the average (M24).
 const AVERAGE_ORDER: usize = 4;
 /// Default Saye order used to measure the enclosed volume (`--measure-order`).
 const MEASURE_ORDER: usize = 12;

@@ -1,4 +1,4 @@
-//! The paper's second benchmark (MATH.md §8, Fig. 5): the growing eighth ball
+//! The paper's second benchmark (its Fig. 5; docs/model.md (M41)–(M46)): the growing eighth ball
 //! (ϑ = 1 + 0.3 r, λ = 10, μ = 1) against the rigid half-space z > 1.1, with symmetry on
 //! x = 0, y = 0, z = 0 and penalty contact integrated over the embedded surface.
 //!

@@ -1,7 +1,7 @@
 //! Convergence of the growing-sphere benchmark against the radial reference solution
 //! (the paper's Fig. 4) and the speed/accuracy trade: L² error of u and wall time for
-//! n = 4..N cells per axis for Q1 and Q2 and n = 4..N/2 for Q3, level set nodal (eq 22) and
-//! average (eq 10 with the indicator of eq 20), and two Saye quadrature orders (degree + 1 and
+//! n = 4..N cells per axis for Q1 and Q2 and n = 4..N/2 for Q3, level set nodal (docs/model.md (M23)) and
+//! average ((M24) with the indicator of (M25)), and two Saye quadrature orders (degree + 1 and
 //! degree + 2).
 //! Every run goes through the scene runner (λ = 10, μ = 1, energy per reference volume,
 //! ghost penalty γ = 0.1, 2 load steps, no VTK).

@@ -1,5 +1,5 @@
 //! The paper's first benchmark, the README's main job: a ball of radius 1 grows with
-//! ϑ(X) = 1 + 0.3|X| (compressible Neo-Hookean of eq 19), an eighth of it on [0, 1.25]³
+//! ϑ(X) = 1 + 0.3|X| (compressible Neo-Hookean, docs/model.md (M6)), an eighth of it on [0, 1.25]³
 //! with symmetry on x = 0, y = 0, z = 0, solved on the fixed background grid with the
 //! ghost penalty. The built-in scene is `examples/scenes/sphere_benchmark.toml`; this
 //! program runs it through `immergrow::runner` (as `immergrow run` does) and prints the

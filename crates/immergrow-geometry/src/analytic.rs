@@ -51,7 +51,7 @@ pub(crate) fn unit<const D: usize>(name: &'static str, v: [f64; D]) -> Result<[f
     }
 }
 
-/// Ball of radius `radius` about `center`: f(x) = R − |x − c| (the paper's eq 21).
+/// Ball of radius `radius` about `center`: f(x) = R − |x − c| (docs/model.md (M26)).
 /// An exact signed distance. In 2D it is a disc.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Sphere<const D: usize> {

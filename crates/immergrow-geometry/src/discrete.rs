@@ -1,10 +1,10 @@
-//! Discrete level sets on the background grid: f_h(x) = Σᵢ Nᵢ(x) Cᵢ (the paper's eq 9),
+//! Discrete level sets on the background grid: f_h(x) = Σᵢ Nᵢ(x) Cᵢ (docs/model.md (M22)),
 //! with Nᵢ the continuous Lagrange basis (Q1–Q3 in the solver) of an [`immergrow_mesh::LagrangeSpace`].
 //!
 //! Coefficients come from
-//! - nodal interpolation Cᵢ = φ(xᵢ) of any level set (eq 22): optimal, O(h^(p+1));
-//! - the quasi-interpolant Cᵢ = ∫ Nᵢ g dx / ∫ Nᵢ dx over the support of Nᵢ (eq 10), with g
-//!   the indicator of eq 20 (+1 inside, −1 outside) or gray values minus a threshold.
+//! - nodal interpolation Cᵢ = φ(xᵢ) of any level set (docs/model.md (M23)): optimal, O(h^(p+1));
+//! - the quasi-interpolant Cᵢ = ∫ Nᵢ g dx / ∫ Nᵢ dx over the support of Nᵢ (docs/model.md (M24)),
+//!   with g the indicator (+1 inside, −1 outside) or gray values minus a threshold ((M25)).
 //!   It reproduces constants, works straight from voxels, and is only first-order accurate
 //!   whatever the degree (the paper's statement, confirmed by `levelset_convergence`).
 
@@ -60,7 +60,7 @@ impl<const D: usize> DiscreteLevelSet<D> {
         Ok(Self { space, coeffs })
     }
 
-    /// Nodal interpolation Cᵢ = φ(xᵢ) (eq 22).
+    /// Nodal interpolation Cᵢ = φ(xᵢ) (docs/model.md (M23)).
     pub fn interpolate(space: LagrangeSpace<D>, level_set: &impl LevelSet<D>) -> Self {
         let coeffs = (0..space.n_nodes())
             .into_par_iter()
@@ -69,7 +69,7 @@ impl<const D: usize> DiscreteLevelSet<D> {
         Self { space, coeffs }
     }
 
-    /// The quasi-interpolant of eq 10, Cᵢ = ∫ Nᵢ g dx / ∫ Nᵢ dx over the support of Nᵢ,
+    /// The quasi-interpolant of docs/model.md (M24), Cᵢ = ∫ Nᵢ g dx / ∫ Nᵢ dx over the support of Nᵢ,
     /// with both integrals taken by the tensor Gauss rule of `order` points per axis on
     /// every cell. `g` is evaluated once per Gauss point. Reproduces constants exactly.
     pub fn average(
@@ -131,7 +131,7 @@ impl<const D: usize> DiscreteLevelSet<D> {
         Ok(Self { space, coeffs })
     }
 
-    /// Eq 10 with the indicator of eq 20: g = +1 where `level_set` > 0, −1 elsewhere,
+    /// The average (M24) of the indicator (docs/model.md (M25)): g = +1 where `level_set` > 0, −1 elsewhere,
     /// evaluated at the Gauss points of `order` per axis.
     pub fn indicator_average(
         space: LagrangeSpace<D>,
@@ -169,7 +169,7 @@ impl<const D: usize> DiscreteLevelSet<D> {
 }
 
 impl DiscreteLevelSet<3> {
-    /// Eq 10 from a gray-scale image: g = I(x) − threshold with I trilinearly interpolated
+    /// The average (docs/model.md (M24)) of a gray-scale image: g = I(x) − threshold ((M25)), I trilinearly interpolated
     /// at the Gauss points; outside the image I is taken as the image's minimum (the
     /// background). The body is where the gray value exceeds `threshold`.
     pub fn image_average(

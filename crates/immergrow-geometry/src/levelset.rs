@@ -1,6 +1,6 @@
 //! The [`LevelSet`] trait: an implicit description of a body.
 //!
-//! Sign convention (the paper's, MATH.md §5): `f > 0` inside the body (the physical
+//! Sign convention (the paper's, docs/model.md (M21)): `f > 0` inside the body (the physical
 //! domain Ω₀), `f < 0` outside, and the boundary Γ is `{f = 0}`. deal.II and ngsxfem use
 //! the opposite sign; convert at their boundary, never here.
 

@@ -6,9 +6,9 @@
 //!   polynomial), with analytic shapes ([`Sphere`], [`Ellipsoid`], [`AxisBox`],
 //!   [`HalfSpace`], [`Cylinder`], [`Torus`]), CSG ([`Union`], [`Intersection`],
 //!   [`Difference`], [`Complement`]) and [`RigidTransform`];
-//! - [`DiscreteLevelSet`]: f_h = Σ Nᵢ Cᵢ on a Q1/Q2 background grid (eq 9) by nodal
-//!   interpolation (eq 22) or the quasi-interpolant of eq 10 (indicator of eq 20, or a
-//!   voxel image);
+//! - [`DiscreteLevelSet`]: f_h = Σ Nᵢ Cᵢ on a Q1–Q3 background grid (docs/model.md (M22)) by
+//!   nodal interpolation (M23) or the quasi-interpolant (M24) (of the indicator or a voxel
+//!   image, (M25));
 //! - voxel images ([`image`]): NIfTI-1 and raw readers;
 //! - cell classification ([`classify_cells`]) that never calls a cut cell uncut, and the
 //!   cached quadrature rules of all cells ([`CellRules`]): only cut cells pay for cut

@@ -1,8 +1,8 @@
 //! Stress + tangent per quadrature point: [`GrowthMaterial::material_point`] returning W, P,
 //! the 9×9 tangent A and the updated state.
 //!
-//! - `neo_hookean_prescribed_isotropic`: the paper's benchmark material, Neo-Hookean (eq 19)
-//!   with prescribed isotropic growth ϑ(X) = 1 + 0.3 |X| (MATH.md §9) — the headline figure;
+//! - `neo_hookean_prescribed_isotropic`: the paper's benchmark material, Neo-Hookean (docs/model.md (M6))
+//!   with prescribed isotropic growth ϑ(X) = 1 + 0.3 |X| (docs/model.md §14) — the headline figure;
 //! - `neo_hookean_fixed_isotropic`: the same material evaluated by
 //!   [`GrowthMaterial::fixed_growth_response`] at a given ϑ, without the growth law (so
 //!   without evaluating ϑ(X) and building the state): the cost of the constitutive work alone;

@@ -13,7 +13,7 @@ pub enum MaterialError {
     /// A material, growth or solver parameter outside its admissible range.
     #[error("invalid parameter {name} = {value}: must be {requirement}")]
     InvalidParameter {
-        /// The parameter as named in MATH.md (`mu`, `lambda`, `kappa`, `theta`, `k0`, `dt`, ...).
+        /// The parameter as the constructors name it (`mu`, `lambda`, `kappa`, `theta`, `k0`, `dt`, ...).
         name: &'static str,
         /// The rejected value.
         value: f64,

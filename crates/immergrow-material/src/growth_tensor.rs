@@ -1,4 +1,4 @@
-//! Growth kinematics: the growth tensor F_g of the split F = Fₑ F_g (eq (1), MATH.md §1), and
+//! Growth kinematics: the growth tensor F_g of the split F = Fₑ F_g (docs/model.md (M2)), and
 //! the pull-back of elastic stresses and tangents to the reference configuration under
 //! either energy convention.
 
@@ -9,7 +9,7 @@ use nalgebra::{Matrix3, Vector3};
 /// Tolerance on |d₀| − 1 and on the orthonormality of a frame, before normalisation.
 const DIRECTION_TOLERANCE: f64 = 1e-6;
 
-/// Which volume the strain energy is counted per (MATH.md §2).
+/// Which volume the strain energy is counted per (docs/model.md (M5)).
 ///
 /// The hyperelastic law gives ψ(Cₑ) per unit volume of whatever it is written in; the
 /// reference-configuration energy density is then
@@ -37,10 +37,10 @@ impl EnergyConvention {
     }
 }
 
-/// The three families of growth tensor (MATH.md §1, eq (2)).
+/// The three families of growth tensor (docs/model.md (M3)).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum GrowthKind {
-    /// F_g = ϑ I (eq (17)): one growth variable.
+    /// F_g = ϑ I (docs/model.md (M3)): one growth variable.
     Isotropic,
     /// F_g = I + (ϑ − 1) d₀⊗d₀: growth along the unit fibre d₀ only; one growth variable.
     TransverselyIsotropic,
@@ -101,7 +101,7 @@ impl GrowthTensor {
         }
     }
 
-    /// Isotropic growth F_g = ϑ I (eq (17)); ϑ must be positive and finite.
+    /// Isotropic growth F_g = ϑ I (docs/model.md (M3)); ϑ must be positive and finite.
     pub fn isotropic(theta: f64) -> Result<Self, MaterialError> {
         Ok(Self {
             kind: Kind::Isotropic {
@@ -251,7 +251,7 @@ impl GrowthTensor {
         }
     }
 
-    /// The elastic deformation gradient Fₑ = F F_g⁻¹ (eq (1)).
+    /// The elastic deformation gradient Fₑ = F F_g⁻¹ (docs/model.md (M2)).
     #[inline]
     pub fn elastic_deformation(&self, f: &Matrix3<f64>) -> Matrix3<f64> {
         match self.kind {
@@ -260,21 +260,21 @@ impl GrowthTensor {
         }
     }
 
-    /// The elastic right Cauchy–Green tensor Cₑ = F_g⁻ᵀ C F_g⁻¹ (MATH.md §1).
+    /// The elastic right Cauchy–Green tensor Cₑ = F_g⁻ᵀ C F_g⁻¹ (docs/model.md (M4)).
     pub fn elastic_right_cauchy_green(&self, c: &Matrix3<f64>) -> Matrix3<f64> {
         let g = self.inverse();
         g.transpose() * c * g
     }
 
     /// The reference second Piola–Kirchhoff stress S = f F_g⁻¹ Sₑ F_g⁻ᵀ, f = 1 or J_g by
-    /// `convention` (MATH.md §2).
+    /// `convention` (docs/model.md (M9)).
     pub fn pull_back_stress(&self, s_e: &Matrix3<f64>, convention: EnergyConvention) -> Matrix3<f64> {
         let g = self.inverse();
         g * s_e * g.transpose() * convention.volume_factor(self.jacobian())
     }
 
     /// The reference tangent ℂ_MJNL = f F_g⁻¹_MA F_g⁻¹_JB F_g⁻¹_NC F_g⁻¹_LD ℂₑ_ABCD, f = 1 or
-    /// J_g by `convention` (MATH.md §2).
+    /// J_g by `convention` (docs/model.md (M9)).
     pub fn pull_back_tangent(&self, tangent_e: &Tensor4, convention: EnergyConvention) -> Tensor4 {
         let factor = convention.volume_factor(self.jacobian());
         match self.kind {

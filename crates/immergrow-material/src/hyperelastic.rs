@@ -32,12 +32,12 @@ pub struct FirstElasticityResponse {
     /// First Piola–Kirchhoff stress P = F S (Pₑ = Fₑ Sₑ), not symmetric.
     pub first_piola_kirchhoff: Matrix3<f64>,
     /// First-elasticity tangent A_iJkL = ∂P_iJ/∂F_kL = δ_ik S_JL + F_iM ℂ_MJNL F_kN
-    /// (MATH.md §2), stored as in [`crate::tensor`]; major symmetry only.
+    /// (docs/model.md (M10)), stored as in [`crate::tensor`]; major symmetry only.
     pub first_elasticity: Tensor4,
 }
 
 /// A hyperelastic law on the elastic part of the deformation: ψ(Cₑ), with
-/// Sₑ = 2 ∂ψ/∂Cₑ and ℂₑ = 2 ∂Sₑ/∂Cₑ (MATH.md §2).
+/// Sₑ = 2 ∂ψ/∂Cₑ and ℂₑ = 2 ∂Sₑ/∂Cₑ (docs/model.md (M5)–(M7)).
 ///
 /// Conventions shared by every implementation:
 /// - ψ is energy per unit volume of the configuration Cₑ is measured from (the intermediate

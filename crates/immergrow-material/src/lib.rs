@@ -1,9 +1,9 @@
-//! Constitutive models for finite growth of soft tissue (MATH.md §1–3): hyperelastic laws
+//! Constitutive models for finite growth of soft tissue (docs/model.md §2–4, (M1)–(M17)): hyperelastic laws
 //! on the elastic part of the multiplicative split F = Fₑ F_g, growth tensors, growth
 //! evolution laws, and the one function assembly calls per quadrature point.
 //!
 //! - [`hyperelastic`]: the [`Hyperelastic`] trait, ψ(Cₑ), Sₑ = 2∂ψ/∂Cₑ, ℂₑ = 2∂Sₑ/∂Cₑ;
-//!   - [`neo_hookean`]: the compressible Neo-Hookean law of eq (19);
+//!   - [`neo_hookean`]: the compressible Neo-Hookean law (docs/model.md (M6));
 //!   - [`nearly_incompressible`]: μ/2 (Ī₁ − 3) + κ U(J) for κ/μ up to 10⁴;
 //! - [`growth_tensor`]: [`GrowthTensor`] F_g (isotropic, fibre, orthotropic), Cₑ, and the
 //!   pull-back of stresses and tangents under an [`EnergyConvention`];
@@ -28,7 +28,7 @@
 //! use immergrow_material::{EnergyConvention, GrowthMaterial, GrowthState, NeoHookean, PrescribedGrowth};
 //! use nalgebra::Matrix3;
 //!
-//! // Neo-Hookean (λ = 2 Pa, μ = 1 Pa) with the growing sphere's ϑ(X) = 1 + 0.3 |X| (MATH.md §9).
+//! // Neo-Hookean (λ = 2 Pa, μ = 1 Pa) with the growing sphere's ϑ(X) = 1 + 0.3 |X| (docs/model.md §14).
 //! let material = GrowthMaterial::new(
 //!     NeoHookean::new(2.0, 1.0)?,
 //!     PrescribedGrowth::new(|x, t| 1.0 + t * 0.3 * (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).sqrt()),

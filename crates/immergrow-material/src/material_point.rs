@@ -19,7 +19,7 @@ pub struct MaterialPointResponse {
     /// The first Piola–Kirchhoff stress P = F S (force per unit reference area).
     pub first_piola_kirchhoff: Matrix3<f64>,
     /// The consistent tangent A = dP/dF, stored as in [`crate::tensor`]:
-    /// A_iJkL = δ_ik S_JL + F_iM ℂ_MJNL F_kN at fixed growth (MATH.md §2), plus
+    /// A_iJkL = δ_ik S_JL + F_iM ℂ_MJNL F_kN at fixed growth (docs/model.md (M10)), plus
     /// (∂P/∂ϑ)_iJ (∂ϑ/∂F)_kL with ∂ϑ/∂F = 2 F ∂ϑ/∂C when ϑ evolves with the deformation.
     pub first_elasticity: Tensor4,
     /// The growth state at t_{n+1}, to be stored when the global step converges.
@@ -163,7 +163,7 @@ impl<H: Hyperelastic, L: GrowthLaw> GrowthMaterial<H, L> {
     }
 
     /// W(C), S = 2 ∂W/∂C and ℂ = 2 ∂S/∂C in the reference configuration at a given growth
-    /// tensor (MATH.md §2): W = f ψ(Cₑ), S = f F_g⁻¹ Sₑ F_g⁻ᵀ, ℂ = f (F_g⁻¹)⁴ ℂₑ, f = 1 or J_g.
+    /// tensor (docs/model.md (M9)): W = f ψ(Cₑ), S = f F_g⁻¹ Sₑ F_g⁻ᵀ, ℂ = f (F_g⁻¹)⁴ ℂₑ, f = 1 or J_g.
     pub fn reference_response(
         &self,
         c: &Matrix3<f64>,

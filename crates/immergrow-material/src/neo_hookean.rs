@@ -1,11 +1,11 @@
-//! The compressible Neo-Hookean law of the paper, eq (19) (MATH.md §2).
+//! The compressible Neo-Hookean law of the paper (docs/model.md (M6), (M7)).
 
 use crate::error::{require_positive, MaterialError};
 use crate::hyperelastic::{check_volume_ratio, ElasticInvariants, Hyperelastic, HyperelasticResponse};
 use crate::tensor::{dyadic_product, symmetric_product, Tensor4};
 use nalgebra::Matrix3;
 
-/// The compressible Neo-Hookean law of eq (19), on the elastic part of the deformation:
+/// The compressible Neo-Hookean law (docs/model.md (M6), (M7)), on the elastic part of the deformation:
 ///
 /// ψ(Cₑ) = λ/8 ln²(I₃) + μ/2 (I₁ − 3 − ln I₃),  I₁ = tr Cₑ, I₃ = det Cₑ = Jₑ²,
 ///

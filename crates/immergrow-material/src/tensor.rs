@@ -50,7 +50,7 @@ pub fn dyadic_product(a: &Matrix3<f64>, b: &Matrix3<f64>) -> Tensor4 {
 
 /// The symmetrised product `(A ⊙ A)_IJKL = ½ (A_IK A_JL + A_IL A_JK)`.
 ///
-/// With `A = Cₑ⁻¹` this is the tensor 𝕀 of MATH.md §2, −∂Cₑ⁻¹/∂Cₑ on symmetric tensors.
+/// With `A = Cₑ⁻¹` this is the tensor 𝕀 of docs/model.md (M7), −∂Cₑ⁻¹/∂Cₑ on symmetric tensors.
 pub fn symmetric_product(a: &Matrix3<f64>) -> Tensor4 {
     Tensor4::from_fn(|r, c| {
         let (i, j, k, l) = (r / 3, r % 3, c / 3, c % 3);
@@ -73,7 +73,7 @@ pub fn left_double_contraction(m: &Matrix3<f64>, t: &Tensor4) -> Matrix3<f64> {
 /// Contraction of the first and third indices with `M`: `out_iJkL = M_iA M_kC T_AJCL`.
 ///
 /// With `M = F` this is the push-forward of ℂ in `A = δ_ik S_JL + F_iM ℂ_MJNL F_kN`
-/// (MATH.md §2); with `M = F_g⁻¹` it is half of the pull-back of ℂₑ.
+/// (docs/model.md (M10)); with `M = F_g⁻¹` it is half of the pull-back of ℂₑ.
 pub fn contract_first_and_third(t: &Tensor4, m: &Matrix3<f64>) -> Tensor4 {
     // Two passes of 243 multiply–adds each instead of one of 729.
     let mut half = Tensor4::zeros();

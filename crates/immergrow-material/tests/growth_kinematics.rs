@@ -92,7 +92,7 @@ proptest! {
 
 #[test]
 fn constant_growth_patch_test_x_equals_theta_x_is_stress_free() {
-    // MATH.md §9: constant ϑ has the exact stress-free solution x = ϑ X.
+    // docs/model.md §14: constant ϑ has the exact stress-free solution x = ϑ X.
     let m = GrowthMaterial::new(
         NeoHookean::new(1.0, 1.0).unwrap(),
         PrescribedGrowth::new(|_, t| 1.0 + 0.5 * t),

@@ -1,5 +1,5 @@
 //! Rule generation per cut cell: Saye (volume, volume + surface), octree and indicator, for
-//! the cell polynomials of Q1 and Q2 nodal interpolants of the sphere R = 1 (eq 22) on the
+//! the cell polynomials of Q1 and Q2 nodal interpolants of the sphere R = 1 (docs/model.md (M23)) on the
 //! 16³ grid of [0, 1.25]³ (382 cut cells). Throughput is reported in cut cells per second.
 //!
 //! Run: `cargo bench -p immergrow-quadrature --bench cut_cell`

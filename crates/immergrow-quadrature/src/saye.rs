@@ -1,6 +1,6 @@
 //! Saye's high-order quadrature for implicitly defined volumes and surfaces in a box
 //! (R. I. Saye, SIAM J. Sci. Comput. 37 (2015) A993–A1019), implemented from the paper;
-//! the steps are those of `QUADRATURE.md` ("Saye's recursion (our words)").
+//! the steps are those of docs/quadrature.md ("Saye's recursion"; outline in docs/model.md (M29)–(M31)).
 //!
 //! The input is a polynomial ψ in Bernstein form on the local coordinates `[0,1]^d` of a
 //! physical box `[lo, hi]`. The volume rule integrates over {ψ > 0} (or {ψ < 0}); the

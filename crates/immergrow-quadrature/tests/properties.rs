@@ -1,4 +1,4 @@
-//! The properties every cut-cell rule must keep (QUADRATURE.md, "Properties"), for the
+//! The properties every cut-cell rule must keep (docs/quadrature.md, "Properties every rule keeps"), for the
 //! three methods behind `CutQuadrature`, plus exact volumes and areas of curved bodies.
 
 use immergrow_quadrature::bernstein::Bernstein;

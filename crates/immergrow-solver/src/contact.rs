@@ -1,4 +1,4 @@
-//! Frictionless contact of the embedded surface with rigid obstacles (MATH.md §8), as a
+//! Frictionless contact of the embedded surface with rigid obstacles (docs/model.md (M41)–(M46)), as a
 //! [`SurfaceLoad`] over the surface rules of the cut cells.
 //!
 //! At every surface point and for every obstacle o, with x = X + u:

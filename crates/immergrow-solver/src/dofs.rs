@@ -1,4 +1,4 @@
-//! Active degrees of freedom of an immersed Q1–Q3 displacement field (MATH.md §6).
+//! Active degrees of freedom of an immersed Q1–Q3 displacement field (docs/model.md §8).
 //!
 //! A node is *active* when it belongs to an active cell, i.e. a cell (inside or cut) whose
 //! volume rule holds at least one quadrature point; cut cells whose cut is too small to hold
@@ -6,7 +6,7 @@
 //! Active nodes are ranked in ascending global node order and carry the three displacement
 //! unknowns `dof = 3·rank + component`. Nodes of outside-only cells have no unknowns.
 //!
-//! Symmetry constraints (zero normal displacement on box faces, MATH.md §9) are **kept** in
+//! Symmetry constraints (zero normal displacement on box faces, docs/model.md (M18)) are **kept** in
 //! the numbering: the constrained dof keeps its index, the assembler writes 1 on its diagonal,
 //! zero in its row and column and 0 in its residual, so its Newton update is always 0.
 

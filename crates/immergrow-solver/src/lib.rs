@@ -1,5 +1,5 @@
 //! Assembly, linear solvers, Newton and load stepping for immersed finite elements of
-//! finite growth (MATH.md §4, §6).
+//! finite growth (docs/model.md §5, §7–§13).
 //!
 //! - [`dofs`]: active degrees of freedom on active (inside or cut) cells, symmetry and fixed
 //!   faces ([`DofMap`]);

@@ -1,4 +1,4 @@
-//! Geometry mapping: large growth without remeshing (MATH.md §7, eqs 11–15).
+//! Geometry mapping: large growth without remeshing (docs/model.md (M54)–(M58)).
 //!
 //! After a stage of growth the body occupies φ(Ω₀), φ(X) = X + u(X), while the background
 //! grid stays where it is. The grown geometry is mapped back onto the grid:
@@ -8,7 +8,7 @@
 //!   active cell covers is reported as such; [`DeformedMesh::preimage_extended`] then continues
 //!   the map of the nearest deformed cell up to `reach` cells beyond it, so that the level set
 //!   stays smooth across the edge of the covered region;
-//! - **L² projection** of the grown level set (eq 11, [`project_level_set`]): find f_new ∈ V_h
+//! - **L² projection** of the grown level set (docs/model.md (M56), [`project_level_set`]): find f_new ∈ V_h
 //!   with ∫_Ω f_new v = ∫_Ω f̃ v for all v ∈ V_h over the whole grid, f̃(x) = f_old(X(x)) where x
 //!   has a pre-image and the outside value elsewhere; with the consistent mass matrix (sparse
 //!   Cholesky) or the row-sum lumped one (the fast option, with a larger error);
@@ -305,7 +305,7 @@ impl<'a> DeformedMesh<'a> {
 /// Which mass matrix the projection uses.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum MassMatrix {
-    /// The consistent mass matrix M_ij = ∫ N_i N_j, solved by sparse Cholesky (eq 11).
+    /// The consistent mass matrix M_ij = ∫ N_i N_j, solved by sparse Cholesky (docs/model.md (M56)).
     #[default]
     Consistent,
     /// The row-sum lumped diagonal ∫ N_i: no solve; measured second order for a smooth
@@ -349,7 +349,7 @@ fn unit_cell_gauss(order: usize) -> Vec<([f64; 3], f64)> {
     out
 }
 
-/// The L² projection (eq 11) of the level set carried by the deformation onto the background
+/// The L² projection (docs/model.md (M56)) of the level set carried by the deformation onto the background
 /// grid: f̃(x) = `old(X(x))` at the pre-image X (reference position) where there is one (or the
 /// continued map reaches), `options.outside` elsewhere. Integrates over every cell of the grid.
 pub fn project_level_set(

@@ -1,4 +1,4 @@
-//! Load stepping and Newton–Raphson (MATH.md §4).
+//! Load stepping and Newton–Raphson (docs/model.md §12, (M47)–(M53)).
 //!
 //! The load parameter runs t_k = k / steps, k = 1..steps (growth ϑ(t) = 1 + t (ϑ − 1) is the
 //! material's business). In each step Newton solves K Δu = −R with a [`LinearSolver`] and

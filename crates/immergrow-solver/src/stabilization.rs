@@ -1,4 +1,4 @@
-//! Ghost penalty for the displacement field on the faces of cut cells (MATH.md §6).
+//! Ghost penalty for the displacement field on the faces of cut cells (docs/model.md (M32)).
 //!
 //! Basis functions whose support meets the body only in a sliver of a cut cell carry almost
 //! no stiffness and make the tangent arbitrarily ill-conditioned. The ghost penalty couples

@@ -1,5 +1,5 @@
 //! Tractions on the embedded surface: the extension point for contact, follower pressure and
-//! any other surface physics (DESIGN.md, "Integrand").
+//! any other surface physics (docs/model.md (M40)).
 //!
 //! A [`SurfaceLoad`] gives, at each point of the surface rules of the cut cells, the
 //! traction t acting **on the body** per unit reference area (stress), as a function of the

@@ -102,7 +102,7 @@ fn sphere_benchmark_is_the_papers_scene() {
     );
     assert_eq!(scene.stabilization, Stabilization::GhostPenalty { gamma: 0.1 });
     assert_eq!(scene.solver.load_steps, 2);
-    // The counts of docs/benchmarks.md: 97 cut cells, 969 unknowns.
+    // The counts of docs/geometry.md and docs/benchmarks.md: 97 cut cells, 969 unknowns.
     let census = scene.census().unwrap();
     assert_eq!((census.cut_cells, census.dofs), (97, 969));
 }

@@ -1,4 +1,4 @@
-//! Strain-driven fibre growth: the stimulus is the elastic stretch of the fibre (MATH.md §3).
+//! Strain-driven fibre growth: the stimulus is the elastic stretch of the fibre (docs/model.md (M14)).
 
 use super::implicit_euler::{implicit_euler_step, Stimulus};
 use super::{GrowthLaw, GrowthRate, GrowthState, GrowthUpdate, LocalNewton};
@@ -10,7 +10,7 @@ use nalgebra::Matrix3;
 const LAW: &str = "strain-driven fibre growth";
 
 /// Strain-driven fibre growth ϑ̇ = k(ϑ) ⟨φ⟩, φ = λₑ − λ_crit, for the transversely isotropic
-/// growth tensor F_g = I + (ϑ − 1) d₀⊗d₀ (Göktepe, Abilez, Kuhl 2010; MATH.md §3).
+/// growth tensor F_g = I + (ϑ − 1) d₀⊗d₀ (Göktepe, Abilez, Kuhl 2010; docs/model.md (M12)–(M15)).
 ///
 /// λ = |F d₀| = √(d₀·C d₀) is the total fibre stretch and λₑ = |Fₑ d₀| = λ/ϑ the elastic one
 /// (F_g⁻¹ d₀ = d₀/ϑ); the fibre grows (ϑ increases toward ϑ_max) while it is elastically

@@ -1,4 +1,4 @@
-//! The growth rate function k(ϑ) of the evolving laws (MATH.md §3; Göktepe, Abilez, Kuhl 2010).
+//! The growth rate function k(ϑ) of the evolving laws (docs/model.md (M13); Göktepe, Abilez, Kuhl 2010).
 
 use crate::error::{require_positive, MaterialError};
 

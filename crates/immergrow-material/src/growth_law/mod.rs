@@ -1,4 +1,4 @@
-//! Growth evolution (MATH.md §3, eq (3)): the [`GrowthLaw`] trait, the per-quadrature-point
+//! Growth evolution (docs/model.md (M12)–(M17)): the [`GrowthLaw`] trait, the per-quadrature-point
 //! [`GrowthState`], and the laws users expect:
 //!
 //! - [`PrescribedGrowth`]: ϑ(X, t) given by a closure, no evolution equation;

@@ -23,7 +23,7 @@ enum Field {
 /// tensor, [`PrescribedGrowth::orthotropic`] the three stretches of an orthotropic one; the
 /// directions stay those of the state. The paper's growing sphere is
 /// `PrescribedGrowth::new(|x, t| 1.0 + t * 0.3 * norm(x))` with load steps t ∈ (0, 1]
-/// (MATH.md §4, §9).
+/// (docs/model.md (M17), §14).
 ///
 /// ```
 /// use immergrow_material::{GrowthLaw, GrowthState, NeoHookean, PrescribedGrowth};

@@ -1,4 +1,4 @@
-//! Stress-driven growth: the stimulus is the trace of the Mandel stress (MATH.md §3).
+//! Stress-driven growth: the stimulus is the trace of the Mandel stress (docs/model.md (M14)).
 
 use super::implicit_euler::{implicit_euler_step, Stimulus};
 use super::{single_variable, GrowthLaw, GrowthRate, GrowthState, GrowthUpdate, LocalNewton};
@@ -11,12 +11,12 @@ use nalgebra::Matrix3;
 const LAW: &str = "stress-driven growth";
 
 /// Stress-driven growth ϑ̇ = k(ϑ) ⟨φ⟩, φ = tr(Mₑ) − p_crit, with Mₑ = Cₑ Sₑ the Mandel stress
-/// of the intermediate configuration (Göktepe, Abilez, Kuhl 2010; MATH.md §3).
+/// of the intermediate configuration (Göktepe, Abilez, Kuhl 2010; docs/model.md (M12)–(M15)).
 ///
 /// Growth happens only under a trace of the Mandel stress above p_crit (Pa; positive values
 /// of tr Mₑ are tension); ϑ grows toward ϑ_max and never shrinks. Works with any
 /// single-variable growth tensor in the state (isotropic: volume growth; transversely
-/// isotropic: growth along the fibre). For the Neo-Hookean law of eq (19),
+/// isotropic: growth along the fibre). For the Neo-Hookean law (docs/model.md (M6)),
 /// tr Mₑ = μ (I₁ − 3) + 3λ ln Jₑ.
 ///
 /// Linearisation: with Cₑ = F_g⁻ᵀ C F_g⁻¹ and L = (∂F_g/∂ϑ) F_g⁻¹,

@@ -79,7 +79,7 @@ impl Growth {
         }
     }
 
-    /// ϑ(r) = a + b r; the paper's benchmark (MATH.md §9) is `linear(1.0, 0.3)`.
+    /// ϑ(r) = a + b r; the paper's benchmark (docs/model.md §14) is `linear(1.0, 0.3)`.
     pub fn linear(a: f64, b: f64) -> Self {
         Self::new(move |r| a + b * r, move |_| b)
     }
@@ -120,8 +120,8 @@ impl fmt::Debug for Growth {
     }
 }
 
-/// The radial deformed position of the *incompressible* limit (Jₑ = 1), eq (16) of the paper
-/// read as the deformed radius: x(r)³ = 3 ∫₀ʳ ϑ(s)³ s² ds. Returns the displacement
+/// The radial deformed position of the *incompressible* limit (Jₑ = 1), docs/model.md (M60):
+/// x(r)³ = 3 ∫₀ʳ ϑ(s)³ s² ds. Returns the displacement
 /// u_r = x(r) − r (same length unit as r), or NaN if r is negative or not finite.
 ///
 /// The integral is evaluated by composite Gauss–Legendre quadrature (20 points per panel),
@@ -160,8 +160,8 @@ pub fn incompressible_displacement(growth: &Growth, r: f64) -> f64 {
     value.cbrt() - r
 }
 
-/// The growing-ball benchmark (MATH.md §9): a ball of reference radius R, isotropic growth
-/// ϑ(r), compressible Neo-Hookean ψ(Cₑ) = λ/8 ln²I₃ + μ/2 (I₁ − 3 − ln I₃) (eq (19)) on
+/// The growing-ball benchmark (docs/model.md (M59)): a ball of reference radius R, isotropic growth
+/// ϑ(r), compressible Neo-Hookean ψ(Cₑ) = λ/8 ln²I₃ + μ/2 (I₁ − 3 − ln I₃) ((M6)) on
 /// Fₑ = F/ϑ, traction-free surface, radially symmetric x(r) with x(0) = 0.
 ///
 /// λ and μ are Lamé constants in units of stress (Pa, or any consistent unit; only λ/μ
@@ -675,7 +675,7 @@ mod tests {
 
     const RADII: [f64; 4] = [0.25, 0.5, 0.75, 1.0];
 
-    /// BENCHMARKS.md: λ, then u_r at RADII and ‖u‖ over the eighth ball (μ = 1).
+    /// docs/benchmarks.md, "Reference values": λ, then u_r at RADII and ‖u‖ over the eighth ball (μ = 1).
     const REFERENCE_TABLE: [(f64, [f64; 5]); 4] = [
         (
             1.0,
@@ -776,7 +776,7 @@ mod tests {
         v
     }
 
-    /// Reproduces one table of BENCHMARKS.md; returns the largest |ours − reference|.
+    /// Reproduces one table of docs/benchmarks.md ("Reference values"); returns the largest |ours − reference|.
     fn check_table(convention: EnergyConvention, table: &[(f64, [f64; 5]); 4], tolerance: f64) -> f64 {
         let mut worst: f64 = 0.0;
         for (lambda, reference) in table {
@@ -876,7 +876,7 @@ mod tests {
                     previous[i] = gap;
                 }
                 if lambda == 1e4 {
-                    // BENCHMARKS.md: about 4e-4 relative at r = 0.25.
+                    // docs/benchmarks.md, "Reference values": about 4e-4 relative at r = 0.25.
                     let relative = previous[0] / INCOMPRESSIBLE[0];
                     assert!(
                         (2e-4..6e-4).contains(&relative),
@@ -1028,7 +1028,7 @@ mod tests {
 
     #[test]
     fn strong_growth_beyond_convexity() {
-        // BENCHMARKS.md: ϑ = 1 + 3r drives Jₑ(0) beyond e, where ln² J stops being convex.
+        // docs/benchmarks.md: ϑ = 1 + 3r drives Jₑ(0) beyond e, where ln² J stops being convex.
         // While the radial stiffness ψ_aa stays positive the shooting still works.
         let e = std::f64::consts::E;
         for (convention, lambda, beyond_e) in [

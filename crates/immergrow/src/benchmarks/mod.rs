@@ -1,4 +1,4 @@
-//! Reference solutions for the benchmarks of the paper (MATH.md §9).
+//! Reference solutions for the benchmarks of the paper (docs/model.md §14, (M59)–(M61)).
 //!
 //! # The growing ball as a radial boundary-value problem
 //!
@@ -8,7 +8,7 @@
 //!
 //! > a = x′/ϑ (radial),  b = x/(r ϑ) (hoop),  Jₑ = a b²,  L := ln Jₑ = ln a + 2 ln b,
 //!
-//! and the Neo-Hookean of eq (19), ψ = λ/8 ln²I₃ + μ/2 (I₁ − 3 − ln I₃) with
+//! and the Neo-Hookean of docs/model.md (M6), ψ = λ/8 ln²I₃ + μ/2 (I₁ − 3 − ln I₃) with
 //! I₁ = a² + 2b², I₃ = a²b⁴, becomes
 //!
 //! > ψ(a, b) = λ/2 L² + μ/2 (a² + 2b² − 3 − 2L),
@@ -63,9 +63,9 @@
 //! **Cauchy stresses.** J = x′(x/r)² gives σ_rr = P_rr x′/J = g ψ_a/(ϑ²b²) and
 //! σ_θθ = P_θθ (x/r)/J = g ψ_b/(2ϑ²ab).
 //!
-//! The incompressible limit λ/μ → ∞ (Jₑ = 1) has the closed form x³ = 3∫₀ʳ ϑ³s² ds (eq (16)),
+//! The incompressible limit λ/μ → ∞ (Jₑ = 1) has the closed form x³ = 3∫₀ʳ ϑ³s² ds ((M60)),
 //! [`incompressible_displacement`]; at λ/μ = 1e4 the compressible solution still differs from
-//! it by about 4e-4 relative at r = R/4 (BENCHMARKS.md).
+//! it by about 4e-4 relative at r = R/4 (docs/benchmarks.md, "Reference values").
 //!
 //! ```
 //! use immergrow::benchmarks::GrowingSphere;

@@ -295,9 +295,9 @@ impl Scene {
         Ok(image)
     }
 
-    /// The body as the run sees it, per `geometry.levelset`: nodal interpolation (eq 22) or
-    /// the eq-10 average on [`Scene::space`] (for a top-level image: of its gray values minus
-    /// the threshold; otherwise of the indicator of eq 20), or the exact level set.
+    /// The body as the run sees it, per `geometry.levelset`: nodal interpolation or the
+    /// average on [`Scene::space`] (docs/model.md (M23), (M24); for a top-level image: of its gray
+    /// values minus the threshold, otherwise of the indicator, (M25)), or the exact level set.
     pub fn discrete_level_set(&self) -> Result<BodyLevelSet, SceneError> {
         self.body_problem().map_err(|p| self.error(p))
     }

@@ -274,11 +274,11 @@ impl Default for Mesh {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum LevelSetMethod {
-    /// Nodal interpolation Cᵢ = φ(xᵢ) on the displacement space (paper's eq 22). Default.
+    /// Nodal interpolation Cᵢ = φ(xᵢ) on the displacement space (docs/model.md (M23)). Default.
     #[default]
     Nodal,
-    /// The quasi-interpolant of eq 10 with the indicator of eq 20 (for an image: with its
-    /// gray values minus the threshold). First-order accurate.
+    /// The quasi-interpolant of docs/model.md (M24) with the indicator (for an image: with its
+    /// gray values minus the threshold; (M25)). First-order accurate.
     Average,
     /// No discretisation: the cut cells see the analytic level set, interpolated per cell at
     /// degree `exact_degree`.
@@ -301,7 +301,7 @@ impl LevelSetMethod {
 pub struct Geometry {
     /// Level-set representation. Default [`LevelSetMethod::Nodal`].
     pub levelset: LevelSetMethod,
-    /// Gauss points per axis and cell of the eq-10 average (`levelset = "average"`). Default 4.
+    /// Gauss points per axis and cell of the average (M24) (`levelset = "average"`). Default 4.
     pub average_order: usize,
     /// Degree per axis of the cell polynomial of the analytic level set
     /// (`levelset = "exact"`). Default 4.
@@ -559,7 +559,7 @@ impl Energy {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 #[serde(tag = "model", rename_all = "snake_case")]
 pub enum MaterialModel {
-    /// Compressible Neo-Hookean (paper's eq 19).
+    /// Compressible Neo-Hookean (docs/model.md (M6)).
     NeoHookean {
         /// Lamé's first parameter λ ≥ 0. Default 10.
         lambda: f64,
@@ -662,7 +662,7 @@ pub const DEFAULT_THETA: &str = "1 + 0.3*r";
 impl Growth {
     /// ϑ at the reference position `x` and load parameter `t` ∈ [0, 1]. An expression that
     /// does not mention `t` is the final field and is ramped linearly,
-    /// ϑ(X, t) = 1 + t (θ(X) − 1) (MATH.md §4); one that mentions `t` is used as written.
+    /// ϑ(X, t) = 1 + t (θ(X) − 1) (docs/model.md (M17)); one that mentions `t` is used as written.
     pub fn theta_at(&self, x: [f64; 3], t: f64) -> f64 {
         if self.theta.uses_t() {
             self.theta.eval(x, t)
@@ -691,7 +691,7 @@ pub struct SurfaceCondition {
     /// The three displacement components (length), expressions of x, y, z, r, t. Default
     /// `["0", "0", "0"]`.
     pub displacement: [Expr; 3],
-    /// Dimensionless penalty factor β > 0; the solver's term is β μ₀ / h_min. Default 100.
+    /// Dimensionless penalty factor β > 0; the solver's term is β E₀ / h_min (docs/model.md (M34)). Default 100.
     pub penalty: f64,
 }
 
@@ -950,14 +950,14 @@ impl Default for Solver {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum ProjectionMass {
-    /// The consistent mass matrix (eq 11), solved by sparse Cholesky. Default.
+    /// The consistent mass matrix (docs/model.md (M56)), solved by sparse Cholesky. Default.
     #[default]
     Consistent,
     /// The row-sum lumped mass matrix: no solve, a 4–5 times larger error.
     Lumped,
 }
 
-/// `[stages]`: staged growth without remeshing (MATH.md §7). Stage k of `count` reaches
+/// `[stages]`: staged growth without remeshing (docs/model.md (M54)–(M58)). Stage k of `count` reaches
 /// ϑ_k = 1 + (k/count)(ϑ − 1) of the `[growth]` total; between stages the grown body is
 /// mapped back onto the grid (L² projection of its level set) and the map to the original
 /// configuration is carried, so the next stage starts from the residual stresses.

@@ -590,7 +590,7 @@ fn shape_cost(s: &Shape) -> u128 {
 /// it and converting its polynomial, about a microsecond.
 const CLASSIFY: u128 = 256;
 
-/// Units of work of one Gauss point of the eq-10 average besides the level set and the basis
+/// Units of work of one Gauss point of the average (docs/model.md (M24)) besides the level set and the basis
 /// functions (about 300 ns).
 const AVERAGE_POINT: u128 = 64;
 

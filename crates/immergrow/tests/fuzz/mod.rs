@@ -112,7 +112,7 @@ pub fn take_largest() -> usize {
 }
 
 /// One input may allocate at most this much in one request: above the largest array a
-/// scene within the limits needs (the eq-10 average's per-cell sums, about 2 GB).
+/// scene within the limits needs (the per-cell sums of the average, docs/model.md (M24); about 2 GB).
 pub const MAX_SINGLE_ALLOCATION: usize = 4 << 30;
 
 // ---------------------------------------------------------------------------------------
