@@ -1,4 +1,4 @@
-//! Large growth without remeshing (MATH.md §7): grow, map the grown body back onto the fixed
+//! Large growth without remeshing (docs/model.md (M54)–(M58)): grow, map the grown body back onto the fixed
 //! grid by L² projection, carry the map to the original configuration, continue.
 //!
 //! Default: the compatible-growth table. A ball R₀ = 0.5 (an eighth, symmetry on x, y, z = 0)

@@ -1,4 +1,4 @@
-//! The pointwise frictionless contact law (MATH.md §8).
+//! The pointwise frictionless contact law (docs/model.md (M43)–(M45)).
 //!
 //! At a point X of the body's surface, displaced to x = X + u, the normal gap is
 //! g_N = d(x). With penalty β (stress/length) and a multiplier λ ≥ 0 (stress; λ = 0 for

@@ -1,4 +1,4 @@
-//! Frictionless contact of a body's embedded surface with rigid obstacles (MATH.md §8).
+//! Frictionless contact of a body's embedded surface with rigid obstacles (docs/model.md (M41)–(M46)).
 //!
 //! - [`obstacle`]: the [`Obstacle`] trait (signed distance d > 0 outside the obstacle, its
 //!   gradient, the unit normal, and its Hessian, the curvature), with a plane

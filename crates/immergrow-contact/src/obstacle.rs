@@ -1,4 +1,4 @@
-//! Rigid obstacles described by a signed distance d (MATH.md §8).
+//! Rigid obstacles described by a signed distance d (docs/model.md (M41), (M42)).
 //!
 //! Sign convention: d(x) > 0 outside the obstacle (where the body may be), d < 0 inside it,
 //! d = 0 on its surface. For an exact signed distance, ∇d is the unit normal of the obstacle

@@ -8,8 +8,10 @@
 //!
 //! Augmented Lagrangian: the multipliers λ (stress, one per point and obstacle, zero at the
 //! start) are stored here and updated by [`ContactTerm::update_multipliers`] between Newton
-//! solves (Uzawa); [`crate::newton::solve_augmented`] does so after each converged load step
-//! until the penetration tolerance is met.
+//! solves (Uzawa, docs/model.md (M45)). [`ContactTerm::augment`] gives the loop for a load
+//! stepping ([`UzawaLoop::update`], for [`crate::newton::solve_augmented`] or
+//! [`crate::newton::solve_from_position`]): after each converged Newton solve of a step it
+//! updates the multipliers until the penetration tolerance or the update limit is reached.
 
 use crate::surface_load::{SurfaceLoad, SurfacePoint, SurfaceTraction};
 use crate::{Problem, SolverError};

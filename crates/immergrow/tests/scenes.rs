@@ -694,7 +694,24 @@ fn program_usage_errors_print_the_usage() {
     }
     let (code, stdout, _) = program(&["help"]);
     assert_eq!(code, 0);
-    assert!(stdout.contains("immergrow check SCENE.toml"));
+    assert!(
+        stdout.contains("Usage: immergrow <COMMAND>") && stdout.contains("quadrature"),
+        "{stdout}"
+    );
+    // Help per subcommand, and the version.
+    let (code, stdout, _) = program(&["run", "--help"]);
+    assert_eq!(code, 0);
+    for flag in ["--out <DIR>", "--resume", "<SCENE>"] {
+        assert!(stdout.contains(flag), "{flag}: {stdout}");
+    }
+    let (code, stdout, _) = program(&["--version"]);
+    assert_eq!(
+        (code, stdout.trim()),
+        (0, format!("immergrow {}", env!("CARGO_PKG_VERSION")).as_str())
+    );
+    // An unknown flag is named.
+    let (_, _, stderr) = program(&["run", "a.toml", "--bogus", "1"]);
+    assert!(stderr.contains("'--bogus'"), "{stderr}");
     // `run` validates the scene before running it: bad input, exit status 2.
     let (code, _, stderr) = program(&["run", "/nonexistent/scene.toml"]);
     assert_eq!(code, 2);

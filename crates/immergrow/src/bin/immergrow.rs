@@ -4,6 +4,7 @@
 //! immergrow check SCENE.toml
 //! immergrow quadrature SCENE.toml [--method saye|octree|indicator] [--order Q] [--depth K]
 //! immergrow run SCENE.toml [--out DIR] [--resume]
+//! immergrow help [COMMAND] | --help | --version
 //! ```
 //!
 //! Exit status: 0 on success (for `run`: the run is complete), 1 when a run failed (its
@@ -12,62 +13,88 @@
 //! a setting the program does not support, or a checkpoint that cannot be resumed. The
 //! error goes to standard error.
 //!
-//! The arguments are parsed by hand: three subcommands with at most three flags do not
-//! justify a dependency.
+//! The command line is parsed by `clap` (derive): help per subcommand, `--version`, and
+//! errors that name the flag.
 
+use clap::{Parser, Subcommand, ValueEnum};
 use immergrow::scene::{Purpose, Quadrature, Scene};
 use std::error::Error;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 
-const USAGE: &str = "\
-immergrow: immersed finite elements for finite growth, driven by TOML scene files (docs/scenes.md)
-
-Usage:
-  immergrow check SCENE.toml
-      Parse and validate the scene; print the grid, cell and unknown counts, then \"ok\".
-  immergrow quadrature SCENE.toml [--method saye|octree|indicator] [--order Q] [--depth K]
-      Build the cut-cell rules of the scene's body (with the given overrides) and print one
-      JSON line: volume, area (null without surface rule), points, cut_cells, seconds,
-      method, fallbacks (sub-boxes with the low-order rule). Only
-      [mesh], [geometry] and [quadrature] need to be valid (and the file a scene file).
-  immergrow run SCENE.toml [--out DIR] [--resume]
-      Run the simulation; DIR overrides [output] dir. After every converged load step
-      DIR/summary.json and DIR/checkpoint.bin are rewritten; --resume continues a killed or
-      failed run from its checkpoint (the same scene only).
-  immergrow help
-      Print this text.
-
-Exit status: 0 done, 1 the run failed (summary.json says why), 2 bad input (usage, scene,
-checkpoint).";
-
-/// A command line that does not parse.
-#[derive(Debug)]
-struct UsageError(String);
+/// Immersed finite elements for finite growth, driven by TOML scene files (docs/scenes.md).
+#[derive(Debug, Parser)]
+#[command(
+    name = "immergrow",
+    version,
+    after_help = "Exit status: 0 done, 1 the run failed (summary.json says why), 2 bad input (usage, scene, \
+                  checkpoint)."
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
 
 /// What the command line asks for.
-#[derive(Debug, PartialEq)]
+#[derive(Debug, PartialEq, Subcommand)]
 enum Command {
-    Help,
+    /// Parse and validate the scene; print the grid, cell and unknown counts, then "ok".
     Check {
+        /// The scene file (TOML).
         scene: PathBuf,
     },
+    /// Build the cut-cell rules of the scene's body and print their measures as one JSON line.
+    ///
+    /// The line holds volume, area (null without a surface rule), points, cut_cells,
+    /// seconds, method and fallbacks (sub-boxes with the low-order rule). Only [mesh],
+    /// [geometry] and [quadrature] need to be valid (and the file a scene file).
     Quadrature {
+        /// The scene file (TOML).
         scene: PathBuf,
-        method: Option<String>,
+        /// The cut-cell rule, instead of the scene's [quadrature] method.
+        #[arg(long, value_enum)]
+        method: Option<Method>,
+        /// Points per segment (saye) or Gauss order (octree, indicator), instead of the scene's.
+        #[arg(long, value_name = "Q")]
         order: Option<usize>,
+        /// Refinement depth of the octree rule.
+        #[arg(long, value_name = "K")]
         depth: Option<usize>,
     },
+    /// Run the simulation.
+    ///
+    /// After every converged load step DIR/summary.json and DIR/checkpoint.bin are rewritten
+    /// (atomically); --resume continues from the checkpoint.
     Run {
+        /// The scene file (TOML).
         scene: PathBuf,
+        /// The output directory, instead of the scene's [output] dir.
+        #[arg(long, value_name = "DIR")]
         out: Option<PathBuf>,
+        /// Continue a killed or failed run from DIR/checkpoint.bin (the same scene only).
+        #[arg(long)]
         resume: bool,
     },
 }
 
-/// Flags that take no value.
-const SWITCHES: &[&str] = &["resume"];
+/// The cut-cell rules of `immergrow quadrature --method`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum Method {
+    Saye,
+    Octree,
+    Indicator,
+}
+
+impl Method {
+    fn name(self) -> &'static str {
+        match self {
+            Method::Saye => "saye",
+            Method::Octree => "octree",
+            Method::Indicator => "indicator",
+        }
+    }
+}
 
 /// A command that failed: the error and the exit status it calls for.
 #[derive(Debug)]
@@ -93,91 +120,6 @@ impl Failure {
             error: error.into(),
         }
     }
-}
-
-fn parse_number(flag: &str, value: &str) -> Result<usize, UsageError> {
-    value
-        .parse()
-        .map_err(|_| UsageError(format!("{flag} needs a non-negative integer, got {value:?}")))
-}
-
-/// Parses the arguments after the program name.
-fn parse_args(args: &[String]) -> Result<Command, UsageError> {
-    let Some((sub, rest)) = args.split_first() else {
-        return Err(UsageError("no command given".into()));
-    };
-    if matches!(sub.as_str(), "help" | "--help" | "-h") {
-        return Ok(Command::Help);
-    }
-    let mut scene: Option<PathBuf> = None;
-    let mut flags: Vec<(String, String)> = Vec::new();
-    let mut i = 0;
-    while i < rest.len() {
-        let arg = &rest[i];
-        if arg == "--help" || arg == "-h" {
-            return Ok(Command::Help);
-        }
-        if let Some(flag) = arg.strip_prefix("--") {
-            let (name, value) = match flag.split_once('=') {
-                Some((name, _)) if SWITCHES.contains(&name) => {
-                    return Err(UsageError(format!("--{name} takes no value")));
-                }
-                Some((name, value)) => (name.to_owned(), value.to_owned()),
-                None if SWITCHES.contains(&flag) => (flag.to_owned(), String::new()),
-                None => {
-                    i += 1;
-                    let value = rest
-                        .get(i)
-                        .ok_or_else(|| UsageError(format!("--{flag} needs a value")))?;
-                    (flag.to_owned(), value.clone())
-                }
-            };
-            if flags.iter().any(|(n, _)| *n == name) {
-                return Err(UsageError(format!("--{name} is given twice")));
-            }
-            flags.push((name, value));
-        } else if scene.is_none() {
-            scene = Some(PathBuf::from(arg));
-        } else {
-            return Err(UsageError(format!("unexpected argument {arg:?}")));
-        }
-        i += 1;
-    }
-    let allowed: &[&str] = match sub.as_str() {
-        "check" => &[],
-        "quadrature" => &["method", "order", "depth"],
-        "run" => &["out", "resume"],
-        other => return Err(UsageError(format!("unknown command {other:?}"))),
-    };
-    let scene = scene.ok_or_else(|| UsageError(format!("`{sub}` needs a scene file")))?;
-    if let Some((name, _)) = flags.iter().find(|(n, _)| !allowed.contains(&n.as_str())) {
-        return Err(UsageError(format!("`{sub}` has no option --{name}")));
-    }
-    let flag = |name: &str| flags.iter().find(|(n, _)| n == name).map(|(_, v)| v.clone());
-    Ok(match sub.as_str() {
-        "check" => Command::Check { scene },
-        "quadrature" => {
-            let method = flag("method");
-            if let Some(m) = &method {
-                if !matches!(m.as_str(), "saye" | "octree" | "indicator") {
-                    return Err(UsageError(format!(
-                        "--method must be saye, octree or indicator, got {m:?}"
-                    )));
-                }
-            }
-            Command::Quadrature {
-                scene,
-                method,
-                order: flag("order").map(|v| parse_number("--order", &v)).transpose()?,
-                depth: flag("depth").map(|v| parse_number("--depth", &v)).transpose()?,
-            }
-        }
-        _ => Command::Run {
-            scene,
-            out: flag("out").map(PathBuf::from),
-            resume: flag("resume").is_some(),
-        },
-    })
 }
 
 /// `immergrow check`: the summary of a valid scene.
@@ -430,26 +372,23 @@ fn run_secondary(scene: Scene, out_dir: &Path, resume: bool) -> Result<(), Failu
 }
 
 fn main() -> ExitCode {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    let command = match parse_args(&args) {
-        Ok(c) => c,
-        Err(UsageError(message)) => {
-            eprintln!("immergrow: {message}\n\n{USAGE}");
-            return ExitCode::from(2);
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            // Help and --version to standard output (status 0), usage errors to standard
+            // error with the usage (status 2).
+            let _ = e.print();
+            return ExitCode::from(u8::try_from(e.exit_code()).unwrap_or(2));
         }
     };
-    let result = match &command {
-        Command::Help => {
-            println!("{USAGE}");
-            Ok(())
-        }
+    let result = match &cli.command {
         Command::Check { scene } => check(scene),
         Command::Quadrature {
             scene,
             method,
             order,
             depth,
-        } => quadrature(scene, method.as_deref(), *order, *depth),
+        } => quadrature(scene, method.map(Method::name), *order, *depth),
         Command::Run { scene, out, resume } => run(scene, out.as_deref(), *resume),
     };
     match result {
@@ -464,28 +403,34 @@ fn main() -> ExitCode {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use clap::CommandFactory;
 
-    fn args(s: &str) -> Vec<String> {
-        s.split_whitespace().map(String::from).collect()
+    fn parse(s: &str) -> Result<Command, clap::Error> {
+        Cli::try_parse_from(std::iter::once("immergrow").chain(s.split_whitespace())).map(|c| c.command)
+    }
+
+    #[test]
+    fn the_command_line_is_consistent() {
+        Cli::command().debug_assert();
     }
 
     #[test]
     fn subcommands_and_flags_parse() {
         assert_eq!(
-            parse_args(&args("check a.toml")).unwrap(),
+            parse("check a.toml").unwrap(),
             Command::Check { scene: "a.toml".into() }
         );
         assert_eq!(
-            parse_args(&args("quadrature a.toml --method octree --order=2 --depth 4")).unwrap(),
+            parse("quadrature a.toml --method octree --order=2 --depth 4").unwrap(),
             Command::Quadrature {
                 scene: "a.toml".into(),
-                method: Some("octree".into()),
+                method: Some(Method::Octree),
                 order: Some(2),
                 depth: Some(4)
             }
         );
         assert_eq!(
-            parse_args(&args("run --out o a.toml")).unwrap(),
+            parse("run --out o a.toml").unwrap(),
             Command::Run {
                 scene: "a.toml".into(),
                 out: Some("o".into()),
@@ -493,33 +438,39 @@ mod tests {
             }
         );
         assert_eq!(
-            parse_args(&args("run a.toml --resume --out o")).unwrap(),
+            parse("run a.toml --resume --out o").unwrap(),
             Command::Run {
                 scene: "a.toml".into(),
                 out: Some("o".into()),
                 resume: true,
             }
         );
-        assert_eq!(parse_args(&args("help")).unwrap(), Command::Help);
     }
 
     #[test]
-    fn usage_errors_say_what_is_wrong() {
+    fn usage_errors_name_the_flag() {
         for (line, text) in [
-            ("", "no command"),
-            ("check", "needs a scene file"),
-            ("check a.toml b.toml", "unexpected argument"),
-            ("check a.toml --out x", "has no option --out"),
-            ("quadrature a.toml --order", "needs a value"),
-            ("quadrature a.toml --order two", "non-negative integer"),
-            ("quadrature a.toml --method gauss", "saye, octree or indicator"),
-            ("run a.toml --out x --out y", "given twice"),
-            ("run a.toml --resume=yes", "takes no value"),
-            ("check a.toml --resume", "has no option --resume"),
-            ("solve a.toml", "unknown command"),
+            ("", "Usage"),
+            ("check", "<SCENE>"),
+            ("check a.toml b.toml", "'b.toml'"),
+            ("check a.toml --out x", "'--out'"),
+            ("quadrature a.toml --order", "--order <Q>"),
+            ("quadrature a.toml --order two", "'two' for '--order <Q>'"),
+            (
+                "quadrature a.toml --method gauss",
+                "[possible values: saye, octree, indicator]",
+            ),
+            (
+                "run a.toml --out x --out y",
+                "'--out <DIR>' cannot be used multiple times",
+            ),
+            ("run a.toml --resume=yes", "--resume"),
+            ("check a.toml --resume", "'--resume'"),
+            ("solve a.toml", "'solve'"),
         ] {
-            let err = parse_args(&args(line)).unwrap_err();
-            assert!(err.0.contains(text), "{line:?}: {}", err.0);
+            let err = parse(line).unwrap_err();
+            assert_eq!(err.exit_code(), 2, "{line:?}");
+            assert!(err.to_string().contains(text), "{line:?}: {err}");
         }
     }
 }
