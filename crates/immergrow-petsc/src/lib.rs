@@ -19,6 +19,8 @@
 //! On Debian: `apt-get install libpetsc-real3.18-dev pkg-config openmpi-bin`.
 
 #![deny(missing_docs)]
+// Functions over clippy.toml's too-many-lines-threshold (100) are split when written.
+#![warn(clippy::too_many_lines)]
 
 mod communicator;
 mod error;

@@ -472,117 +472,154 @@ impl PetscSolver {
         local: PetscInt,
         n_petsc: PetscInt,
     ) -> Result<(), PetscError> {
-        {
-            check(ffi::MatCreate(comm, &mut state.mat), "MatCreate")?;
-            check(
-                ffi::MatSetSizes(state.mat, local, local, n_petsc, n_petsc),
-                "MatSetSizes",
-            )?;
-            check(ffi::MatSetType(state.mat, c_string("aij").as_ptr()), "MatSetType")?;
-            check(ffi::MatSetBlockSize(state.mat, 3), "MatSetBlockSize")?;
-            match fill {
-                Fill::Csr(values) => {
-                    // One of the two applies (sequential or MPI AIJ); each sets values and
-                    // assembles.
-                    check(
-                        ffi::MatSeqAIJSetPreallocationCSR(
-                            state.mat,
-                            state.row_ptr.as_ptr(),
-                            state.cols.as_ptr(),
-                            values.as_ptr(),
-                        ),
-                        "MatSeqAIJSetPreallocationCSR",
-                    )?;
-                    check(
-                        ffi::MatMPIAIJSetPreallocationCSR(
-                            state.mat,
-                            state.row_ptr.as_ptr(),
-                            state.cols.as_ptr(),
-                            values.as_ptr(),
-                        ),
-                        "MatMPIAIJSetPreallocationCSR",
-                    )?;
-                }
-                Fill::Parts { d_nnz, o_nnz, k } => {
-                    // One of the two applies; on one rank the off-diagonal block is empty.
-                    check(
-                        ffi::MatSeqAIJSetPreallocation(state.mat, 0, d_nnz.as_ptr()),
-                        "MatSeqAIJSetPreallocation",
-                    )?;
-                    check(
-                        ffi::MatMPIAIJSetPreallocation(state.mat, 0, d_nnz.as_ptr(), 0, o_nnz.as_ptr()),
-                        "MatMPIAIJSetPreallocation",
-                    )?;
-                    Self::add_part(state.mat, k, state.symmetric_parts)?;
-                }
+        Self::create_matrix(state, fill, comm, local, n_petsc)?;
+        self.create_vectors(state, comm, local, n_petsc)?;
+        self.create_ksp(state, comm)
+    }
+
+    /// The AIJ matrix of `state`, preallocated and filled.
+    ///
+    /// # Safety
+    /// As [`Self::create_objects`].
+    unsafe fn create_matrix(
+        state: &mut State,
+        fill: Fill<'_>,
+        comm: ffi::MPI_Comm,
+        local: PetscInt,
+        n_petsc: PetscInt,
+    ) -> Result<(), PetscError> {
+        check(ffi::MatCreate(comm, &mut state.mat), "MatCreate")?;
+        check(
+            ffi::MatSetSizes(state.mat, local, local, n_petsc, n_petsc),
+            "MatSetSizes",
+        )?;
+        check(ffi::MatSetType(state.mat, c_string("aij").as_ptr()), "MatSetType")?;
+        check(ffi::MatSetBlockSize(state.mat, 3), "MatSetBlockSize")?;
+        match fill {
+            Fill::Csr(values) => {
+                // One of the two applies (sequential or MPI AIJ); each sets values and
+                // assembles.
+                check(
+                    ffi::MatSeqAIJSetPreallocationCSR(
+                        state.mat,
+                        state.row_ptr.as_ptr(),
+                        state.cols.as_ptr(),
+                        values.as_ptr(),
+                    ),
+                    "MatSeqAIJSetPreallocationCSR",
+                )?;
+                check(
+                    ffi::MatMPIAIJSetPreallocationCSR(
+                        state.mat,
+                        state.row_ptr.as_ptr(),
+                        state.cols.as_ptr(),
+                        values.as_ptr(),
+                    ),
+                    "MatMPIAIJSetPreallocationCSR",
+                )?;
             }
-            check(ffi::VecCreateMPI(comm, local, n_petsc, &mut state.b), "VecCreateMPI")?;
-            check(ffi::VecCreateMPI(comm, local, n_petsc, &mut state.x), "VecCreateMPI")?;
-            check(
-                ffi::VecScatterCreateToAll(state.x, &mut state.scatter, &mut state.all),
-                "VecScatterCreateToAll",
-            )?;
-            if self.config.preconditioner == Preconditioner::Gamg {
-                if let Some(coordinates) = &self.coordinates {
-                    self.set_rigid_body_modes(state, coordinates)?;
-                }
+            Fill::Parts { d_nnz, o_nnz, k } => {
+                // One of the two applies; on one rank the off-diagonal block is empty.
+                check(
+                    ffi::MatSeqAIJSetPreallocation(state.mat, 0, d_nnz.as_ptr()),
+                    "MatSeqAIJSetPreallocation",
+                )?;
+                check(
+                    ffi::MatMPIAIJSetPreallocation(state.mat, 0, d_nnz.as_ptr(), 0, o_nnz.as_ptr()),
+                    "MatMPIAIJSetPreallocation",
+                )?;
+                Self::add_part(state.mat, k, state.symmetric_parts)?;
             }
-            check(ffi::KSPCreate(comm, &mut state.ksp), "KSPCreate")?;
-            check(ffi::KSPSetOperators(state.ksp, state.mat, state.mat), "KSPSetOperators")?;
-            let mut pc = std::ptr::null_mut();
-            check(ffi::KSPGetPC(state.ksp, &mut pc), "KSPGetPC")?;
-            match self.config.preconditioner {
-                Preconditioner::Gamg | Preconditioner::Hypre => {
-                    check(ffi::KSPSetType(state.ksp, c_string("cg").as_ptr()), "KSPSetType")?;
-                    check(
-                        ffi::PCSetType(pc, c_string(self.config.preconditioner.name()).as_ptr()),
-                        "PCSetType",
-                    )?;
-                    check(
-                        ffi::KSPSetNormType(state.ksp, ffi::KSP_NORM_UNPRECONDITIONED),
-                        "KSPSetNormType",
-                    )?;
-                }
-                Preconditioner::Mumps => {
-                    // GMRES around the factorisation: one iteration with a fresh factor, a few
-                    // with a kept one, and the true residual checked either way (K may be
-                    // indefinite: MUMPS factors LDLᵀ).
-                    check(ffi::KSPSetType(state.ksp, c_string("gmres").as_ptr()), "KSPSetType")?;
-                    check(
-                        ffi::KSPSetNormType(state.ksp, ffi::KSP_NORM_UNPRECONDITIONED),
-                        "KSPSetNormType",
-                    )?;
-                    check(ffi::KSPSetPCSide(state.ksp, ffi::PC_RIGHT), "KSPSetPCSide")?;
-                    check(ffi::PCSetType(pc, c_string("cholesky").as_ptr()), "PCSetType")?;
-                    check(
-                        ffi::PCFactorSetMatSolverType(pc, c_string("mumps").as_ptr()),
-                        "PCFactorSetMatSolverType",
-                    )?;
-                }
-            }
-            check(
-                ffi::KSPSetTolerances(
-                    state.ksp,
-                    self.config.rtol,
-                    0.0,
-                    ffi::PETSC_DEFAULT_REAL,
-                    petsc_int(self.config.max_iterations, "max_iterations")?,
-                ),
-                "KSPSetTolerances",
-            )?;
-            // The options live in PETSc's global database, under this solver's own prefix so
-            // that they reach only its KSP (and the level solvers GAMG creates at setup,
-            // which inherit the prefix); they are cleared when the solver is dropped.
-            let prefix = c_string(&self.prefix);
-            check(
-                ffi::KSPSetOptionsPrefix(state.ksp, prefix.as_ptr()),
-                "KSPSetOptionsPrefix",
-            )?;
-            for (name, value) in self.default_options().iter().chain(&self.config.options) {
-                set_option(&format!("{}{name}", self.prefix), value)?;
-            }
-            check(ffi::KSPSetFromOptions(state.ksp), "KSPSetFromOptions")
         }
+        Ok(())
+    }
+
+    /// The right-hand side and solution vectors, the scatter of the solution to every rank,
+    /// and GAMG's rigid-body modes.
+    ///
+    /// # Safety
+    /// As [`Self::create_objects`]; the matrix exists.
+    unsafe fn create_vectors(
+        &self,
+        state: &mut State,
+        comm: ffi::MPI_Comm,
+        local: PetscInt,
+        n_petsc: PetscInt,
+    ) -> Result<(), PetscError> {
+        check(ffi::VecCreateMPI(comm, local, n_petsc, &mut state.b), "VecCreateMPI")?;
+        check(ffi::VecCreateMPI(comm, local, n_petsc, &mut state.x), "VecCreateMPI")?;
+        check(
+            ffi::VecScatterCreateToAll(state.x, &mut state.scatter, &mut state.all),
+            "VecScatterCreateToAll",
+        )?;
+        if self.config.preconditioner == Preconditioner::Gamg {
+            if let Some(coordinates) = &self.coordinates {
+                self.set_rigid_body_modes(state, coordinates)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// The KSP with its preconditioner, tolerances and options.
+    ///
+    /// # Safety
+    /// As [`Self::create_objects`]; the matrix exists.
+    unsafe fn create_ksp(&self, state: &mut State, comm: ffi::MPI_Comm) -> Result<(), PetscError> {
+        check(ffi::KSPCreate(comm, &mut state.ksp), "KSPCreate")?;
+        check(ffi::KSPSetOperators(state.ksp, state.mat, state.mat), "KSPSetOperators")?;
+        let mut pc = std::ptr::null_mut();
+        check(ffi::KSPGetPC(state.ksp, &mut pc), "KSPGetPC")?;
+        match self.config.preconditioner {
+            Preconditioner::Gamg | Preconditioner::Hypre => {
+                check(ffi::KSPSetType(state.ksp, c_string("cg").as_ptr()), "KSPSetType")?;
+                check(
+                    ffi::PCSetType(pc, c_string(self.config.preconditioner.name()).as_ptr()),
+                    "PCSetType",
+                )?;
+                check(
+                    ffi::KSPSetNormType(state.ksp, ffi::KSP_NORM_UNPRECONDITIONED),
+                    "KSPSetNormType",
+                )?;
+            }
+            Preconditioner::Mumps => {
+                // GMRES around the factorisation: one iteration with a fresh factor, a few
+                // with a kept one, and the true residual checked either way (K may be
+                // indefinite: MUMPS factors LDLᵀ).
+                check(ffi::KSPSetType(state.ksp, c_string("gmres").as_ptr()), "KSPSetType")?;
+                check(
+                    ffi::KSPSetNormType(state.ksp, ffi::KSP_NORM_UNPRECONDITIONED),
+                    "KSPSetNormType",
+                )?;
+                check(ffi::KSPSetPCSide(state.ksp, ffi::PC_RIGHT), "KSPSetPCSide")?;
+                check(ffi::PCSetType(pc, c_string("cholesky").as_ptr()), "PCSetType")?;
+                check(
+                    ffi::PCFactorSetMatSolverType(pc, c_string("mumps").as_ptr()),
+                    "PCFactorSetMatSolverType",
+                )?;
+            }
+        }
+        check(
+            ffi::KSPSetTolerances(
+                state.ksp,
+                self.config.rtol,
+                0.0,
+                ffi::PETSC_DEFAULT_REAL,
+                petsc_int(self.config.max_iterations, "max_iterations")?,
+            ),
+            "KSPSetTolerances",
+        )?;
+        // The options live in PETSc's global database, under this solver's own prefix so
+        // that they reach only its KSP (and the level solvers GAMG creates at setup,
+        // which inherit the prefix); they are cleared when the solver is dropped.
+        let prefix = c_string(&self.prefix);
+        check(
+            ffi::KSPSetOptionsPrefix(state.ksp, prefix.as_ptr()),
+            "KSPSetOptionsPrefix",
+        )?;
+        for (name, value) in self.default_options().iter().chain(&self.config.options) {
+            set_option(&format!("{}{name}", self.prefix), value)?;
+        }
+        check(ffi::KSPSetFromOptions(state.ksp), "KSPSetFromOptions")
     }
 
     /// The six rigid-body modes of the owned nodes as GAMG's near-null space.
@@ -793,6 +830,43 @@ impl PetscSolver {
         }
     }
 
+    /// The matrix `k` in the kept PETSc objects when its pattern fits them (collectively
+    /// decided), or in objects set up afresh; returns whether they are new.
+    ///
+    /// # Safety
+    /// The caller holds the lock.
+    unsafe fn matrix_in_place(&mut self, k: SparseColMatRef<'_, u32, f64>) -> Result<bool, PetscError> {
+        let fits = self.state.as_ref().is_some_and(|s| {
+            s.n == k.nrows()
+                && match s.local_entries {
+                    Some(entries) => entries == k.val().len(),
+                    None => s.positions.iter().all(|&p| p < k.val().len()),
+                }
+        });
+        // Every rank must take the same branch (set-up and update are collective).
+        let fits = match (&self.row_starts, self.state.as_ref()) {
+            (Some(starts), Some(_)) => {
+                let size = starts.len() - 1;
+                let mut all = [f64::from(u8::from(fits))];
+                crate::communicator::sum_unlocked(size, &mut all)?;
+                all[0] == size as f64
+            }
+            _ => fits,
+        };
+        Ok(if fits {
+            let state = self.state.as_mut().expect("checked");
+            // SAFETY: under the lock, same pattern.
+            unsafe { Self::update_matrix(state, k)? };
+            false
+        } else {
+            if let Some(mut old) = self.state.take() {
+                Self::destroy(&mut old);
+            }
+            self.state = Some(self.setup(k)?);
+            true
+        })
+    }
+
     fn solve_petsc(&mut self, k: SparseColMatRef<'_, u32, f64>, b: &[f64]) -> Result<LinearSolution, PetscError> {
         if b.len() != k.nrows() {
             return Err(PetscError::Input(format!(
@@ -814,35 +888,8 @@ impl PetscSolver {
         // different tolerances judge the kept preconditioner alike.
         let decades = (-rtol.log10()).max(1.0);
         let _guard = lock();
-        let fits = self.state.as_ref().is_some_and(|s| {
-            s.n == k.nrows()
-                && match s.local_entries {
-                    Some(entries) => entries == k.val().len(),
-                    None => s.positions.iter().all(|&p| p < k.val().len()),
-                }
-        });
-        // Every rank must take the same branch (set-up and update are collective).
-        let fits = match (&self.row_starts, self.state.as_ref()) {
-            (Some(starts), Some(_)) => {
-                let size = starts.len() - 1;
-                let mut all = [f64::from(u8::from(fits))];
-                crate::communicator::sum_unlocked(size, &mut all)?;
-                all[0] == size as f64
-            }
-            _ => fits,
-        };
-        let fresh = if fits {
-            let state = self.state.as_mut().expect("checked");
-            // SAFETY: under the lock, same pattern.
-            unsafe { Self::update_matrix(state, k)? };
-            false
-        } else {
-            if let Some(mut old) = self.state.take() {
-                Self::destroy(&mut old);
-            }
-            self.state = Some(self.setup(k)?);
-            true
-        };
+        // SAFETY: under the lock.
+        let fresh = unsafe { self.matrix_in_place(k)? };
         let state = self.state.as_mut().expect("set above");
         if state.consecutive_fallbacks >= MAX_FALLBACKS && self.config.preconditioner != Preconditioner::Mumps {
             // Indefinite tangents in a row: MUMPS straight away, as AutoSolver stays with LBLᵀ.

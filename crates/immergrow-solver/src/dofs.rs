@@ -133,6 +133,16 @@ impl DofMap {
         self.constrained[dof]
     }
 
+    /// Sets the constrained dofs of `v` (a dof vector) to zero: an iterative solve leaves
+    /// round-off-sized values there, which the residual does not see.
+    pub fn zero_constrained(&self, v: &mut [f64]) {
+        for (value, &constrained) in v.iter_mut().zip(&self.constrained) {
+            if constrained {
+                *value = 0.0;
+            }
+        }
+    }
+
     /// Number of constrained dofs.
     pub fn n_constrained(&self) -> usize {
         self.constrained.iter().filter(|c| **c).count()

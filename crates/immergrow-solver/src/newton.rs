@@ -200,6 +200,24 @@ fn energy_norm_squared<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
     Ok(problem.sum_over_processes(Ok(vec![local]), 1)?[0])
 }
 
+impl StepRecord {
+    /// A step at `t` with increment `dt` before its first iteration.
+    fn empty(t: f64, dt: f64) -> Self {
+        Self {
+            t,
+            increment: dt,
+            residuals: Vec::new(),
+            factorisations: Vec::new(),
+            step_lengths: Vec::new(),
+            by_increment: false,
+            force_scale: 0.0,
+            assembly_seconds: 0.0,
+            solve_seconds: 0.0,
+            augmentations: Vec::new(),
+        }
+    }
+}
+
 /// One Newton solve at load t from `u` (the predicted state); `start` is the last converged
 /// state u_n, the origin of the step's increment in the energy criterion.
 #[allow(clippy::too_many_arguments)]
@@ -212,18 +230,7 @@ fn newton_step<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
     dt: f64,
     options: &NewtonOptions,
 ) -> Result<Attempt, SolverError> {
-    let mut record = StepRecord {
-        t,
-        increment: dt,
-        residuals: Vec::new(),
-        factorisations: Vec::new(),
-        step_lengths: Vec::new(),
-        by_increment: false,
-        force_scale: 0.0,
-        assembly_seconds: 0.0,
-        solve_seconds: 0.0,
-        augmentations: Vec::new(),
-    };
+    let mut record = StepRecord::empty(t, dt);
     let clock = std::time::Instant::now();
     let first = try_assemble(problem, u, t, dt, true)?;
     record.assembly_seconds += clock.elapsed().as_secs_f64();
@@ -268,11 +275,7 @@ fn newton_step<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
         // rows are decoupled, with unit diagonal and zero right-hand side); the residual does
         // not see them, so they are zeroed here rather than left to drift.
         let mut du = solution.x;
-        for (d, value) in du.iter_mut().enumerate() {
-            if problem.dofs.is_constrained(d) {
-                *value = 0.0;
-            }
-        }
+        problem.dofs.zero_constrained(&mut du);
         // ‖Δu‖_K ≤ rtol ‖u_k − u_n‖_K (module docs); |Δu · R| = Δuᵀ K Δu for an exact solve.
         let correction_energy = dot(&du, &assembled.residual).abs();
         let by_increment = step_energy > 0.0 && correction_energy <= options.relative_tolerance.powi(2) * step_energy;
@@ -575,6 +578,82 @@ impl LoadPosition {
 /// reached.
 pub type StepObserver<'f> = &'f mut dyn FnMut(&StepRecord, &[f64], &LoadPosition);
 
+/// The checks of [`load_stepping`]'s arguments: options, the initial guess and the position.
+fn check_start<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
+    problem: &Problem<'_, H, L>,
+    u0: &[f64],
+    position: &LoadPosition,
+    options: &NewtonOptions,
+) -> Result<(), SolverError> {
+    if options.load_steps == 0 {
+        return Err(SolverError::InvalidParameter {
+            name: "load_steps",
+            reason: "at least one load step is needed".into(),
+        });
+    }
+    if !(options.relative_tolerance >= 0.0 && options.absolute_tolerance >= 0.0) {
+        return Err(SolverError::InvalidParameter {
+            name: "tolerance",
+            reason: "tolerances must be non-negative numbers".into(),
+        });
+    }
+    if u0.len() != problem.dofs.n_dofs() {
+        return Err(SolverError::Inconsistent("initial guess has the wrong length".into()));
+    }
+    let consistent = position.t.is_finite()
+        && (0.0..=1.0).contains(&position.t)
+        && position.completed <= options.load_steps
+        && position.increment > 0.0
+        && position
+            .previous
+            .as_ref()
+            .is_none_or(|(p, dt)| p.len() == u0.len() && *dt > 0.0);
+    if !consistent {
+        return Err(SolverError::InvalidParameter {
+            name: "position",
+            reason: format!("the load position does not fit the options or the problem: {position:?}"),
+        });
+    }
+    Ok(())
+}
+
+/// The augmented-Lagrangian loop of a converged step at `(t_next, dt)` from the state `u`:
+/// while `update` changes the multipliers, Newton again from `trial`; the repeated solves'
+/// residuals go to `record.augmentations`. A failed repeat keeps the last converged `trial`.
+#[allow(clippy::too_many_arguments)]
+fn augment_step<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
+    problem: &Problem<'_, H, L>,
+    linear: &mut dyn LinearSolver,
+    options: &NewtonOptions,
+    update: &mut Augmentation<'_>,
+    trial: &mut Vec<f64>,
+    u: &[f64],
+    (t_next, dt): (f64, f64),
+    record: &mut StepRecord,
+) -> Result<(), SolverError> {
+    while update(trial)? {
+        let mut again = trial.clone();
+        match newton_step(problem, linear, &mut again, u, t_next, dt, options)? {
+            Attempt::Converged(r) => {
+                record.assembly_seconds += r.assembly_seconds;
+                record.solve_seconds += r.solve_seconds;
+                record.factorisations.extend(r.factorisations);
+                record.step_lengths.extend(r.step_lengths);
+                record.augmentations.push(r.residuals);
+                *trial = again;
+            }
+            Attempt::Failed => {
+                log::warn!(
+                    "t = {t_next:.6}: Newton failed after a multiplier update; \
+                     keeping the last converged state of the step"
+                );
+                break;
+            }
+        }
+    }
+    Ok(())
+}
+
 /// The general load stepping: from the state `u` at `position` (the start, or one a
 /// previous run reached: u and the position of its last converged step), with the
 /// augmented-Lagrangian loop when `update` is given ([`solve_augmented`]). After every
@@ -631,35 +710,7 @@ fn load_stepping<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
     observer: StepObserver<'_>,
     mut augment: Option<Augmentation<'_>>,
 ) -> Result<NewtonResult, SolverError> {
-    if options.load_steps == 0 {
-        return Err(SolverError::InvalidParameter {
-            name: "load_steps",
-            reason: "at least one load step is needed".into(),
-        });
-    }
-    if !(options.relative_tolerance >= 0.0 && options.absolute_tolerance >= 0.0) {
-        return Err(SolverError::InvalidParameter {
-            name: "tolerance",
-            reason: "tolerances must be non-negative numbers".into(),
-        });
-    }
-    if u0.len() != problem.dofs.n_dofs() {
-        return Err(SolverError::Inconsistent("initial guess has the wrong length".into()));
-    }
-    let consistent = position.t.is_finite()
-        && (0.0..=1.0).contains(&position.t)
-        && position.completed <= options.load_steps
-        && position.increment > 0.0
-        && position
-            .previous
-            .as_ref()
-            .is_none_or(|(p, dt)| p.len() == u0.len() && *dt > 0.0);
-    if !consistent {
-        return Err(SolverError::InvalidParameter {
-            name: "position",
-            reason: format!("the load position does not fit the options or the problem: {position:?}"),
-        });
-    }
+    check_start(problem, &u0, &position, options)?;
     let nominal = 1.0 / options.load_steps as f64;
     let starting = position.is_start();
     let LoadPosition {
@@ -713,26 +764,16 @@ fn load_stepping<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
         match outcome {
             Attempt::Converged(mut record) => {
                 if let Some(update) = augment.as_mut() {
-                    while update(&trial)? {
-                        let mut again = trial.clone();
-                        match newton_step(problem, linear, &mut again, &u, t_next, dt, options)? {
-                            Attempt::Converged(r) => {
-                                record.assembly_seconds += r.assembly_seconds;
-                                record.solve_seconds += r.solve_seconds;
-                                record.factorisations.extend(r.factorisations);
-                                record.step_lengths.extend(r.step_lengths);
-                                record.augmentations.push(r.residuals);
-                                trial = again;
-                            }
-                            Attempt::Failed => {
-                                log::warn!(
-                                    "t = {t_next:.6}: Newton failed after a multiplier update; \
-                                     keeping the last converged state of the step"
-                                );
-                                break;
-                            }
-                        }
-                    }
+                    augment_step(
+                        problem,
+                        linear,
+                        options,
+                        update,
+                        &mut trial,
+                        &u,
+                        (t_next, dt),
+                        &mut record,
+                    )?;
                 }
                 if let Some((assembly, solve)) = predictor_cost.take() {
                     record.assembly_seconds += assembly;
