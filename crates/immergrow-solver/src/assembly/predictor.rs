@@ -26,7 +26,10 @@
 //! is then the Newton tangent's own element, so its kept factor preconditions Newton's first
 //! systems, and it is not locked for nearly incompressible materials.
 
-use super::{Problem, Shape};
+use super::cell_values::{CellValues, PointRule};
+use super::elasticity::{add_volume_point, ElementArrays, VolumeOut};
+use super::projected::PointKinematics;
+use super::{EmbeddedDirichlet, Evaluation, Problem};
 use crate::dilatation::{Dilatation, Vector9};
 use crate::linear::LinearSolver;
 use crate::SolverError;
@@ -106,129 +109,138 @@ impl<H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'_, H, L> {
                 .map(|&cell| self.predictor_element(cell, t))
                 .collect::<Result<_, _>>()?;
             for e in &elements {
-                let m = e.dofs.len();
-                for (r, &dr) in e.dofs.iter().enumerate() {
-                    if self.dofs.is_constrained(dr) {
-                        continue;
-                    }
-                    rhs[dr] += e.rhs[r];
-                    for (c, &dc) in e.dofs.iter().enumerate() {
-                        if self.dofs.is_constrained(dc) {
-                            continue;
-                        }
-                        let pos = self.pattern.position(dr, dc).ok_or_else(|| {
-                            SolverError::Inconsistent(format!("entry ({dr}, {dc}) outside the pattern"))
-                        })?;
-                        values[pos] += e.matrix[r * m + c];
-                    }
-                }
+                self.scatter_predictor(e, &mut rhs, &mut values)?;
             }
         }
         for &(pos, v) in &self.constant_entries {
             values[pos] += v;
         }
-        for d in self.constrained_diagonal() {
-            let pos = self.pattern.position(d, d).expect("diagonal is in the pattern");
-            values[pos] = 1.0;
-        }
+        self.set_constrained_diagonal(&mut values);
         Ok((rhs, values))
     }
 
-    fn predictor_element(&self, cell: usize, t: f64) -> Result<PredictorElement, SolverError> {
-        let nl = self.space.basis().n_local();
-        let m = 3 * nl;
-        let mut dofs = Vec::with_capacity(m);
-        for node in self.space.cell_nodes_vec(cell) {
-            let rank = self.dofs.node_rank(node);
-            if rank == crate::dofs::INACTIVE {
-                return Err(SolverError::Inconsistent(format!(
-                    "node {node} of active cell {cell} has no rank"
-                )));
+    /// Adds a predictor element to the right-hand side and the pattern's values (rows and
+    /// columns of unconstrained dofs only).
+    fn scatter_predictor(&self, e: &PredictorElement, rhs: &mut [f64], values: &mut [f64]) -> Result<(), SolverError> {
+        let m = e.dofs.len();
+        for (r, &dr) in e.dofs.iter().enumerate() {
+            if self.dofs.is_constrained(dr) {
+                continue;
             }
-            dofs.extend([3 * rank, 3 * rank + 1, 3 * rank + 2]);
-        }
-        let mut rhs = vec![0.0; m];
-        let mut matrix = vec![0.0; m * m];
-        let mut upper = vec![0.0; m * m];
-        let mut shape = Shape {
-            values: vec![0.0; nl],
-            grads: vec![[0.0; 3]; nl],
-        };
-        let grid = self.space.grid();
-        let identity = Matrix3::identity();
-        let mut volume =
-            |points: &[f64], weights: &[f64], scale: f64, rhs: &mut [f64], matrix: &mut [f64], upper: &mut [f64]| {
-                for (q, &w_ref) in weights.iter().enumerate() {
-                    let xi = super::point3(points, q);
-                    let x = grid.to_physical(cell, xi);
-                    self.shape(xi, &mut shape);
-                    let growth = self.point(cell, &identity, x, None, t, t)?.state.growth_tensor.tensor();
-                    let grown = self.point(cell, &growth, x, None, t, t)?;
-                    let a = &grown.first_elasticity;
-                    let target = growth - identity;
-                    let mut stress = Matrix3::zeros();
-                    for i in 0..3 {
-                        for j in 0..3 {
-                            for k in 0..3 {
-                                for l in 0..3 {
-                                    stress[(i, j)] += a[(3 * i + j, 3 * k + l)] * target[(k, l)];
-                                }
-                            }
-                        }
-                    }
-                    super::add_volume_point(
-                        scale * w_ref,
-                        &shape.grads,
-                        &stress,
-                        Some(a),
-                        super::VolumeOut {
-                            residual: &mut *rhs,
-                            matrix: &mut *matrix,
-                            upper: &mut *upper,
-                        },
-                    );
+            rhs[dr] += e.rhs[r];
+            for (c, &dc) in e.dofs.iter().enumerate() {
+                if self.dofs.is_constrained(dc) {
+                    continue;
                 }
-                Ok::<(), SolverError>(())
-            };
-        let rule = self.rules.volume(cell);
+                let pos = self
+                    .pattern
+                    .position(dr, dc)
+                    .ok_or_else(|| SolverError::Inconsistent(format!("entry ({dr}, {dc}) outside the pattern")))?;
+                values[pos] += e.matrix[r * m + c];
+            }
+        }
+        Ok(())
+    }
+
+    /// The predictor's element of `cell`: the volume term (pointwise or projected), the
+    /// α-method's fictitious part and the embedded condition by penalty.
+    fn predictor_element(&self, cell: usize, t: f64) -> Result<PredictorElement, SolverError> {
+        let dofs = self.cell_dofs(cell)?;
+        let mut values = self.cell_values(cell, &dofs, None);
+        let mut out = ElementArrays::new(dofs.len(), true);
         match self.dilatation {
-            Dilatation::Pointwise => volume(rule.points, rule.weights, rule.scale, &mut rhs, &mut matrix, &mut upper)?,
-            Dilatation::Projected => self.projected_predictor(cell, t, &mut rhs, &mut matrix, &mut upper)?,
+            Dilatation::Pointwise => {
+                let rule = PointRule::volume(self.rules.volume(cell));
+                self.add_predictor_volume(&mut values, &rule, t, out.volume())?;
+            }
+            Dilatation::Projected => self.projected_predictor(&mut values, t, out.volume())?,
         }
         if let Some(alpha) = self.alpha {
-            let fict = self.rules.fictitious_volume(cell);
-            volume(
-                fict.points,
-                fict.weights,
-                alpha * fict.scale,
-                &mut rhs,
-                &mut matrix,
-                &mut upper,
-            )?;
+            let rule = PointRule::weighted_volume(self.rules.fictitious_volume(cell), Some(alpha));
+            self.add_predictor_volume(&mut values, &rule, t, out.volume())?;
         }
-        super::fold_upper_blocks(&upper, &mut matrix, m);
-        if let Some(condition) = self.dirichlet {
-            let surface = self.rules.surface(cell);
-            let h_min = grid.cell_size().iter().cloned().fold(f64::INFINITY, f64::min);
-            for (q, &w) in surface.weights.iter().enumerate() {
-                let xi = super::point3(surface.points, q);
-                let x = grid.to_physical(cell, xi);
-                self.shape(xi, &mut shape);
-                let (beta, _) = self.dirichlet_penalty(&condition, cell, x, None, h_min)?;
-                let g = (condition.displacement)(x, t);
-                for (a, na) in shape.values.iter().enumerate() {
-                    for i in 0..3 {
-                        rhs[3 * a + i] += w * beta * na * g[i];
-                    }
-                    for (b, nb) in shape.values.iter().enumerate() {
-                        for i in 0..3 {
-                            matrix[(3 * a + i) * m + 3 * b + i] += w * beta * na * nb;
+        out.fold_upper();
+        if let Some(condition) = &self.dirichlet {
+            self.add_predictor_penalty(condition, &mut values, t, &mut out)?;
+        }
+        Ok(PredictorElement {
+            dofs,
+            rhs: out.residual,
+            matrix: out.matrix,
+        })
+    }
+
+    /// F_g at the position `x` of `cell` and load parameter `t`.
+    fn growth_at(&self, cell: usize, x: [f64; 3], t: f64) -> Result<Matrix3<f64>, SolverError> {
+        Ok(self
+            .material_at(cell, &Matrix3::identity(), x, None, t, t)?
+            .state
+            .growth_tensor
+            .tensor())
+    }
+
+    /// The pointwise volume term linearised about F = F_g over `rule`: K += w ∇N_a A_g ∇N_b,
+    /// rhs += w (A_g : (F_g − I)) ∇N_a.
+    fn add_predictor_volume(
+        &self,
+        values: &mut CellValues<'_>,
+        rule: &PointRule<'_>,
+        t: f64,
+        mut out: VolumeOut<'_>,
+    ) -> Result<(), SolverError> {
+        let cell = values.cell();
+        let identity = Matrix3::identity();
+        for q in 0..rule.len() {
+            let p = values.reinit_at(rule, q);
+            let growth = self.growth_at(cell, p.x, t)?;
+            let grown = self.material_at(cell, &growth, p.x, None, t, t)?;
+            let a = &grown.first_elasticity;
+            let target = growth - identity;
+            let mut stress = Matrix3::zeros();
+            for i in 0..3 {
+                for j in 0..3 {
+                    for k in 0..3 {
+                        for l in 0..3 {
+                            stress[(i, j)] += a[(3 * i + j, 3 * k + l)] * target[(k, l)];
                         }
                     }
                 }
             }
+            add_volume_point(p.w, &p.shape.grads, &stress, Some(a), out.reborrow());
         }
-        Ok(PredictorElement { dofs, rhs, matrix })
+        Ok(())
+    }
+
+    /// The embedded condition by penalty over the surface rule of the cell of `values`:
+    /// K += w β_h N_a N_b, rhs += w β_h g N_a.
+    fn add_predictor_penalty(
+        &self,
+        condition: &EmbeddedDirichlet<'_>,
+        values: &mut CellValues<'_>,
+        t: f64,
+        out: &mut ElementArrays,
+    ) -> Result<(), SolverError> {
+        let cell = values.cell();
+        let m = out.residual.len();
+        let rule = PointRule::surface(self.rules.surface(cell));
+        let h_min = self.h_min();
+        for q in 0..rule.len() {
+            let p = values.reinit_at(&rule, q);
+            let beta = self.dirichlet_penalty(condition, cell, p.x, None, h_min)?.beta;
+            let g = (condition.displacement)(p.x, t);
+            let w = p.w;
+            for (a, na) in p.shape.values.iter().enumerate() {
+                for i in 0..3 {
+                    out.residual[3 * a + i] += w * beta * na * g[i];
+                }
+                for (b, nb) in p.shape.values.iter().enumerate() {
+                    for i in 0..3 {
+                        out.matrix[(3 * a + i) * m + 3 * b + i] += w * beta * na * nb;
+                    }
+                }
+            }
+        }
+        Ok(())
     }
 
     /// The projected-dilatation element linearised about F = F_g at the cell's volume points
@@ -236,39 +248,45 @@ impl<H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'_, H, L> {
     /// side K·(F_g − I) − R(F_g), the tangent applied to the point field F_g − I minus the
     /// internal force there (zero where J_g is in the projection space, as for constant
     /// growth, where the system is then solved by u = (ϑ − 1)X).
-    fn projected_predictor(
-        &self,
-        cell: usize,
-        t: f64,
-        rhs: &mut [f64],
-        matrix: &mut [f64],
-        upper: &mut [f64],
-    ) -> Result<(), SolverError> {
-        let nl = self.space.basis().n_local();
-        let grid = self.space.grid();
-        let rule = self.rules.volume(cell);
+    fn projected_predictor(&self, values: &mut CellValues<'_>, t: f64, out: VolumeOut<'_>) -> Result<(), SolverError> {
+        let cell = values.cell();
+        let rule = PointRule::volume(self.rules.volume(cell));
         let identity = Matrix3::identity();
-        let mut shape = Shape {
-            values: vec![0.0; nl],
-            grads: vec![[0.0; 3]; nl],
-        };
-        let nq = rule.weights.len();
-        let (mut xs, mut ws) = (Vec::with_capacity(nq), Vec::with_capacity(nq));
-        let (mut points, mut increments) = (Vec::with_capacity(nq), Vec::with_capacity(nq));
-        for (q, &w_ref) in rule.weights.iter().enumerate() {
-            let xi = super::point3(rule.points, q);
-            let x = grid.to_physical(cell, xi);
-            self.shape(xi, &mut shape);
-            let growth = self.point(cell, &identity, x, None, t, t)?.state.growth_tensor.tensor();
-            xs.push(x);
-            ws.push(rule.scale * w_ref);
-            points.push((shape.grads.clone(), growth, growth.determinant(), None));
+        let (mut points, mut increments) = (Vec::with_capacity(rule.len()), Vec::with_capacity(rule.len()));
+        for q in 0..rule.len() {
+            let p = values.reinit_at(&rule, q);
+            let growth = self.growth_at(cell, p.x, t)?;
+            points.push(PointKinematics {
+                x: p.x,
+                w: p.w,
+                grads: p.shape.grads.clone(),
+                f: growth,
+                jacobian: growth.determinant(),
+                accumulated: None,
+            });
             let target = growth - identity;
             increments.push(Vector9::from_fn(|r, _| target[(r / 3, r % 3)]));
         }
-        let projected = self.projected_cell_at(cell, &xs, &ws, points, t, t, true)?;
+        let eval = Evaluation {
+            t,
+            dt: t,
+            with_tangent: true,
+        };
+        let projected = self.projected_cell_from(cell, points, eval)?;
+        let VolumeOut {
+            residual: rhs,
+            matrix,
+            upper,
+        } = out;
         let mut internal = vec![0.0; rhs.len()];
-        projected.add_to(true, &mut internal, matrix, upper);
+        projected.add_to(
+            true,
+            VolumeOut {
+                residual: &mut internal,
+                matrix,
+                upper,
+            },
+        );
         let action = projected.tangent_action(&increments, rhs.len());
         for ((r, a), f) in rhs.iter_mut().zip(&action).zip(&internal) {
             *r += a - f;

@@ -1,0 +1,83 @@
+//! Staged growth: the accumulated map from the original configuration (see
+//! [`Problem::with_reference_map`]) at a point, and the material evaluated through it.
+
+use super::cell_values::ShapeValues;
+use super::Problem;
+use crate::mapping::Accumulated;
+use crate::SolverError;
+use immergrow_material::{GrowthLaw, Hyperelastic, MaterialPointResponse, Tensor4};
+use nalgebra::Matrix3;
+
+impl<H, L> Problem<'_, H, L> {
+    /// X₀ at the nodes of `cell` when a reference map is set.
+    pub(super) fn cell_originals(&self, cell: usize) -> Option<Vec<[f64; 3]>> {
+        let map = self.reference?;
+        let nodes = self.space.cell_nodes_vec(cell);
+        Some(nodes.iter().map(|&n| map.original_positions()[n]).collect())
+    }
+}
+
+/// X₀ and F_acc at a point of a cell from the cell's nodal X₀ and the shape values there.
+pub(super) fn accumulated(cell: usize, x0: &[[f64; 3]], shape: &ShapeValues) -> Result<Accumulated, SolverError> {
+    let mut original = [0.0; 3];
+    let mut g = Matrix3::zeros();
+    for ((xa, na), ga) in x0.iter().zip(&shape.values).zip(&shape.grads) {
+        for r in 0..3 {
+            original[r] += na * xa[r];
+            for c in 0..3 {
+                g[(r, c)] += xa[r] * ga[c];
+            }
+        }
+    }
+    let f = g.try_inverse().ok_or_else(|| {
+        SolverError::Inconsistent(format!(
+            "the map to the original configuration is singular in cell {cell}"
+        ))
+    })?;
+    let jacobian = f.determinant();
+    Ok(Accumulated {
+        original,
+        deformation_gradient: f,
+        jacobian,
+    })
+}
+
+impl<H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'_, H, L> {
+    /// The material's response at deformation gradient `f` and position `x` of `cell`; with
+    /// the accumulated map `acc`, at F F_acc and X₀, pulled back to the current reference
+    /// configuration (see [`Problem::with_reference_map`]).
+    pub(super) fn material_at(
+        &self,
+        cell: usize,
+        f: &Matrix3<f64>,
+        x: [f64; 3],
+        acc: Option<&Accumulated>,
+        t: f64,
+        dt: f64,
+    ) -> Result<MaterialPointResponse, SolverError> {
+        let Some(acc) = acc else {
+            return self
+                .material
+                .material_point(f, &self.initial_state, x, t, dt)
+                .map_err(|source| SolverError::Material { cell, source });
+        };
+        let fa = &acc.deformation_gradient;
+        let mut resp = self
+            .material
+            .material_point(&(f * fa), &self.initial_state, acc.original, t, dt)
+            .map_err(|source| SolverError::Material { cell, source })?;
+        // Pull back to the current reference configuration (see `with_reference_map`).
+        let mut b = Tensor4::zeros();
+        for i in 0..3 {
+            for jj in 0..3 {
+                for m in 0..3 {
+                    b[(3 * i + jj, 3 * i + m)] = fa[(jj, m)];
+                }
+            }
+        }
+        resp.first_piola_kirchhoff = resp.first_piola_kirchhoff * fa.transpose() / acc.jacobian;
+        resp.first_elasticity = b * resp.first_elasticity * b.transpose() / acc.jacobian;
+        resp.energy /= acc.jacobian;
+        Ok(resp)
+    }
+}
