@@ -235,8 +235,8 @@ fn add_penalty_point(point: &DirichletPoint<'_>, with_tangent: bool, out: &mut E
     } = *point;
     let m = out.residual.len();
     for (a, &na) in shape.values.iter().enumerate() {
-        for i in 0..3 {
-            out.residual[3 * a + i] += w * beta * gap[i] * na;
+        for (i, gi) in gap.iter().enumerate() {
+            out.residual[3 * a + i] += w * beta * gi * na;
         }
     }
     if with_tangent {

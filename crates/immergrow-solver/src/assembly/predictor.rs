@@ -230,8 +230,8 @@ impl<H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'_, H, L> {
             let g = (condition.displacement)(p.x, t);
             let w = p.w;
             for (a, na) in p.shape.values.iter().enumerate() {
-                for i in 0..3 {
-                    out.residual[3 * a + i] += w * beta * na * g[i];
+                for (i, gi) in g.iter().enumerate() {
+                    out.residual[3 * a + i] += w * beta * na * gi;
                 }
                 for (b, nb) in p.shape.values.iter().enumerate() {
                     for i in 0..3 {
