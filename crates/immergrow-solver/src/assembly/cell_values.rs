@@ -8,7 +8,21 @@
 //! normal N of a surface rule, F = I + Σ_a u_a ⊗ ∇N_a, and on request u(X) = Σ_a N_a u_a and
 //! the accumulated map (X₀, F_acc). Every term — volume elasticity, the projected cell, the
 //! α-method, the embedded condition, surface loads, the predictor and the post-processing —
-//! reaches its quadrature points through it.
+//! reaches its quadrature points through it:
+//!
+//! ```text
+//! let dofs = problem.cell_dofs(cell)?;
+//! let mut values = problem.cell_values(cell, &dofs, Some(u));
+//! let rule = PointRule::volume(problem.rules.volume(cell));
+//! for q in 0..rule.len() {
+//!     let p = values.reinit_at(&rule, q);
+//!     // p.x, p.w, p.normal, p.shape.values, p.shape.grads, p.f,
+//!     // p.displacement(), p.accumulated()?
+//! }
+//! ```
+//!
+//! Nothing is stored per rule: each `reinit` evaluates one point into buffers kept for the
+//! cell, so a term's loop costs what the sequence written out by hand did.
 
 use super::{staged, Problem};
 use crate::mapping::Accumulated;
