@@ -260,7 +260,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         println!("{}", serde_json::json!({ "rows": rows }));
         return Ok(());
     }
-    println!("Sphere R = 1 on [0, 1.25]^3, n^3 cells; volume by Saye order {measure_order}; eq 10 with {AVERAGE_ORDER} Gauss points/axis");
+    println!("Sphere R = 1 on [0, 1.25]^3, n^3 cells; volume by Saye order {measure_order}; (M24) with {AVERAGE_ORDER} Gauss points/axis");
     println!(
         "{:<12} {:>3} {:>5} {:>9} {:>12} {:>6} {:>12} {:>6} {:>9}",
         "levelset", "deg", "n", "cut cells", "interface", "rate", "volume", "rate", "seconds"

@@ -121,7 +121,7 @@ impl<const D: usize> DiscreteLevelSet<D> {
             return Err(GeometryError::InvalidParameter {
                 name: "degree",
                 reason: format!(
-                    "the average of eq 10 divides by the integral of each basis function, and node {node}'s is {}                      (degree {}: equispaced Lagrange bases from degree 8 on have negative integrals)",
+                    "the average of (M24) divides by the integral of each basis function, and node {node}'s is {}                      (degree {}: equispaced Lagrange bases from degree 8 on have negative integrals)",
                     den[node],
                     space.degree()
                 ),

@@ -701,6 +701,52 @@ pub fn solve_augmented<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
     )
 }
 
+/// The growth predictor's rate of displacement for the first load step, and what it cost.
+struct PredictorRate {
+    /// du/dt (length per unit load parameter), per dof.
+    rate: Vec<f64>,
+    /// The predictor's (assembly, solve) seconds, added to the first converged step's.
+    seconds: Option<(f64, f64)>,
+}
+
+/// The growth predictor's rate du/dt over the first nominal step `nominal`; none with
+/// `Predictor::None` or when the problem has no growth to predict.
+fn predictor_rate<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
+    problem: &Problem<'_, H, L>,
+    options: &NewtonOptions,
+    linear: &mut dyn LinearSolver,
+    nominal: f64,
+) -> Result<Option<PredictorRate>, SolverError> {
+    if options.predictor == Predictor::None {
+        return Ok(None);
+    }
+    Ok(problem.growth_predictor(nominal, linear)?.map(|p| PredictorRate {
+        rate: p.displacement.iter().map(|v| v / nominal).collect(),
+        seconds: Some((p.assembly_seconds, p.solve_seconds)),
+    }))
+}
+
+/// The first Newton iterate of a step of length `dt` from the converged `u`, and whether it
+/// was predicted: the linear extrapolation from the last two converged states (`previous`,
+/// with its step length) when `extrapolate` is set, else on the first step the growth
+/// predictor's `rate`, else `u` itself.
+fn first_iterate(
+    u: &[f64],
+    previous: Option<&(Vec<f64>, f64)>,
+    rate: Option<&[f64]>,
+    dt: f64,
+    extrapolate: bool,
+) -> (Vec<f64>, bool) {
+    match (previous, extrapolate, rate) {
+        (Some((u_prev, dt_prev)), true, _) => {
+            let f = dt / dt_prev;
+            (u.iter().zip(u_prev).map(|(a, b)| a + f * (a - b)).collect(), true)
+        }
+        (None, _, Some(rate)) => (u.iter().zip(rate).map(|(a, v)| a + dt * v).collect(), true),
+        _ => (u.to_vec(), false),
+    }
+}
+
 fn load_stepping<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
     problem: &Problem<'_, H, L>,
     u0: Vec<f64>,
@@ -725,16 +771,10 @@ fn load_stepping<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
     let mut just_cut = false;
     // The predictor's rate du/dt (for the first step only); its cost is added to the first
     // converged step's assembly and solve seconds.
-    let (rate, mut predictor_cost) = match options.predictor {
-        _ if !starting => (None, None),
-        Predictor::None => (None, None),
-        Predictor::Growth => match problem.growth_predictor(nominal, linear)? {
-            Some(p) => (
-                Some(p.displacement.iter().map(|v| v / nominal).collect::<Vec<f64>>()),
-                Some((p.assembly_seconds, p.solve_seconds)),
-            ),
-            None => (None, None),
-        },
+    let mut predictor = if starting {
+        predictor_rate(problem, options, linear, nominal)?
+    } else {
+        None
     };
     while k < options.load_steps {
         let target_nominal = (k + 1) as f64 / options.load_steps as f64;
@@ -744,16 +784,16 @@ fn load_stepping<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
             t + increment
         };
         let dt = t_next - t;
-        // Linear extrapolation from the last two converged states (none for the first step
-        // and right after a cut-back).
-        // The growth predictor for the first step (not after a cut-back).
-        let (mut trial, predicted) = match (&previous, options.extrapolate, &rate) {
-            (Some((u_prev, dt_prev)), true, _) if !just_cut => {
-                let f = dt / dt_prev;
-                (u.iter().zip(u_prev).map(|(a, b)| a + f * (a - b)).collect(), true)
-            }
-            (None, _, Some(rate)) if !just_cut => (u.iter().zip(rate).map(|(a, v)| a + dt * v).collect(), true),
-            _ => (u.clone(), false),
+        let (mut trial, predicted) = if just_cut {
+            (u.clone(), false)
+        } else {
+            first_iterate(
+                &u,
+                previous.as_ref(),
+                predictor.as_ref().map(|p| p.rate.as_slice()),
+                dt,
+                options.extrapolate,
+            )
         };
         let mut outcome = newton_step(problem, linear, &mut trial, &u, t_next, dt, options)?;
         if matches!(outcome, Attempt::Failed) && predicted {
@@ -775,7 +815,7 @@ fn load_stepping<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
                         &mut record,
                     )?;
                 }
-                if let Some((assembly, solve)) = predictor_cost.take() {
+                if let Some((assembly, solve)) = predictor.as_mut().and_then(|p| p.seconds.take()) {
                     record.assembly_seconds += assembly;
                     record.solve_seconds += solve;
                 }

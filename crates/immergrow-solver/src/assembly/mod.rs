@@ -1,4 +1,4 @@
-//! Total-Lagrangian assembly of the quasi-static balance of momentum (MATH.md §4, §6).
+//! Total-Lagrangian assembly of the quasi-static balance of momentum (docs/model.md (M18)–(M20), §8–§11).
 //!
 //! With Q1–Q3 shape functions N_a on the background grid and the nodal displacements u_a,
 //! at every quadrature point X of the volume rule of an active cell (physical weight
@@ -136,7 +136,7 @@ pub type SurfaceDisplacement<'a> = &'a (dyn Fn([f64; 3], f64) -> [f64; 3] + Sync
 pub struct EmbeddedDirichlet<'a> {
     /// Nitsche or penalty.
     pub method: DirichletMethod,
-    /// Dimensionless penalty β (the term is β μ₀ / h_min).
+    /// Dimensionless penalty β̂ (the term is β̂ E₀ / h_min, docs/model.md (M34)).
     pub penalty: f64,
     /// g(X, t), at load parameter t.
     pub displacement: SurfaceDisplacement<'a>,
@@ -398,7 +398,7 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
         Ok(self)
     }
 
-    /// Continues from an earlier stage (MATH.md §7): the current reference configuration was
+    /// Continues from an earlier stage (docs/model.md (M57), (M58)): the current reference configuration was
     /// reached from the original one with the accumulated deformation gradient
     /// F_acc = (∂X₀/∂x)⁻¹ of `map` (on the same space). Every material point is then evaluated
     /// at F_total = F F_acc and at its original position X₀ (for the growth field), with the

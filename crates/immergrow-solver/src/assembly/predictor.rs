@@ -8,12 +8,12 @@
 //! state F = F_g (where P = 0): P(I + ∇u) ≈ A_g : (I + ∇u − F_g), A_g = ∂P/∂F at F_g, so
 //!
 //! find u ∈ V_h (the problem's constraints):
-//!     ∫_Ω ∇v : A_g : ∇u dV + g(u, v) + β μ₀/h ∫_Γ_D u·v dA
-//!     = ∫_Ω ∇v : A_g : (F_g(X, t) − I) dV + β μ₀/h ∫_Γ_D g_D·v dA   for all v,
+//!     ∫_Ω ∇v : A_g : ∇u dV + g(u, v) + β E₀/h ∫_Γ_D u·v dA
+//!     = ∫_Ω ∇v : A_g : (F_g(X, t) − I) dV + β E₀/h ∫_Γ_D g_D·v dA   for all v,
 //!
 //! with the problem's ghost penalty g, the finite cell's fictitious part with its factor α,
-//! and an embedded Dirichlet condition by penalty whatever its method (μ₀ = A₀₁₀₁ at F = I,
-//! the small-strain shear modulus). For constant isotropic growth ϑ with symmetry planes it
+//! and an embedded Dirichlet condition by penalty whatever its method (E₀ = max_i A₀_iiii at F = I, the
+//! penalty scale of docs/model.md (M34)). For constant isotropic growth ϑ with symmetry planes it
 //! gives u = (ϑ − 1) X, the exact solution; for a graded ϑ(X) it is the small-strain
 //! solution of the grown body, which leaves Newton only the finite-strain correction, with
 //! positive definite tangents close to this system's matrix (so that a kept factor of it
