@@ -25,9 +25,7 @@ use immergrow::runner::{run, RunEvent};
 use immergrow::scene::Scene;
 use immergrow::solver::condition::estimate_condition_number;
 use immergrow::solver::stabilization::GhostPenalty;
-use immergrow::solver::{
-    default_linear_solver, solve_augmented, ContactTerm, DofMap, LineSearch, NewtonOptions, Problem,
-};
+use immergrow::solver::{default_linear_solver, ContactTerm, DofMap, LineSearch, Newton, NewtonOptions, Problem};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -105,14 +103,10 @@ fn solve_direct(
         contact.update_multipliers(&problem, u)?;
         Ok(true)
     };
-    let result = solve_augmented(
-        &problem,
-        vec![0.0; dofs.n_dofs()],
-        &options,
-        linear.as_mut(),
-        &mut |_, _| {},
-        &mut update,
-    )?;
+    let result = Newton::new(&problem, options)
+        .linear_solver(linear.as_mut())
+        .augmented(&mut update)
+        .run()?;
     let seconds = clock.elapsed().as_secs_f64();
     let report = contact.report(&problem, &result.displacement)?;
     let tangent = problem

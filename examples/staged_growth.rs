@@ -24,7 +24,7 @@ use immergrow::mesh::{Grid, LagrangeSpace};
 use immergrow::quadrature::Saye;
 use immergrow::solver::mapping::{next_stage, MassMatrix, ProjectionOptions, ReferenceMap};
 use immergrow::solver::stabilization::GhostPenalty;
-use immergrow::solver::{default_linear_solver, solve_from, DofMap, NewtonOptions, Problem};
+use immergrow::solver::{default_linear_solver, DofMap, Newton, NewtonOptions, Problem};
 use std::time::Instant;
 
 #[derive(Debug, Clone, serde::Serialize)]
@@ -126,7 +126,7 @@ fn grow(
             load_steps: 2,
             ..NewtonOptions::default()
         };
-        let result = solve_from(&problem, vec![0.0; dofs.n_dofs()], &options, linear.as_mut())?;
+        let result = Newton::new(&problem, options).linear_solver(linear.as_mut()).run()?;
         newton.push(result.steps.iter().map(|s| s.iterations()).sum());
         volume = problem
             .cell_fields(&result.displacement, 1.0)?

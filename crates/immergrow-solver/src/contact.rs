@@ -9,8 +9,7 @@
 //! Augmented Lagrangian: the multipliers λ (stress, one per point and obstacle, zero at the
 //! start) are stored here and updated by [`ContactTerm::update_multipliers`] between Newton
 //! solves (Uzawa, docs/model.md (M45)). [`ContactTerm::augment`] gives the loop for a load
-//! stepping ([`UzawaLoop::update`], for [`crate::newton::solve_augmented`] or
-//! [`crate::newton::solve_from_position`]): after each converged Newton solve of a step it
+//! stepping ([`UzawaLoop::update`], for [`Newton::augmented`](crate::Newton::augmented)): after each converged Newton solve of a step it
 //! updates the multipliers until the penetration tolerance or the update limit is reached.
 
 use crate::surface_load::{SurfaceLoad, SurfacePoint, SurfaceTraction};

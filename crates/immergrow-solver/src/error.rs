@@ -9,9 +9,63 @@ pub enum SolverError {
     /// A symmetry face name or the mesh was rejected.
     #[error("mesh: {0}")]
     Mesh(#[from] MeshError),
-    /// The rules, space and grid do not fit together.
+    /// The rules, space and grid do not fit together (a case no typed variant names).
     #[error("inconsistent input: {0}")]
     Inconsistent(String),
+    /// A vector (displacement, initial guess, values of a pattern) has the wrong length.
+    #[error("{what} has {len} entries, {expected} expected")]
+    LengthMismatch {
+        /// What the vector is.
+        what: &'static str,
+        /// Its length.
+        len: usize,
+        /// The length expected (the number of dofs, of pattern entries, …).
+        expected: usize,
+    },
+    /// A matrix entry falls outside the tangent's sparsity pattern (a term added couplings
+    /// it did not declare).
+    #[error("entry ({row}, {col}) outside the sparsity pattern{hint}")]
+    OutsidePattern {
+        /// Row (dof).
+        row: usize,
+        /// Column (dof).
+        col: usize,
+        /// The likely cause, or empty.
+        hint: &'static str,
+    },
+    /// A term needs cell rules that were not built.
+    #[error("{term} needs {rules}")]
+    MissingRules {
+        /// The term (the α-method, an embedded condition, a surface load, contact).
+        term: &'static str,
+        /// The rules it needs and how to build them.
+        rules: &'static str,
+    },
+    /// A feature that a distributed run does not support.
+    #[error("{feature} is not supported in a distributed run")]
+    NotDistributed {
+        /// The feature.
+        feature: &'static str,
+    },
+    /// The map to the original configuration (staged growth) is singular in a cell: the
+    /// mapped body folded over there.
+    #[error("the map to the original configuration is singular in cell {cell}")]
+    SingularReferenceMap {
+        /// Background cell index.
+        cell: usize,
+    },
+    /// A field that must be finite is not (the displacement mapped to the next stage, …).
+    #[error("{what} is not finite")]
+    NotFinite {
+        /// The field.
+        what: &'static str,
+    },
+    /// There is no active cell (the body misses the grid, or the mapping lost it).
+    #[error("no active cell: {context}")]
+    NoActiveCells {
+        /// Where none was found.
+        context: &'static str,
+    },
     /// A parameter is out of range.
     #[error("invalid parameter `{name}`: {reason}")]
     InvalidParameter {

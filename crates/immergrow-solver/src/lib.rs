@@ -18,7 +18,7 @@
 //! - [`mapping`]: pre-images of a deformed configuration, L² projection of the grown level
 //!   set and transfer of the accumulated state (staged growth without remeshing);
 //! - [`condition`]: Lanczos estimates of the condition number of the tangent;
-//! - [`newton`]: load stepping with cut-back, Newton–Raphson with line search ([`solve`]);
+//! - [`newton`]: load stepping with cut-back, Newton–Raphson with line search ([`Newton`]);
 //! - [`error`]: the error type [`SolverError`].
 //!
 //! ```
@@ -26,7 +26,7 @@
 //! use immergrow_material::{EnergyConvention, GrowthMaterial, NeoHookean, PrescribedGrowth};
 //! use immergrow_mesh::{Grid, LagrangeSpace};
 //! use immergrow_quadrature::Saye;
-//! use immergrow_solver::{solve, DofMap, NewtonOptions, Problem};
+//! use immergrow_solver::{DofMap, Newton, NewtonOptions, Problem};
 //!
 //! // The eighth ball R = 1 on [0, 1.25]³, 2³ Q1 cells, uniform growth ϑ = 1.5.
 //! let grid = Grid::new([0.0; 3], [1.25; 3], [2; 3])?;
@@ -41,7 +41,7 @@
 //!     EnergyConvention::PerReferenceVolume,
 //! );
 //! let problem = Problem::new(&space, &rules, &dofs, &material)?;
-//! let result = solve(&problem, &NewtonOptions::default())?;
+//! let result = Newton::new(&problem, NewtonOptions::default()).run()?;
 //! // Stress-free growth: u = 0.5 X.
 //! let u = dofs.displacement_at(&space, &result.displacement, [0.5, 0.25, 0.0]).unwrap();
 //! assert!((u[0] - 0.25).abs() < 1e-8 && (u[1] - 0.125).abs() < 1e-8 && u[2].abs() < 1e-8);
@@ -79,8 +79,8 @@ pub use linear::{
     LuSolver, Ordering,
 };
 pub use newton::{
-    default_linear_solver, solve, solve_augmented, solve_from, solve_from_position, solve_observed, Augmentation,
-    LineSearch, LoadPosition, NewtonOptions, NewtonResult, Predictor, StepObserver, StepRecord,
+    default_linear_solver, Augmentation, LineSearch, LoadPosition, Newton, NewtonOptions, NewtonResult, Predictor,
+    StepObserver, StepRecord,
 };
 pub use partition::{Communicator, SlabPartition};
 pub use pattern::SparsityPattern;

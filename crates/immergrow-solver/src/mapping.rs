@@ -67,11 +67,11 @@ impl<'a> DeformedMesh<'a> {
     /// The active cells of `dofs` moved by the dof vector `u`.
     pub fn new(space: &'a LagrangeSpace<3>, dofs: &DofMap, u: &[f64]) -> Result<Self, SolverError> {
         if u.len() != dofs.n_dofs() {
-            return Err(SolverError::Inconsistent(format!(
-                "displacement vector has {} entries, {} dofs expected",
-                u.len(),
-                dofs.n_dofs()
-            )));
+            return Err(SolverError::LengthMismatch {
+                what: "the displacement vector",
+                len: u.len(),
+                expected: dofs.n_dofs(),
+            });
         }
         let nl = space.basis().n_local();
         if nl > MAX_LOCAL_NODES {
@@ -111,10 +111,14 @@ impl<'a> DeformedMesh<'a> {
             boxes.push((clo, chi));
         }
         if cells.is_empty() {
-            return Err(SolverError::Inconsistent("no active cell to deform".into()));
+            return Err(SolverError::NoActiveCells {
+                context: "no cell to deform",
+            });
         }
         if positions.iter().any(|p| p.iter().any(|c| !c.is_finite())) {
-            return Err(SolverError::Inconsistent("the displacement is not finite".into()));
+            return Err(SolverError::NotFinite {
+                what: "the displacement",
+            });
         }
         let bin_size = space.grid().cell_size().iter().cloned().fold(f64::INFINITY, f64::min)
             * (boxes
@@ -529,11 +533,7 @@ impl ReferenceMap {
                 }
             }
         }
-        let f = g.try_inverse().ok_or_else(|| {
-            SolverError::Inconsistent(format!(
-                "the map to the original configuration is singular in cell {cell}"
-            ))
-        })?;
+        let f = g.try_inverse().ok_or(SolverError::SingularReferenceMap { cell })?;
         Ok(Accumulated {
             original,
             deformation_gradient: f,

@@ -136,7 +136,7 @@ pub struct StepRecord {
     /// Wall-clock seconds in the linear solver (the first step's include the predictor's).
     pub solve_seconds: f64,
     /// Residual sequences of the Newton solves repeated after each multiplier update of an
-    /// augmented-Lagrangian step ([`solve_augmented`]); empty otherwise.
+    /// augmented-Lagrangian step ([`Newton::augmented`]); empty otherwise.
     pub augmentations: Vec<Vec<f64>>,
 }
 
@@ -499,47 +499,117 @@ pub fn default_linear_solver<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
     }
 }
 
-/// Solves the problem from u = 0 at t = 0 to t = 1 (see the module documentation) with the
-/// [`default_linear_solver`].
-pub fn solve<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
-    problem: &Problem<'_, H, L>,
-    options: &NewtonOptions,
-) -> Result<NewtonResult, SolverError> {
-    let mut linear = default_linear_solver(problem);
-    solve_from(problem, vec![0.0; problem.dofs.n_dofs()], options, linear.as_mut())
+/// A load stepping to run: Newton with load steps, cut-backs and, on request, an
+/// augmented-Lagrangian loop (see the module documentation). The one way to solve a
+/// [`Problem`]; what is not set takes its default:
+///
+/// ```text
+/// let result = Newton::new(&problem, options).run()?;            // from u = 0, t = 0 to 1
+/// let result = Newton::new(&problem, options)
+///     .initial_guess(u0)                    // default: u = 0
+///     .linear_solver(linear.as_mut())       // default: default_linear_solver(&problem)
+///     .observer(&mut |record, u, position| { … })   // after every converged (sub-)step
+///     .augmented(&mut |u| uzawa.update(&problem, u)) // multiplier updates (contact)
+///     .run()?;
+/// let rest = Newton::new(&problem, options).resume(u, position).run()?; // from a checkpoint
+/// ```
+///
+/// After every converged step the linear solver is [restarted](LinearSolver::restart), so
+/// that the rest of a run depends on u and the position alone: a run resumed from any
+/// converged step takes the same path, bit for bit, as the one that went through it.
+pub struct Newton<'r, 'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> {
+    problem: &'r Problem<'a, H, L>,
+    options: NewtonOptions,
+    start: Option<(Vec<f64>, LoadPosition)>,
+    linear: Option<&'r mut dyn LinearSolver>,
+    observer: Option<StepObserver<'r>>,
+    augmentation: Option<Augmentation<'r>>,
 }
 
-/// As [`solve`], from the initial guess `u0` at t = 0 and with the given linear solver.
-pub fn solve_from<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
-    problem: &Problem<'_, H, L>,
-    u0: Vec<f64>,
-    options: &NewtonOptions,
-    linear: &mut dyn LinearSolver,
-) -> Result<NewtonResult, SolverError> {
-    solve_observed(problem, u0, options, linear, &mut |_, _| {})
-}
+impl<'r, 'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Newton<'r, 'a, H, L> {
+    /// Newton on `problem` with `options`, from u = 0 at t = 0, with the
+    /// [`default_linear_solver`], no observer and no augmentation.
+    pub fn new(problem: &'r Problem<'a, H, L>, options: NewtonOptions) -> Self {
+        Self {
+            problem,
+            options,
+            start: None,
+            linear: None,
+            observer: None,
+            augmentation: None,
+        }
+    }
 
-/// As [`solve_from`], calling `observer(record, u)` after every converged (sub-)step.
-pub fn solve_observed<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
-    problem: &Problem<'_, H, L>,
-    u0: Vec<f64>,
-    options: &NewtonOptions,
-    linear: &mut dyn LinearSolver,
-    observer: &mut dyn FnMut(&StepRecord, &[f64]),
-) -> Result<NewtonResult, SolverError> {
-    load_stepping(
-        problem,
-        u0,
-        LoadPosition::start(options),
-        options,
-        linear,
-        &mut |r, u, _| observer(r, u),
-        None,
-    )
+    /// Starts at t = 0 from the dof vector `u0` (one entry per dof of the problem's
+    /// [`DofMap`](crate::DofMap)) instead of u = 0.
+    pub fn initial_guess(mut self, u0: Vec<f64>) -> Self {
+        let position = LoadPosition::start(&self.options);
+        self.start = Some((u0, position));
+        self
+    }
+
+    /// Continues a load stepping from the state `u` at `position`, the last converged step
+    /// of an earlier run (a checkpoint holds both). The growth predictor applies only at the
+    /// start.
+    pub fn resume(mut self, u: Vec<f64>, position: LoadPosition) -> Self {
+        self.start = Some((u, position));
+        self
+    }
+
+    /// Solves the linear systems with `linear` instead of the [`default_linear_solver`].
+    pub fn linear_solver(mut self, linear: &'r mut dyn LinearSolver) -> Self {
+        self.linear = Some(linear);
+        self
+    }
+
+    /// Calls `observer(record, u, position)` after every converged (sub-)step.
+    pub fn observer(mut self, observer: StepObserver<'r>) -> Self {
+        self.observer = Some(observer);
+        self
+    }
+
+    /// An augmented-Lagrangian loop in every step: after Newton has converged, `update(u)`
+    /// is called; while it returns true (it updated the multipliers and their tolerance is
+    /// not met) Newton is repeated at the same load from the last solution. The repeated
+    /// solves' residuals are in [`StepRecord::augmentations`]. The update decides when to
+    /// stop (tolerance, maximum number of updates, as
+    /// [`UzawaLoop::update`](crate::UzawaLoop::update) does); if a repeated solve fails, the
+    /// last converged state of the step is kept (logged as a warning).
+    pub fn augmented(mut self, update: Augmentation<'r>) -> Self {
+        self.augmentation = Some(update);
+        self
+    }
+
+    /// Runs the load stepping to t = 1.
+    pub fn run(self) -> Result<NewtonResult, SolverError> {
+        let Self {
+            problem,
+            options,
+            start,
+            linear,
+            observer,
+            augmentation,
+        } = self;
+        let (u, position) = start.unwrap_or_else(|| (vec![0.0; problem.dofs.n_dofs()], LoadPosition::start(&options)));
+        let mut default_linear;
+        let linear = match linear {
+            Some(linear) => linear,
+            None => {
+                default_linear = default_linear_solver(problem);
+                default_linear.as_mut()
+            }
+        };
+        let mut ignore = |_: &StepRecord, _: &[f64], _: &LoadPosition| {};
+        let observer = match observer {
+            Some(observer) => observer,
+            None => &mut ignore,
+        };
+        load_stepping(problem, u, position, &options, linear, observer, augmentation)
+    }
 }
 
 /// Where a load stepping stands after a converged (sub-)step: everything that decides the
-/// rest of it, so that [`solve_from_position`] continues exactly as the uninterrupted run
+/// rest of it, so that [`Newton::resume`] continues exactly as the uninterrupted run
 /// does (a checkpoint holds it together with u).
 #[derive(Debug, Clone, PartialEq)]
 pub struct LoadPosition {
@@ -598,7 +668,11 @@ fn check_start<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
         });
     }
     if u0.len() != problem.dofs.n_dofs() {
-        return Err(SolverError::Inconsistent("initial guess has the wrong length".into()));
+        return Err(SolverError::LengthMismatch {
+            what: "the initial guess",
+            len: u0.len(),
+            expected: problem.dofs.n_dofs(),
+        });
     }
     let consistent = position.t.is_finite()
         && (0.0..=1.0).contains(&position.t)
@@ -654,52 +728,9 @@ fn augment_step<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
     Ok(())
 }
 
-/// The general load stepping: from the state `u` at `position` (the start, or one a
-/// previous run reached: u and the position of its last converged step), with the
-/// augmented-Lagrangian loop when `update` is given ([`solve_augmented`]). After every
-/// converged step the linear solver is [restarted](LinearSolver::restart), so that the
-/// rest of a run depends on u and the position alone: a run continued from any converged
-/// step takes the same path, bit for bit, as the one that went through it.
-pub fn solve_from_position<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
-    problem: &Problem<'_, H, L>,
-    u: Vec<f64>,
-    position: LoadPosition,
-    options: &NewtonOptions,
-    linear: &mut dyn LinearSolver,
-    observer: StepObserver<'_>,
-    update: Option<Augmentation<'_>>,
-) -> Result<NewtonResult, SolverError> {
-    load_stepping(problem, u, position, options, linear, observer, update)
-}
-
 /// A multiplier update between Newton solves: called with the converged u of a step, it
 /// updates the problem's multipliers and returns whether the step must be solved again.
 pub type Augmentation<'f> = &'f mut dyn FnMut(&[f64]) -> Result<bool, SolverError>;
-
-/// As [`solve_observed`], with an augmented-Lagrangian loop in every step: after Newton has
-/// converged, `update(u)` is called; while it returns true (it updated the multipliers and
-/// the tolerance is not met) Newton is repeated at the same load from the last solution.
-/// The residual sequences of the repeated solves are in [`StepRecord::augmentations`]. The
-/// update decides when to stop (tolerance, maximum number of updates); if a repeated solve
-/// fails, the last converged state of the step is kept (logged as a warning).
-pub fn solve_augmented<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
-    problem: &Problem<'_, H, L>,
-    u0: Vec<f64>,
-    options: &NewtonOptions,
-    linear: &mut dyn LinearSolver,
-    observer: &mut dyn FnMut(&StepRecord, &[f64]),
-    update: Augmentation<'_>,
-) -> Result<NewtonResult, SolverError> {
-    load_stepping(
-        problem,
-        u0,
-        LoadPosition::start(options),
-        options,
-        linear,
-        &mut |r, u, _| observer(r, u),
-        Some(update),
-    )
-}
 
 /// The growth predictor's rate of displacement for the first load step, and what it cost.
 struct PredictorRate {
@@ -771,11 +802,10 @@ fn load_stepping<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
     let mut just_cut = false;
     // The predictor's rate du/dt (for the first step only); its cost is added to the first
     // converged step's assembly and solve seconds.
-    let mut predictor = if starting {
-        predictor_rate(problem, options, linear, nominal)?
-    } else {
-        None
-    };
+    let mut predictor = starting
+        .then(|| predictor_rate(problem, options, linear, nominal))
+        .transpose()?
+        .flatten();
     while k < options.load_steps {
         let target_nominal = (k + 1) as f64 / options.load_steps as f64;
         let t_next = if t + increment >= target_nominal - 1e-14 {

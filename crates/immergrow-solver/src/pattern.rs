@@ -136,7 +136,11 @@ impl SparsityPattern {
     /// The matrix with this pattern and `values` (one per stored entry), borrowed.
     pub fn matrix<'a>(&'a self, values: &'a [f64]) -> Result<SparseColMatRef<'a, u32, f64>, SolverError> {
         if values.len() != self.nnz() {
-            return Err(SolverError::Inconsistent("value array does not fit the pattern".into()));
+            return Err(SolverError::LengthMismatch {
+                what: "the value array of the pattern",
+                len: values.len(),
+                expected: self.nnz(),
+            });
         }
         Ok(SparseColMatRef::new(self.symbolic.as_ref(), values))
     }

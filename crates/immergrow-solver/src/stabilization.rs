@@ -214,8 +214,8 @@ impl GhostPenalty {
     ///
     /// Errors if `u` or `r` does not have [`GhostPenalty::n_dofs`] entries.
     pub fn add_to_residual(&self, u: &[f64], r: &mut [f64]) -> Result<(), SolverError> {
-        self.check_len("displacement", u.len())?;
-        self.check_len("residual", r.len())?;
+        self.check_len("the displacement vector", u.len())?;
+        self.check_len("the residual vector", r.len())?;
         let np = self.patch_len;
         for (face, ranks) in self.faces.iter().zip(self.patch_ranks.chunks_exact(np)) {
             let m = &self.matrices[face.axis];
@@ -237,7 +237,7 @@ impl GhostPenalty {
     ///
     /// Errors if `u` does not have [`GhostPenalty::n_dofs`] entries.
     pub fn energy(&self, u: &[f64]) -> Result<f64, SolverError> {
-        self.check_len("displacement", u.len())?;
+        self.check_len("the displacement vector", u.len())?;
         let np = self.patch_len;
         let mut energy = 0.0;
         for (face, ranks) in self.faces.iter().zip(self.patch_ranks.chunks_exact(np)) {
@@ -313,14 +313,15 @@ impl GhostPenalty {
         SparseColMat::try_new_from_triplets(n, n, &triplets).map_err(|e| SolverError::Sparse(format!("{e:?}")))
     }
 
-    fn check_len(&self, what: &str, len: usize) -> Result<(), SolverError> {
+    fn check_len(&self, what: &'static str, len: usize) -> Result<(), SolverError> {
         if len == self.n_dofs() {
             Ok(())
         } else {
-            Err(SolverError::Inconsistent(format!(
-                "{what} vector has {len} entries, {} dofs expected",
-                self.n_dofs()
-            )))
+            Err(SolverError::LengthMismatch {
+                what,
+                len,
+                expected: self.n_dofs(),
+            })
         }
     }
 }

@@ -8,9 +8,7 @@ use immergrow_geometry::{CellRules, DiscreteLevelSet, HalfSpace, RuleOptions, Sp
 use immergrow_material::GrowthState;
 use immergrow_mesh::{Grid, LagrangeSpace};
 use immergrow_quadrature::Saye;
-use immergrow_solver::{
-    default_linear_solver, solve_augmented, solve_observed, ContactTerm, DofMap, NewtonOptions, Problem,
-};
+use immergrow_solver::{default_linear_solver, ContactTerm, DofMap, Newton, NewtonOptions, Problem, SolverError};
 use nalgebra::Matrix3;
 
 struct Setup {
@@ -171,15 +169,11 @@ fn confined_growth(
         contact.update_multipliers(&problem, u)?;
         Ok(true)
     };
-    let result = solve_augmented(
-        &problem,
-        vec![0.0; s.dofs.n_dofs()],
-        &options,
-        linear.as_mut(),
-        &mut |_, _| {},
-        &mut update,
-    )
-    .unwrap();
+    let result = Newton::new(&problem, options)
+        .linear_solver(linear.as_mut())
+        .augmented(&mut update)
+        .run()
+        .unwrap();
     let u = &result.displacement;
     let exact = homogeneous_state(&mat, h_top, z0, (method == ContactMethod::Penalty).then_some(penalty));
     let (a, c) = exact;
@@ -309,7 +303,7 @@ fn an_obstacle_that_never_touches_assembles_nothing() {
     let options = NewtonOptions::default();
     let run = |p: &Problem<'_, _, _>| {
         let mut linear = default_linear_solver(p);
-        solve_observed(p, vec![0.0; s.dofs.n_dofs()], &options, linear.as_mut(), &mut |_, _| {}).unwrap()
+        Newton::new(p, options).linear_solver(linear.as_mut()).run().unwrap()
     };
     let (a, b) = (run(&plain), run(&with_contact));
     assert_eq!(
@@ -335,7 +329,16 @@ fn surface_load_needs_surface_rules() {
     let err = Problem::new(&s.space, &s.rules, &s.dofs, &mat)
         .unwrap()
         .with_surface_load(&contact)
-        .unwrap_err()
-        .to_string();
-    assert!(err.contains("surface rules"), "{err}");
+        .unwrap_err();
+    assert!(
+        matches!(
+            err,
+            SolverError::MissingRules {
+                term: "a surface load",
+                ..
+            }
+        ),
+        "{err:?}"
+    );
+    assert!(err.to_string().contains("surface rules"), "{err}");
 }

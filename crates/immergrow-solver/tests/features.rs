@@ -13,8 +13,8 @@ use immergrow_solver::linear::matvec;
 use immergrow_solver::ordering::{nested_dissection, nested_dissection_with};
 use immergrow_solver::stabilization::GhostPenalty;
 use immergrow_solver::{
-    solve, solve_from, AutoSolver, CgSolver, CholeskySolver, Dilatation, DirichletMethod, DofMap, EmbeddedDirichlet,
-    FactorPrecision, Factorisation, LinearSolver, LuSolver, NewtonOptions, Ordering, Problem,
+    AutoSolver, CgSolver, CholeskySolver, Dilatation, DirichletMethod, DofMap, EmbeddedDirichlet, FactorPrecision,
+    Factorisation, LinearSolver, LuSolver, Newton, NewtonOptions, Ordering, Problem,
 };
 
 const SYMMETRY: [&str; 3] = ["x_min", "y_min", "z_min"];
@@ -77,14 +77,14 @@ fn constant_growth_is_exact_with_ghost_penalty_and_alpha_method() {
             .unwrap()
             .with_constant_form(&ghost)
             .unwrap();
-        let r = solve(&with_ghost, &options).unwrap();
+        let r = Newton::new(&with_ghost, options).run().unwrap();
         let e = max_nodal_error(&s, &r.displacement, |x| [0.5 * x[0], 0.5 * x[1], 0.5 * x[2]]);
         assert!(e < 1e-9, "Q{degree} ghost penalty: {e:e}");
         let with_alpha = Problem::new(&s.space, &s.rules, &s.dofs, &mat)
             .unwrap()
             .with_fictitious_material(1e-4)
             .unwrap();
-        let r = solve(&with_alpha, &options).unwrap();
+        let r = Newton::new(&with_alpha, options).run().unwrap();
         let e = max_nodal_error(&s, &r.displacement, |x| [0.5 * x[0], 0.5 * x[1], 0.5 * x[2]]);
         assert!(e < 1e-9, "Q{degree} alpha: {e:e}");
     }
@@ -122,16 +122,17 @@ fn dirichlet_error_with(
         })
         .unwrap();
     assert_eq!(problem.is_symmetric(), method == DirichletMethod::Penalty);
-    let r = solve(
+    // The initial residual is penalty-dominated (∝ β): converge to round-off.
+    let r = Newton::new(
         &problem,
-        // The initial residual is penalty-dominated (∝ β): converge to round-off.
-        &NewtonOptions {
+        NewtonOptions {
             load_steps: 1,
             relative_tolerance: 1e-15,
             absolute_tolerance: 0.0,
             ..Default::default()
         },
     )
+    .run()
     .unwrap();
     max_nodal_error(&s, &r.displacement, |x| homogeneous(x, 1.0))
 }
@@ -180,7 +181,7 @@ fn projected_nitsche_patch(lambda: f64, penalty: f64) -> Result<f64, String> {
         max_cutbacks: 1,
         ..Default::default()
     };
-    let r = solve(&problem, &options).map_err(|e| e.to_string())?;
+    let r = Newton::new(&problem, options).run().map_err(|e| e.to_string())?;
     if r.cutbacks > 0 {
         return Err(format!("{} cut-backs", r.cutbacks));
     }
@@ -378,13 +379,14 @@ fn fixed_faces_clamp_every_component_and_the_solution_respects_them() {
     assert!(dofs.fix_faces(&space, &["x_mux"]).is_err());
     let mat = material(10.0, 1.0, |_| 1.3);
     let problem = Problem::new(&space, &rules, &dofs, &mat).unwrap();
-    let r = solve(
+    let r = Newton::new(
         &problem,
-        &NewtonOptions {
+        NewtonOptions {
             load_steps: 2,
             ..Default::default()
         },
     )
+    .run()
     .unwrap();
     for &node in &face {
         if let Some(d) = dofs.dof(node, 0) {
@@ -417,10 +419,10 @@ fn newton_with_a_kept_factor_skips_factorisations_and_keeps_the_solution() {
     };
     let ordering = || Ordering::Custom(nested_dissection_with(&s.space, &s.dofs, problem.extra_couplings()));
     let mut plain = AutoSolver::new(ordering());
-    let reference = solve_from(&problem, vec![0.0; s.dofs.n_dofs()], &options, &mut plain).unwrap();
+    let reference = Newton::new(&problem, options).linear_solver(&mut plain).run().unwrap();
     let mut kept = AutoSolver::new(ordering());
     kept.reuse_factor = true;
-    let result = solve_from(&problem, vec![0.0; s.dofs.n_dofs()], &options, &mut kept).unwrap();
+    let result = Newton::new(&problem, options).linear_solver(&mut kept).run().unwrap();
     let used: Vec<Factorisation> = result.steps.iter().flat_map(|st| st.factorisations.clone()).collect();
     let factored = used.iter().filter(|&&f| f == Factorisation::Cholesky).count();
     assert!(
@@ -508,10 +510,18 @@ fn a_single_precision_factor_preconditions_cg_to_the_double_precision_solution()
         ..Default::default()
     };
     let ordering = || Ordering::Custom(nested_dissection_with(&s.space, &s.dofs, problem.extra_couplings()));
-    let reference = solve_from(&problem, u.clone(), &options, &mut AutoSolver::new(ordering())).unwrap();
+    let reference = Newton::new(&problem, options)
+        .initial_guess(u.clone())
+        .linear_solver(&mut AutoSolver::new(ordering()))
+        .run()
+        .unwrap();
     let mut auto = AutoSolver::new(ordering()).with_factor_precision(FactorPrecision::Single);
     auto.reuse_factor = true;
-    let result = solve_from(&problem, u, &options, &mut auto).unwrap();
+    let result = Newton::new(&problem, options)
+        .initial_guess(u)
+        .linear_solver(&mut auto)
+        .run()
+        .unwrap();
     for (a, b) in reference.steps.iter().zip(&result.steps) {
         assert_eq!(
             a.residuals.len(),

@@ -13,8 +13,7 @@ use immergrow_material::GrowthState;
 use immergrow_mesh::{Grid, LagrangeSpace};
 use immergrow_quadrature::Saye;
 use immergrow_solver::{
-    default_linear_solver, solve, solve_observed, ContactTerm, DirichletMethod, DofMap, EmbeddedDirichlet,
-    NewtonOptions, Problem,
+    default_linear_solver, ContactTerm, DirichletMethod, DofMap, EmbeddedDirichlet, Newton, NewtonOptions, Problem,
 };
 use nalgebra::{Matrix3, Vector3};
 
@@ -75,15 +74,16 @@ fn dirichlet_error(method: DirichletMethod, penalty: f64, degree: usize) -> (f64
             displacement: &homogeneous,
         })
         .unwrap();
-    let r = solve(
+    let r = Newton::new(
         &problem,
-        &NewtonOptions {
+        NewtonOptions {
             load_steps: 1,
             relative_tolerance: 1e-15,
             absolute_tolerance: 0.0,
             ..Default::default()
         },
     )
+    .run()
     .unwrap();
     let error = max_nodal_error(&s, &r.displacement, |x| homogeneous(x, 1.0));
     (error, s.dofs.active_cells().len())
@@ -220,14 +220,10 @@ fn grown_into_a_plane(degree: usize, face: ContactFace) -> ContactRun {
         ..NewtonOptions::default()
     };
     let mut linear = default_linear_solver(&problem);
-    let result = solve_observed(
-        &problem,
-        vec![0.0; s.dofs.n_dofs()],
-        &options,
-        linear.as_mut(),
-        &mut |_, _| {},
-    )
-    .unwrap();
+    let result = Newton::new(&problem, options)
+        .linear_solver(linear.as_mut())
+        .run()
+        .unwrap();
     // Held end Z_h, contact end Z_c (reference): z(Z_c) = Z_h + c (Z_c − Z_h).
     let (held, end) = match face {
         ContactFace::Lower => (1.0, 0.5),

@@ -7,7 +7,10 @@ use common::{eighth_ball, material, radial};
 use immergrow::benchmarks::growing_sphere::GrowingSphere;
 use immergrow_material::EnergyConvention;
 use immergrow_solver::stabilization::GhostPenalty;
-use immergrow_solver::{default_linear_solver, solve, Dilatation, Factorisation, NewtonOptions, Predictor, Problem};
+use immergrow_solver::{
+    default_linear_solver, Dilatation, Factorisation, LoadPosition, Newton, NewtonOptions, Predictor, Problem,
+    SolverError,
+};
 
 const SYMMETRY: [&str; 3] = ["x_min", "y_min", "z_min"];
 
@@ -25,7 +28,7 @@ fn patch_with(degree: usize, dilatation: Dilatation) {
         load_steps: 2,
         ..Default::default()
     };
-    let result = solve(&problem, &options).unwrap();
+    let result = Newton::new(&problem, options).run().unwrap();
     let u = setup.dofs.nodal_displacements(&result.displacement);
     let mut max_err = 0.0_f64;
     for &node in setup.dofs.active_nodes() {
@@ -74,7 +77,7 @@ fn benchmark_with(n: usize, extrapolate: bool) -> (immergrow_solver::NewtonResul
         extrapolate,
         ..Default::default()
     };
-    (solve(&problem, &options).unwrap(), setup)
+    (Newton::new(&problem, options).run().unwrap(), setup)
 }
 
 #[test]
@@ -189,7 +192,7 @@ fn growth_predictor_is_exact_for_constant_growth() {
             predictor: Predictor::Growth,
             ..Default::default()
         };
-        let result = solve(&problem, &options).unwrap();
+        let result = Newton::new(&problem, options).run().unwrap();
         assert!(
             result.steps[0].iterations() <= 1,
             "Q{degree} {dilatation:?}: {:?}",
@@ -213,7 +216,7 @@ fn growth_predictor_avoids_indefinite_tangents_and_keeps_the_solution() {
             predictor,
             ..Default::default()
         };
-        solve(&problem, &options).unwrap()
+        Newton::new(&problem, options).run().unwrap()
     };
     let plain = run(Predictor::None);
     let predicted = run(Predictor::Growth);
@@ -237,4 +240,60 @@ fn growth_predictor_avoids_indefinite_tangents_and_keeps_the_solution() {
         .map(|(a, b)| (a - b).abs())
         .fold(0.0, f64::max);
     assert!(diff < 1e-9, "solutions differ by {diff:e}");
+}
+
+/// Wrong lengths are typed errors that say what and how long, before any work.
+#[test]
+fn vectors_of_the_wrong_length_are_typed_errors() {
+    let setup = eighth_ball(2, 1, 1.25, &SYMMETRY);
+    let mat = material(10.0, 1.0, |_| 1.5);
+    let problem = Problem::new(&setup.space, &setup.rules, &setup.dofs, &mat).unwrap();
+    let n = setup.dofs.n_dofs();
+    let options = NewtonOptions::default();
+    let err = Newton::new(&problem, options)
+        .initial_guess(vec![0.0; n + 1])
+        .run()
+        .unwrap_err();
+    assert!(
+        matches!(err, SolverError::LengthMismatch { what: "the initial guess", len, expected } if len == n + 1 && expected == n),
+        "{err:?}"
+    );
+    let err = problem.residual(&vec![0.0; n - 1], 1.0, 1.0).unwrap_err();
+    assert!(
+        matches!(err, SolverError::LengthMismatch { len, expected, .. } if len == n - 1 && expected == n),
+        "{err:?}"
+    );
+    // Resuming from a position that does not fit the options is refused by name.
+    let beyond = LoadPosition {
+        completed: options.load_steps + 1,
+        ..LoadPosition::start(&options)
+    };
+    let err = Newton::new(&problem, options)
+        .resume(vec![0.0; n], beyond)
+        .run()
+        .unwrap_err();
+    assert!(
+        matches!(err, SolverError::InvalidParameter { name: "position", .. }),
+        "{err:?}"
+    );
+}
+
+/// The builder's defaults are those of an explicit call: u = 0, the default linear solver.
+#[test]
+fn the_builder_defaults_are_the_explicit_settings() {
+    let setup = eighth_ball(3, 1, 1.25, &SYMMETRY);
+    let mat = material(10.0, 1.0, |x| 1.0 + 0.2 * x[0]);
+    let problem = Problem::new(&setup.space, &setup.rules, &setup.dofs, &mat).unwrap();
+    let options = NewtonOptions::default();
+    let implicit = Newton::new(&problem, options).run().unwrap();
+    let mut linear = default_linear_solver(&problem);
+    let mut observed = 0;
+    let explicit = Newton::new(&problem, options)
+        .initial_guess(vec![0.0; setup.dofs.n_dofs()])
+        .linear_solver(linear.as_mut())
+        .observer(&mut |_, _, _| observed += 1)
+        .run()
+        .unwrap();
+    assert_eq!(implicit.displacement, explicit.displacement);
+    assert_eq!(observed, explicit.steps.len());
 }

@@ -199,7 +199,7 @@ use immergrow::material::{EnergyConvention, GrowthMaterial, NeoHookean};
 use immergrow::mesh::{Grid, LagrangeSpace};
 use immergrow::quadrature::Saye;
 use immergrow::solver::stabilization::GhostPenalty;
-use immergrow::solver::{default_linear_solver, solve_from, ContactTerm, DofMap, NewtonOptions, NewtonResult, Problem};
+use immergrow::solver::{default_linear_solver, ContactTerm, DofMap, Newton, NewtonOptions, NewtonResult, Problem};
 
 /// What to simulate.
 #[derive(Debug, Clone, Copy)]
@@ -339,7 +339,7 @@ pub fn simulate(setup: &Setup, config: &Config) -> Result<Outcome, Box<dyn std::
         line_search: immergrow::solver::LineSearch::Residual,
         ..NewtonOptions::default()
     };
-    let result = solve_from(&problem, vec![0.0; setup.dofs.n_dofs()], &options, linear.as_mut())?;
+    let result = Newton::new(&problem, options).linear_solver(linear.as_mut()).run()?;
     let u = &result.displacement;
     // Reactions: the same problem without the base constraint, at the converged u.
     let ghost_free = GhostPenalty::new(&setup.space, &setup.free_dofs, &setup.rules, 0.1, 1.0)?;

@@ -56,11 +56,11 @@ impl<H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'_, H, L> {
     fn assemble_local(&self, u: &[f64], eval: Evaluation) -> Result<LocalAssembly, SolverError> {
         let n = self.dofs.n_dofs();
         if u.len() != n {
-            return Err(SolverError::Inconsistent(format!(
-                "displacement vector has {} entries, {} dofs expected",
-                u.len(),
-                n
-            )));
+            return Err(SolverError::LengthMismatch {
+                what: "the displacement vector",
+                len: u.len(),
+                expected: n,
+            });
         }
         let with_tangent = eval.with_tangent;
         let mut residual = vec![0.0; n];
@@ -136,9 +136,14 @@ impl<H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'_, H, L> {
             let col_node = e.dofs[3 * b] / 3;
             for a in 0..m / 3 {
                 let row_node = e.dofs[3 * a] / 3;
-                let (base, len) = self.pattern.node_block(row_node, col_node).ok_or_else(|| {
-                    SolverError::Inconsistent(format!("node block ({row_node}, {col_node}) outside the pattern"))
-                })?;
+                let (base, len) =
+                    self.pattern
+                        .node_block(row_node, col_node)
+                        .ok_or_else(|| SolverError::OutsidePattern {
+                            row: 3 * row_node,
+                            col: 3 * col_node,
+                            hint: " (a node block of an element)",
+                        })?;
                 for k in 0..3 {
                     if !free[3 * b + k] {
                         continue;

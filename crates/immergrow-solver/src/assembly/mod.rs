@@ -314,9 +314,10 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
             });
         }
         if !self.rules.has_fictitious() {
-            return Err(SolverError::Inconsistent(
-                "the α-method needs the fictitious-part rules (CellRules::build_fictitious)".into(),
-            ));
+            return Err(SolverError::MissingRules {
+                term: "the α-method",
+                rules: "the fictitious-part rules (CellRules::build_fictitious)",
+            });
         }
         self.alpha = Some(alpha);
         Ok(self)
@@ -341,7 +342,7 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
             } else {
                 ""
             };
-            SolverError::Inconsistent(format!("constant-form entry ({r}, {c}) outside the pattern{hint}"))
+            SolverError::OutsidePattern { row: r, col: c, hint }
         })?;
         let positioned: Vec<(usize, f64)> = summed
             .iter()
@@ -372,9 +373,10 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
             });
         }
         if !self.rules.has_surface() {
-            return Err(SolverError::Inconsistent(
-                "an embedded Dirichlet condition needs surface rules (RuleOptions::surface)".into(),
-            ));
+            return Err(SolverError::MissingRules {
+                term: "an embedded Dirichlet condition",
+                rules: "surface rules (RuleOptions::surface)",
+            });
         }
         self.dirichlet = Some(condition);
         Ok(self)
@@ -385,14 +387,15 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
     /// pattern is kept.
     pub fn with_surface_load(mut self, load: &'a dyn SurfaceLoad) -> Result<Self, SolverError> {
         if self.comm.is_some() {
-            return Err(SolverError::Inconsistent(
-                "surface loads are not supported in a distributed run".into(),
-            ));
+            return Err(SolverError::NotDistributed {
+                feature: "a surface load",
+            });
         }
         if !self.rules.has_surface() {
-            return Err(SolverError::Inconsistent(
-                "a surface load needs surface rules (RuleOptions::surface)".into(),
-            ));
+            return Err(SolverError::MissingRules {
+                term: "a surface load",
+                rules: "surface rules (RuleOptions::surface)",
+            });
         }
         self.surface_loads.push(load);
         Ok(self)
@@ -407,9 +410,9 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
     /// total J and the Cauchy stress of F_total.
     pub fn with_reference_map(mut self, map: &'a ReferenceMap) -> Result<Self, SolverError> {
         if self.comm.is_some() {
-            return Err(SolverError::Inconsistent(
-                "staged growth (a reference map) is not supported in a distributed run".into(),
-            ));
+            return Err(SolverError::NotDistributed {
+                feature: "staged growth (a reference map)",
+            });
         }
         if map.space().n_nodes() != self.space.n_nodes() || map.space().degree() != self.space.degree() {
             return Err(SolverError::Inconsistent(

@@ -132,10 +132,11 @@ impl<H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'_, H, L> {
                 if self.dofs.is_constrained(dc) {
                     continue;
                 }
-                let pos = self
-                    .pattern
-                    .position(dr, dc)
-                    .ok_or_else(|| SolverError::Inconsistent(format!("entry ({dr}, {dc}) outside the pattern")))?;
+                let pos = self.pattern.position(dr, dc).ok_or(SolverError::OutsidePattern {
+                    row: dr,
+                    col: dc,
+                    hint: " (the growth predictor)",
+                })?;
                 values[pos] += e.matrix[r * m + c];
             }
         }

@@ -29,11 +29,7 @@ pub(super) fn accumulated(cell: usize, x0: &[[f64; 3]], shape: &ShapeValues) -> 
             }
         }
     }
-    let f = g.try_inverse().ok_or_else(|| {
-        SolverError::Inconsistent(format!(
-            "the map to the original configuration is singular in cell {cell}"
-        ))
-    })?;
+    let f = g.try_inverse().ok_or(SolverError::SingularReferenceMap { cell })?;
     let jacobian = f.determinant();
     Ok(Accumulated {
         original,

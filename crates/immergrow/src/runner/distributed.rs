@@ -32,10 +32,7 @@ pub(super) fn distribution(scene: &Scene) -> Result<Option<Box<dyn Communicator>
     if scene.solver.linear != LinearMethod::Petsc {
         return Ok(None);
     }
-    let comm = immergrow_petsc::PetscCommunicator::world().map_err(|e| RunError::Unsupported {
-        key: "solver.linear",
-        reason: e.to_string(),
-    })?;
+    let comm = immergrow_petsc::PetscCommunicator::world().map_err(|e| RunError::setting("solver.linear", e))?;
     Ok((comm.size() > 1).then(|| Box::new(comm) as Box<dyn Communicator>))
 }
 

@@ -83,6 +83,15 @@ pub enum RunError {
         /// Why.
         reason: String,
     },
+    /// The library refused a scene setting's value (the source says why).
+    #[error("`{key}`: {source}")]
+    Setting {
+        /// Scene key.
+        key: &'static str,
+        /// The library's error.
+        #[source]
+        source: Box<dyn std::error::Error + Send + Sync>,
+    },
     /// The output directory could not be created.
     #[error("cannot create the output directory {path}: {source}")]
     OutputDir {
@@ -97,13 +106,21 @@ pub enum RunError {
 }
 
 impl RunError {
+    /// The library's refusal of the value of scene key `key`, kept as the source.
+    pub(crate) fn setting(key: &'static str, source: impl std::error::Error + Send + Sync + 'static) -> Self {
+        RunError::Setting {
+            key,
+            source: Box::new(source),
+        }
+    }
+
     /// Whether the input is at fault (the scene, a setting `run` does not support, the
     /// checkpoint to resume from), rather than the run: the `immergrow` program exits with
     /// 2 for these and 1 for a run that failed.
     pub fn is_bad_input(&self) -> bool {
         matches!(
             self,
-            RunError::Scene(_) | RunError::Unsupported { .. } | RunError::Checkpoint(_)
+            RunError::Scene(_) | RunError::Unsupported { .. } | RunError::Setting { .. } | RunError::Checkpoint(_)
         )
     }
 }
@@ -150,17 +167,12 @@ fn run_from(
 ) -> Result<Summary, RunError> {
     match scene.material.model {
         MaterialModel::NeoHookean { lambda, mu } => {
-            let elastic = NeoHookean::new(lambda, mu).map_err(|e| RunError::Unsupported {
-                key: "material",
-                reason: e.to_string(),
-            })?;
+            let elastic = NeoHookean::new(lambda, mu).map_err(|e| RunError::setting("material", e))?;
             run_with(scene, elastic, out_dir, events, start)
         }
         MaterialModel::NearlyIncompressible { mu, kappa } => {
-            let elastic = NearlyIncompressibleNeoHookean::new(mu, kappa).map_err(|e| RunError::Unsupported {
-                key: "material",
-                reason: e.to_string(),
-            })?;
+            let elastic =
+                NearlyIncompressibleNeoHookean::new(mu, kappa).map_err(|e| RunError::setting("material", e))?;
             run_with(scene, elastic, out_dir, events, start)
         }
     }
@@ -359,5 +371,23 @@ impl<'a> Run<'a> {
             }
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::RunError;
+    use immergrow_material::NeoHookean;
+    use std::error::Error;
+
+    /// A refused setting keeps the library's error as its source, and is bad input.
+    #[test]
+    fn a_refused_setting_keeps_its_source() {
+        let refused = NeoHookean::new(10.0, -1.0).unwrap_err();
+        let err = RunError::setting("material", refused.clone());
+        assert!(err.is_bad_input());
+        let source = err.source().expect("the library's error is kept");
+        assert_eq!(source.to_string(), refused.to_string());
+        assert_eq!(err.to_string(), format!("`material`: {refused}"));
     }
 }

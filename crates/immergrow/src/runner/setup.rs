@@ -192,11 +192,8 @@ impl<H: Hyperelastic + Sync + Send + Clone + 'static> StageSetup<H> {
         }
         if let GrowthKind::Fibre { fibre } = scene.growth.kind {
             // F_g = I + (ϑ − 1) d₀ ⊗ d₀ with the scene's (uniform) fibre d₀.
-            let tensor =
-                GrowthTensor::transversely_isotropic(1.0, Vector3::from(fibre)).map_err(|e| RunError::Unsupported {
-                    key: "growth.fibre",
-                    reason: e.to_string(),
-                })?;
+            let tensor = GrowthTensor::transversely_isotropic(1.0, Vector3::from(fibre))
+                .map_err(|e| RunError::setting("growth.fibre", e))?;
             problem = problem.with_initial_growth_state(GrowthState::new(tensor));
         }
         let mut stabilization = "none".to_string();
@@ -304,10 +301,7 @@ fn contact_term(scene: &Scene, h_min: f64) -> Result<Option<ContactTerm>, RunErr
         ContactMethod::Penalty => immergrow_contact::ContactMethod::Penalty,
         ContactMethod::AugmentedLagrangian => immergrow_contact::ContactMethod::AugmentedLagrangian,
     };
-    let law =
-        ContactLaw::new(c.penalty * scene.material.model.mu() / h_min, method).map_err(|e| RunError::Unsupported {
-            key: "contact.penalty",
-            reason: e.to_string(),
-        })?;
+    let law = ContactLaw::new(c.penalty * scene.material.model.mu() / h_min, method)
+        .map_err(|e| RunError::setting("contact.penalty", e))?;
     Ok(Some(ContactTerm::new(scene.obstacles()?, law)))
 }

@@ -69,10 +69,7 @@ fn petsc_solver(
         Some(starts) => PetscSolver::distributed(config, Some(coordinates), starts, symmetric),
         None => PetscSolver::new(config, Some(coordinates)),
     }
-    .map_err(|e| RunError::Unsupported {
-        key: "solver.petsc",
-        reason: e.to_string(),
-    })?;
+    .map_err(|e| RunError::setting("solver.petsc", e))?;
     Ok(Box::new(solver))
 }
 

@@ -9,9 +9,7 @@ use super::summary::{step_summary, write_summary, CellCounts, StageSummary, Stag
 use super::{distributed, timing, Run, RunError, RunEvent};
 use crate::scene::{ContactMethod, Scene};
 use immergrow_material::{Hyperelastic, PrescribedGrowth};
-use immergrow_solver::{
-    solve_from_position, Communicator, ContactTerm, LinearSolver, LoadPosition, Problem, StepRecord,
-};
+use immergrow_solver::{Communicator, ContactTerm, LinearSolver, LoadPosition, Newton, Problem, StepRecord};
 use std::path::Path;
 use std::time::Instant;
 
@@ -146,22 +144,17 @@ impl Run<'_> {
         };
         let mut observer =
             |record: &StepRecord, u: &[f64], reached: &LoadPosition| writer.converged(record, u, reached);
-        let options = &context.options;
+        let newton = Newton::new(problem, context.options)
+            .resume(start.u, start.position)
+            .linear_solver(linear)
+            .observer(&mut observer);
         let result = match (setup.contact.as_ref(), self.scene.contact.as_ref()) {
             (Some(term), Some(c)) if c.method == ContactMethod::AugmentedLagrangian => {
                 let mut uzawa = term.augment(c.tolerance, c.max_updates);
                 let mut update = |u: &[f64]| uzawa.update(problem, u);
-                solve_from_position(
-                    problem,
-                    start.u,
-                    start.position,
-                    options,
-                    linear,
-                    &mut observer,
-                    Some(&mut update),
-                )
+                newton.augmented(&mut update).run()
             }
-            _ => solve_from_position(problem, start.u, start.position, options, linear, &mut observer, None),
+            _ => newton.run(),
         };
         let (output_seconds, mut output_error) = (writer.seconds, writer.error.take());
         let newton_seconds = newton_start.elapsed().as_secs_f64() - output_seconds;
