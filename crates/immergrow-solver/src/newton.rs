@@ -152,7 +152,7 @@ impl StepRecord {
     }
 }
 
-/// The result of [`solve`].
+/// The result of [`Newton::run`].
 #[derive(Debug, Clone)]
 pub struct NewtonResult {
     /// The dof vector at t = 1.
