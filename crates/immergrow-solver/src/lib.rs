@@ -54,6 +54,7 @@
 
 pub mod assembly;
 pub mod condition;
+pub mod constraints;
 pub mod contact;
 pub mod dilatation;
 pub mod dofs;
@@ -84,4 +85,5 @@ pub use newton::{
 };
 pub use partition::{Communicator, SlabPartition};
 pub use pattern::SparsityPattern;
+pub use stabilization::GhostPenalty;
 pub use surface_load::{SurfaceLoad, SurfacePoint, SurfaceTraction};

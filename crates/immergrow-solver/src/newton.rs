@@ -590,6 +590,9 @@ impl<'r, 'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Newton<'r, 'a, H, L> {
             observer,
             augmentation,
         } = self;
+        if start.is_none() {
+            warn_unconstrained(problem);
+        }
         let (u, position) = start.unwrap_or_else(|| (vec![0.0; problem.dofs.n_dofs()], LoadPosition::start(&options)));
         let mut default_linear;
         let linear = match linear {
@@ -605,6 +608,29 @@ impl<'r, 'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Newton<'r, 'a, H, L> {
             None => &mut ignore,
         };
         load_stepping(problem, u, position, &options, linear, observer, augmentation)
+    }
+}
+
+/// Warns (log) of what the problem leaves free ([`crate::constraints`]): rigid-body motions
+/// that neither a constrained dof nor an embedded displacement condition stops, and grid
+/// faces that the body fills with nothing constrained on them.
+fn warn_unconstrained<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(problem: &Problem<'_, H, L>) {
+    if !problem.has_embedded_dirichlet() {
+        let free = crate::constraints::free_rigid_body_modes(problem.space, problem.dofs);
+        if free > 0 {
+            log::warn!(
+                "{free} rigid-body motion(s) are held by no constraint (symmetry plane, fixed face or \
+                 surface displacement): the tangent is singular along them unless a load holds them"
+            );
+        }
+    }
+    let clipped = crate::constraints::clipped_faces(problem.space, problem.rules, problem.dofs);
+    if !clipped.is_empty() {
+        log::warn!(
+            "the body fills the grid up to the face(s) {} with nothing constrained there: if it \
+             extends beyond the grid it is clipped, and the cut face is traction-free",
+            clipped.join(", ")
+        );
     }
 }
 

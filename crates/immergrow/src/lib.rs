@@ -41,6 +41,16 @@ pub use immergrow_mesh as mesh;
 pub use immergrow_quadrature as quadrature;
 pub use immergrow_solver as solver;
 
+pub mod prelude;
+
+/// faer, whose sparse matrices appear in [`solver::LinearSolver`]'s signature.
+pub use faer;
+/// The logging facade the crates report through (warnings such as a clipped body or a free
+/// rigid motion): install a logger (`env_logger`, or [`logging`]) to see them.
+pub use log;
+/// nalgebra, whose `Vector3` and `Matrix3` appear in the material and solver signatures.
+pub use nalgebra;
+
 /// The README's example, compiled and run as a doc test so that it cannot go stale.
 #[cfg(doctest)]
 #[doc = include_str!("../../../README.md")]

@@ -363,6 +363,12 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
         Ok(self)
     }
 
+    /// Whether an embedded Dirichlet condition ([`Problem::with_embedded_dirichlet`]) holds
+    /// the body.
+    pub fn has_embedded_dirichlet(&self) -> bool {
+        self.dirichlet.is_some()
+    }
+
     /// Adds u = g on the zero level set by Nitsche's method or by penalty (β > 0). The rules
     /// need surface rules.
     pub fn with_embedded_dirichlet(mut self, condition: EmbeddedDirichlet<'a>) -> Result<Self, SolverError> {

@@ -1,13 +1,15 @@
 //! `immergrow run`: a scene solved end to end, with its summary and VTK output.
 //!
-//! A run is a short sequence of named steps ([`run`]):
+//! A run is a short sequence of named steps ([`run`]); the private modules named here hold
+//! them:
 //! 1. begin: the output directory, the summary (or the one of the checkpoint resumed from);
-//! 2. per stage ([`setup::StageSetup`]): cell rules, dofs, material, stabilisation,
-//!    conditions, contact, then the [`Problem`] borrowing them and its linear solver;
-//! 3. solve the stage's load steps ([`stage`]): after every converged step its summary
+//! 2. per stage (`setup::StageSetup`): cell rules, dofs, material, stabilisation,
+//!    conditions, contact, then the [`Problem`](crate::solver::Problem) borrowing them and
+//!    its linear solver;
+//! 3. solve the stage's load steps (`stage`): after every converged step its summary
 //!    entry, VTK files, `summary.json` and the checkpoint are written;
-//! 4. between stages, map the grown body back onto the grid ([`mapping`]);
-//! 5. after the last stage: probes, volumes and errors ([`report`]), then the summary's
+//! 4. between stages, map the grown body back onto the grid (`mapping`);
+//! 5. after the last stage: probes, volumes and errors (`report`), then the summary's
 //!    status `complete` (or `failed` with the reason, and the run's error returned).
 //!
 //! Phases (each timed in the summary): `setup` (grid, level set, classification and cut-cell
