@@ -2,7 +2,7 @@
 //! rule and the per-cell rules; and the census printed by `immergrow check`.
 
 use super::error::SceneErrorKind;
-use super::locate::{child, element, Problem};
+use super::locate::{child, element, SceneProblem};
 use super::{LevelSetMethod, Quadrature, Scene, SceneError, Shape};
 use immergrow_contact::{LevelSetObstacle, Obstacle, PlaneObstacle, SphereObstacle};
 use immergrow_geometry::image::{read_nifti, VoxelImage};
@@ -141,11 +141,11 @@ impl Census {
 }
 
 /// A geometry error of the shape at `path`, keyed by the parameter it names.
-fn shape_problem(path: &str, e: GeometryError) -> Problem {
+fn shape_problem(path: &str, e: GeometryError) -> SceneProblem {
     match e {
-        GeometryError::InvalidParameter { name, reason } => Problem::invalid(child(path, name), reason),
-        GeometryError::Image(e) => Problem::new(SceneErrorKind::Image, child(path, "path"), e.to_string()),
-        other => Problem::invalid(path, other.to_string()),
+        GeometryError::InvalidParameter { name, reason } => SceneProblem::invalid(child(path, name), reason),
+        GeometryError::Image(e) => SceneProblem::new(SceneErrorKind::Image, child(path, "path"), e.to_string()),
+        other => SceneProblem::invalid(path, other.to_string()),
     }
 }
 
@@ -155,8 +155,9 @@ impl Scene {
         self.grid_problem().map_err(|p| self.error(p))
     }
 
-    pub(crate) fn grid_problem(&self) -> Result<Grid<3>, Problem> {
-        Grid::new(self.mesh.min, self.mesh.max, self.mesh.cells).map_err(|e| Problem::invalid("mesh", e.to_string()))
+    pub(crate) fn grid_problem(&self) -> Result<Grid<3>, SceneProblem> {
+        Grid::new(self.mesh.min, self.mesh.max, self.mesh.cells)
+            .map_err(|e| SceneProblem::invalid("mesh", e.to_string()))
     }
 
     /// The displacement space: continuous Q1, Q2 or Q3 (`mesh.degree`) on [`Scene::grid`].
@@ -164,9 +165,9 @@ impl Scene {
         self.space_problem().map_err(|p| self.error(p))
     }
 
-    pub(crate) fn space_problem(&self) -> Result<LagrangeSpace<3>, Problem> {
+    pub(crate) fn space_problem(&self) -> Result<LagrangeSpace<3>, SceneProblem> {
         LagrangeSpace::new(self.grid_problem()?, self.mesh.degree)
-            .map_err(|e| Problem::invalid("mesh.degree", e.to_string()))
+            .map_err(|e| SceneProblem::invalid("mesh.degree", e.to_string()))
     }
 
     /// The exact geometry of `[geometry]`: the analytic shape, CSG tree or image level set
@@ -175,13 +176,13 @@ impl Scene {
         self.level_set_problem().map_err(|p| self.error(p))
     }
 
-    pub(crate) fn level_set_problem(&self) -> Result<Box<dyn LevelSet<3>>, Problem> {
+    pub(crate) fn level_set_problem(&self) -> Result<Box<dyn LevelSet<3>>, SceneProblem> {
         self.shape_level_set(&self.geometry.shape, "geometry", &mut Images::new())
     }
 
     /// The level set of `shape` (at key `path`); images already read (by resolved path) are
     /// shared, so that parts naming one file hold one copy of it.
-    fn shape_level_set(&self, shape: &Shape, path: &str, images: &mut Images) -> Result<DynLevelSet<3>, Problem> {
+    fn shape_level_set(&self, shape: &Shape, path: &str, images: &mut Images) -> Result<DynLevelSet<3>, SceneProblem> {
         let bad = |e| shape_problem(path, e);
         Ok(match shape {
             Shape::Sphere { center, radius } => Box::new(Sphere::new(*center, *radius).map_err(bad)?),
@@ -202,7 +203,7 @@ impl Scene {
                     1
                 };
                 if parts.len() < min_parts {
-                    return Err(Problem::invalid(
+                    return Err(SceneProblem::invalid(
                         child(path, "parts"),
                         format!(
                             "a {} needs at least {min_parts} part(s), {} given",
@@ -222,11 +223,13 @@ impl Scene {
                     Shape::Intersection { .. } => Box::new(Intersection::new(built).map_err(bad)?),
                     _ => {
                         let rest = built.split_off(1);
-                        let first = built.pop().ok_or_else(|| Problem::invalid(key.clone(), "no parts"))?;
+                        let first = built
+                            .pop()
+                            .ok_or_else(|| SceneProblem::invalid(key.clone(), "no parts"))?;
                         let removed: DynLevelSet<3> = if rest.len() == 1 {
                             rest.into_iter()
                                 .next()
-                                .ok_or_else(|| Problem::invalid(key.clone(), "no parts"))?
+                                .ok_or_else(|| SceneProblem::invalid(key.clone(), "no parts"))?
                         } else {
                             Box::new(Union::new(rest).map_err(bad)?)
                         };
@@ -236,7 +239,7 @@ impl Scene {
             }
             Shape::Image { path: file, threshold } => {
                 if !threshold.is_finite() {
-                    return Err(Problem::invalid(
+                    return Err(SceneProblem::invalid(
                         child(path, "threshold"),
                         "the threshold must be finite",
                     ));
@@ -256,17 +259,17 @@ impl Scene {
         })
     }
 
-    fn read_image(&self, file: &std::path::Path, path: &str) -> Result<VoxelImage, Problem> {
+    fn read_image(&self, file: &std::path::Path, path: &str) -> Result<VoxelImage, SceneProblem> {
         let resolved = self.resolve(file);
         if !resolved.is_file() {
-            return Err(Problem::new(
+            return Err(SceneProblem::new(
                 SceneErrorKind::Image,
                 child(path, "path"),
                 format!("the image file {} does not exist", resolved.display()),
             ));
         }
         let image = read_nifti(&resolved).map_err(|e| {
-            Problem::new(
+            SceneProblem::new(
                 SceneErrorKind::Image,
                 child(path, "path"),
                 format!("cannot read the image: {e}"),
@@ -278,7 +281,7 @@ impl Scene {
         if let Some(first) = data.iter().position(|v| !v.is_finite()) {
             let [nx, ny, _] = image.dims();
             let count = data.iter().filter(|v| !v.is_finite()).count();
-            return Err(Problem::new(
+            return Err(SceneProblem::new(
                 SceneErrorKind::Image,
                 child(path, "path"),
                 format!(
@@ -302,7 +305,7 @@ impl Scene {
         self.body_problem().map_err(|p| self.error(p))
     }
 
-    pub(crate) fn body_problem(&self) -> Result<BodyLevelSet, Problem> {
+    pub(crate) fn body_problem(&self) -> Result<BodyLevelSet, SceneProblem> {
         let exact = self.level_set_problem()?;
         match self.geometry.levelset {
             LevelSetMethod::Exact => Ok(BodyLevelSet::Exact(exact)),
@@ -322,7 +325,7 @@ impl Scene {
                 };
                 averaged
                     .map(|d| BodyLevelSet::Discrete(Box::new(d)))
-                    .map_err(|e| Problem::invalid("geometry.average_order", e.to_string()))
+                    .map_err(|e| SceneProblem::invalid("geometry.average_order", e.to_string()))
             }
         }
     }
@@ -356,7 +359,8 @@ impl Scene {
         let mut images = Images::new();
         for (i, shape) in contact.obstacles.iter().enumerate() {
             let path = element("contact.obstacles", i);
-            let bad = |e: immergrow_contact::ContactError| self.error(Problem::invalid(path.clone(), e.to_string()));
+            let bad =
+                |e: immergrow_contact::ContactError| self.error(SceneProblem::invalid(path.clone(), e.to_string()));
             out.push(match shape {
                 Shape::Plane { point, normal } => Box::new(PlaneObstacle::new(*point, *normal).map_err(bad)?),
                 Shape::Sphere { center, radius } => Box::new(SphereObstacle::new(*center, *radius).map_err(bad)?),
@@ -415,7 +419,7 @@ impl Scene {
             ..self.rule_options()
         };
         CellRules::build(&grid, body, method, options)
-            .map_err(|e| self.error(Problem::invalid("quadrature", e.to_string())))
+            .map_err(|e| self.error(SceneProblem::invalid("quadrature", e.to_string())))
     }
 
     /// The rules of a distributed run's process: the classification `kinds` of every cell
@@ -435,7 +439,7 @@ impl Scene {
             ..self.rule_options()
         };
         CellRules::from_kinds(&grid, body, method, options, kinds, Some(cells))
-            .map_err(|e| self.error(Problem::invalid("quadrature", e.to_string())))
+            .map_err(|e| self.error(SceneProblem::invalid("quadrature", e.to_string())))
     }
 
     /// The classification of the cells `cells` of the scene's grid for `body` (no quadrature).
@@ -446,7 +450,7 @@ impl Scene {
     ) -> Result<Vec<CellKind>, SceneError> {
         let grid = self.grid()?;
         classify_cells_in(&grid, body, self.geometry_degree(), cells)
-            .map_err(|e| self.error(Problem::invalid("geometry", e.to_string())))
+            .map_err(|e| self.error(SceneProblem::invalid("geometry", e.to_string())))
     }
 
     /// Cell and unknown counts of the scene on its mesh (classification only, no quadrature).
@@ -457,21 +461,21 @@ impl Scene {
         Ok(census_of(self, &space, &kinds))
     }
 
-    pub(crate) fn classify(&self, body: &BodyLevelSet) -> Result<Vec<CellKind>, Problem> {
+    pub(crate) fn classify(&self, body: &BodyLevelSet) -> Result<Vec<CellKind>, SceneProblem> {
         classify_cells(&self.grid_problem()?, body, self.geometry_degree())
-            .map_err(|e| Problem::invalid("geometry", e.to_string()))
+            .map_err(|e| SceneProblem::invalid("geometry", e.to_string()))
     }
 }
 
 /// The [`CutQuadrature`] of a `[quadrature]` section.
-pub(crate) fn quadrature_of(q: &Quadrature) -> Result<Box<dyn CutQuadrature>, Problem> {
+pub(crate) fn quadrature_of(q: &Quadrature) -> Result<Box<dyn CutQuadrature>, SceneProblem> {
     let bad = |e: immergrow_quadrature::QuadratureError| {
         let key = if matches!(e, immergrow_quadrature::QuadratureError::DepthTooLarge { .. }) {
             "quadrature.depth"
         } else {
             "quadrature.order"
         };
-        Problem::invalid(key, e.to_string())
+        SceneProblem::invalid(key, e.to_string())
     };
     Ok(match *q {
         Quadrature::Saye { order } => Box::new(Saye::new(order).map_err(bad)?),

@@ -38,9 +38,10 @@ pub(crate) enum Anchor {
     InString(usize),
 }
 
-/// A problem found before its place in the file is known.
+/// A problem of a scene, keyed by its path (`geometry.radius`) but found before its place in
+/// the file is known: [`SceneProblem::into_error`] locates it with the file's [`Locator`].
 #[derive(Debug, Clone)]
-pub(crate) struct Problem {
+pub(crate) struct SceneProblem {
     pub kind: SceneErrorKind,
     pub key: String,
     /// The value as held by the scene, used when the file does not show it.
@@ -49,7 +50,7 @@ pub(crate) struct Problem {
     pub anchor: Anchor,
 }
 
-impl Problem {
+impl SceneProblem {
     /// A problem with the value of `key`.
     pub fn new(kind: SceneErrorKind, key: impl Into<String>, message: impl Into<String>) -> Self {
         Self {
@@ -280,7 +281,7 @@ impl Locator {
     }
 
     /// Fills in the line, column and written value of `problem`'s key.
-    fn place(&self, problem: &Problem, error: &mut SceneError) {
+    fn place(&self, problem: &SceneProblem, error: &mut SceneError) {
         let Some((entry, exact)) = self.nearest(&problem.key) else {
             return;
         };
@@ -356,12 +357,12 @@ mod tests {
     fn problems_are_placed_at_the_value_or_the_nearest_written_ancestor() {
         let text = "[growth]\ntheta = \"1 + q\"\n";
         let loc = locator(text);
-        let e = Problem::new(SceneErrorKind::Expression, "growth.theta", "unknown name")
+        let e = SceneProblem::new(SceneErrorKind::Expression, "growth.theta", "unknown name")
             .at_column(5)
             .into_error("s.toml", Some(&loc));
         assert_eq!((e.line, e.column), (Some(2), Some(14)));
         assert_eq!(e.value.as_deref(), Some("\"1 + q\""));
-        let e = Problem::invalid("growth.fibre", "missing").into_error("s.toml", Some(&loc));
+        let e = SceneProblem::invalid("growth.fibre", "missing").into_error("s.toml", Some(&loc));
         assert_eq!((e.line, e.column), (Some(1), Some(2)));
         assert_eq!(e.value, None);
     }
