@@ -26,6 +26,8 @@
 //! ```
 
 #![deny(missing_docs)]
+// Functions over clippy.toml's too-many-lines-threshold (100) are split when written.
+#![warn(clippy::too_many_lines)]
 
 pub mod benchmarks;
 pub mod checkpoint;

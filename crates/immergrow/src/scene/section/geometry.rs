@@ -258,8 +258,9 @@ pub(crate) fn convert(raw: Option<&RawShape>) -> Result<Geometry, SceneProblem> 
     })
 }
 
-/// The shape of `[geometry]` (`top`), of one of its parts or of an obstacle, at key `path`.
-pub(crate) fn convert_shape(raw: &RawShape, path: &str, top: bool) -> Result<Shape, SceneProblem> {
+/// The shape's name (the default sphere for `[geometry]` itself), after checking that only
+/// the keys of that shape (and, on `[geometry]`, of the table itself) are given.
+fn shape_name_and_keys(raw: &RawShape, path: &str, top: bool) -> Result<ShapeName, SceneProblem> {
     if !top {
         for (key, given) in [
             ("levelset", raw.levelset.is_some()),
@@ -321,6 +322,12 @@ pub(crate) fn convert_shape(raw: &RawShape, path: &str, top: bool) -> Result<Sha
         shape_word(name)
     );
     only(path, &present, allowed, &kind)?;
+    Ok(name)
+}
+
+/// The shape of `[geometry]` (`top`), of one of its parts or of an obstacle, at key `path`.
+pub(crate) fn convert_shape(raw: &RawShape, path: &str, top: bool) -> Result<Shape, SceneProblem> {
+    let name = shape_name_and_keys(raw, path, top)?;
     let origin = [0.0; 3];
     Ok(match name {
         ShapeName::Sphere => Shape::Sphere {
