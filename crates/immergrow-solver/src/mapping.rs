@@ -544,8 +544,8 @@ impl ReferenceMap {
     /// The map for the deformed configuration: at every node y of the grid,
     /// X₀_new(y) = X₀(X(y)) with X(y) the (continued, up to `reach` cells) pre-image; a node
     /// no cell reaches keeps its own position (it lies far outside the body and is never
-    /// used). Returns the map and the number of nodes reached by continuation and not at all.
-    pub fn transfer(&self, deformed: &DeformedMesh<'_>, reach: f64) -> Result<(ReferenceMap, [usize; 2]), SolverError> {
+    /// used). Returns the map with the number of nodes reached by continuation and not at all.
+    pub fn transfer(&self, deformed: &DeformedMesh<'_>, reach: f64) -> Result<Transferred, SolverError> {
         let space = &self.space;
         let results: Vec<Result<([f64; 3], u8), SolverError>> = (0..space.n_nodes())
             .into_par_iter()
@@ -566,14 +566,26 @@ impl ReferenceMap {
             }
             original.push(x0);
         }
-        Ok((
-            ReferenceMap {
+        Ok(Transferred {
+            map: ReferenceMap {
                 space: space.clone(),
                 original,
             },
-            counts,
-        ))
+            nodes_continued: counts[0],
+            nodes_outside: counts[1],
+        })
     }
+}
+
+/// A [`ReferenceMap`] carried through a deformation ([`ReferenceMap::transfer`]).
+#[derive(Debug, Clone)]
+pub struct Transferred {
+    /// The map for the deformed configuration.
+    pub map: ReferenceMap,
+    /// Grid nodes whose original position came from a continued pre-image.
+    pub nodes_continued: usize,
+    /// Grid nodes no deformed cell reaches (they keep their own position).
+    pub nodes_outside: usize,
 }
 
 /// The state a staged growth continues from after one stage (see [`next_stage`]).
@@ -605,7 +617,11 @@ pub fn next_stage(
 ) -> Result<NextStage, SolverError> {
     let deformed = DeformedMesh::new(space, dofs, u)?;
     let projection = project_level_set(&deformed, level_set, options)?;
-    let (map, [nodes_continued, nodes_outside]) = map.transfer(&deformed, options.reach)?;
+    let Transferred {
+        map,
+        nodes_continued,
+        nodes_outside,
+    } = map.transfer(&deformed, options.reach)?;
     Ok(NextStage {
         level_set: projection.level_set,
         map,

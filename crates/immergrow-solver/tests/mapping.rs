@@ -119,7 +119,8 @@ fn compatible_growth_maps_the_ball_onto_the_grown_ball_at_second_order() {
         eprintln!("n = {n}: relative volume error {e:.3e}, points {:?}", projected.points);
         errors.push(e);
         // The map to the original configuration: X₀ = x / 2, F_acc = 2 I.
-        let (map, counts) = ReferenceMap::identity(&space).transfer(&mesh, 2.0).unwrap();
+        let transferred = ReferenceMap::identity(&space).transfer(&mesh, 2.0).unwrap();
+        let map = &transferred.map;
         let acc = map
             .at(space.grid().locate([0.3, 0.2, 0.1]).unwrap().0, [0.5; 3])
             .unwrap();
@@ -128,7 +129,7 @@ fn compatible_growth_maps_the_ball_onto_the_grown_ball_at_second_order() {
                 let expected = if r == c { 2.0 } else { 0.0 };
                 assert!(
                     (acc.deformation_gradient[(r, c)] - expected).abs() < 1e-10,
-                    "{acc:?} {counts:?}"
+                    "{acc:?} {transferred:?}"
                 );
             }
         }

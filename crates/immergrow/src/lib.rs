@@ -32,6 +32,7 @@
 pub mod benchmarks;
 pub mod checkpoint;
 pub mod logging;
+pub mod output;
 pub mod runner;
 pub mod scene;
 

@@ -25,7 +25,12 @@ pub(super) fn to_next_stage<H>(
     carried: &Carried,
 ) -> Result<Mapped, RunError> {
     let (mapped, seconds) = timing::timed(|| map(scene, context, setup, u, carried));
-    let (carried, quadrature_points, [nodes_continued, nodes_outside]) = mapped?;
+    let MappedState {
+        carried,
+        quadrature_points,
+        nodes_continued,
+        nodes_outside,
+    } = mapped?;
     Ok(Mapped {
         carried,
         summary: MappingSummary {
@@ -37,7 +42,14 @@ pub(super) fn to_next_stage<H>(
     })
 }
 
-type MappedState = (Carried, [usize; 3], [usize; 2]);
+/// What [`map`] gives: the carried state and the counts of `NextStage`.
+struct MappedState {
+    carried: Carried,
+    /// Projection points: covered, reached by continuation, outside.
+    quadrature_points: [usize; 3],
+    nodes_continued: usize,
+    nodes_outside: usize,
+}
 
 fn map<H>(
     scene: &Scene,
@@ -74,11 +86,14 @@ fn map<H>(
             })
         })
         .collect();
-    let nodes = [next.nodes_continued, next.nodes_outside];
-    let carried = Carried {
-        body: BodyLevelSet::Discrete(Box::new(next.level_set)),
-        map: next.map,
-        probes,
-    };
-    Ok((carried, next.points, nodes))
+    Ok(MappedState {
+        carried: Carried {
+            body: BodyLevelSet::Discrete(Box::new(next.level_set)),
+            map: next.map,
+            probes,
+        },
+        quadrature_points: next.points,
+        nodes_continued: next.nodes_continued,
+        nodes_outside: next.nodes_outside,
+    })
 }

@@ -22,7 +22,6 @@
 
 mod distributed;
 mod mapping;
-mod output;
 mod report;
 mod resume;
 mod setup;
@@ -37,11 +36,11 @@ pub use summary::{
 };
 
 use crate::checkpoint::{self, Checkpoint, CheckpointError, CHECKPOINT_FILE};
+use crate::output::VtkSeries;
 use crate::scene::{MaterialModel, Scene};
 use immergrow_io::IoError;
 use immergrow_material::{Hyperelastic, NearlyIncompressibleNeoHookean, NeoHookean};
 use immergrow_solver::{Communicator, SolverError};
-use output::Output;
 use setup::{Carried, RunContext, StageSetup};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -62,8 +61,7 @@ pub const MAPPING_REACH_CELLS: f64 = 2.0;
 /// O(h^{p+1}), so a probe on the surface can end up just outside the active cells.
 pub const PROBE_REACH_CELLS: f64 = 0.5;
 
-/// Sub-divisions per cell axis of the interface triangulation written to VTK.
-pub const INTERFACE_SUBDIVISIONS: usize = 3;
+pub use crate::output::INTERFACE_SUBDIVISIONS;
 
 /// Everything that can stop a run.
 #[derive(Debug, thiserror::Error)]
@@ -105,6 +103,15 @@ pub enum RunError {
     /// A run cannot be resumed from the checkpoint (missing, damaged, another scene).
     #[error("{0}")]
     Checkpoint(#[from] CheckpointError),
+}
+
+impl From<crate::output::OutputError> for RunError {
+    fn from(e: crate::output::OutputError) -> Self {
+        match e {
+            crate::output::OutputError::Io(e) => RunError::Io(e),
+            crate::output::OutputError::Solver(e) => RunError::Solver(e),
+        }
+    }
 }
 
 impl RunError {
@@ -214,7 +221,7 @@ struct Run<'a> {
     start: Instant,
     /// Seconds of the runs this one continues (resumed from a checkpoint).
     earlier_seconds: f64,
-    output: Output<'a>,
+    output: VtkSeries<'a>,
     summary: Summary,
 }
 
@@ -241,7 +248,7 @@ impl<'a> Run<'a> {
                 Some(c)
             }
         };
-        let mut output = Output::new(out_dir, is_root);
+        let mut output = VtkSeries::new(out_dir, is_root);
         let mut summary = match &resumed {
             None => Summary::new(scene, comm.map_or(1, |c| c.size())),
             Some(c) => resume::restore_output(c, out_dir, &mut output)?,

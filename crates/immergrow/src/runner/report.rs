@@ -2,12 +2,12 @@
 //! deformed volume, the errors against the growing-sphere reference when the scene is that
 //! benchmark, and the quadrature points.
 
-use super::output::write_quadrature_points;
 use super::setup::{Carried, RunContext, StageSetup};
 use super::stage::Solved;
 use super::summary::{Errors, ProbeSummary};
 use super::{Run, RunError, PROBE_BOUNDARY_TOLERANCE, PROBE_REACH_CELLS};
 use crate::benchmarks::growing_sphere::{GrowingSphere, Growth as RadialGrowth, RadialSolution};
+use crate::output::write_quadrature_points;
 use crate::scene::{GrowthKind, MaterialModel, Scene, Shape};
 use immergrow_geometry::LevelSet;
 use immergrow_material::{Hyperelastic, PrescribedGrowth};

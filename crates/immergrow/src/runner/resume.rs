@@ -1,11 +1,11 @@
 //! Checkpoints: what a run writes after every converged step, and how a resumed run restores
 //! its output, its summary, the carried state and the state of its load stepping.
 
-use super::output::Output;
 use super::setup::{Carried, RunContext};
 use super::summary::Summary;
 use super::{Run, RunError};
 use crate::checkpoint::{self, Checkpoint, CheckpointError, CHECKPOINT_FILE};
+use crate::output::VtkSeries;
 use crate::scene::BodyLevelSet;
 use immergrow_mesh::LagrangeSpace;
 use immergrow_solver::mapping::ReferenceMap;
@@ -13,7 +13,7 @@ use immergrow_solver::LoadPosition;
 use std::path::{Path, PathBuf};
 
 /// The output series, the file list and the summary of the checkpoint a run resumes from.
-pub(super) fn restore_output(c: &Checkpoint, out_dir: &Path, output: &mut Output<'_>) -> Result<Summary, RunError> {
+pub(super) fn restore_output(c: &Checkpoint, out_dir: &Path, output: &mut VtkSeries<'_>) -> Result<Summary, RunError> {
     for (time, part, file) in &c.header.collection {
         output.collection.push_part(*time, *part, file.clone())?;
     }
@@ -132,7 +132,7 @@ pub(super) fn write_checkpoint(
     dir: &Path,
     state: CheckpointState<'_>,
     summary: &Summary,
-    output: &Output<'_>,
+    output: &VtkSeries<'_>,
 ) -> Result<(), RunError> {
     let mut arrays = vec![
         ("displacement".to_string(), state.u.to_vec()),

@@ -2,11 +2,11 @@
 //! Lagrangian), and after every converged step its summary entry, VTK files, `summary.json`
 //! and the checkpoint ([`StepWriter`]).
 
-use super::output::{Output, StepLoad};
 use super::resume::{write_checkpoint, CheckpointState, ResumedStage};
 use super::setup::{Carried, RunContext, StageSetup};
 use super::summary::{step_summary, write_summary, CellCounts, StageSummary, StageTimings, Summary, Volumes};
 use super::{distributed, timing, Run, RunError, RunEvent};
+use crate::output::{StepLoad, VtkSeries};
 use crate::scene::{ContactMethod, Scene};
 use immergrow_material::{Hyperelastic, PrescribedGrowth};
 use immergrow_solver::{Communicator, ContactTerm, LinearSolver, LoadPosition, Newton, Problem, StepRecord};
@@ -226,7 +226,7 @@ struct StepWriter<'w, 'o, H> {
     setup: &'w StageSetup<H>,
     problem: &'w StageProblem<'w, H>,
     carried: &'w Carried,
-    output: &'w mut Output<'o>,
+    output: &'w mut VtkSeries<'o>,
     summary: &'w mut Summary,
     events: &'w mut dyn FnMut(RunEvent),
     /// Seconds spent writing.
@@ -298,6 +298,7 @@ impl<H: Hyperelastic + Sync + Send + Clone + 'static> StepWriter<'_, '_, H> {
                 true => Ok(self.output.collection.write(self.out_dir.join("steps.pvd"))?),
                 false => Ok(()),
             })
+            .map_err(RunError::from)
     }
 
     /// The step described on disk (rank 0): `summary.json` and what resuming from it needs.

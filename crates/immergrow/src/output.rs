@@ -1,27 +1,53 @@
-//! The VTK output of a run: per converged step the cells with their fields, the interface
-//! moved by u and the contact points; at the end the quadrature points; the `.pvd` series.
+//! VTK output of a simulation, the writer `immergrow run` uses, for a program of one's own:
+//! per converged step the active cells with their fields (`cells_NNNN.vtu`: u and ψ per
+//! node; ϑ, σ, von Mises, J, J_g, J_e per cell), the interface moved by u
+//! (`interface_NNNN.vtp`) and the contact points with their gap and pressures
+//! (`contact_NNNN.vtp`); the quadrature points; and the `.pvd` series over all of them
+//! ([`VtkSeries::collection`], written with `Collection::write`). Fields and units:
+//! docs/output.md.
+//!
+//! ```text
+//! let mut series = VtkSeries::new(dir, true);
+//! for (index, (t, u)) in steps.iter().enumerate() {
+//!     series.write_step(&problem, &body, u, StepLoad { stage: *t, global: *t }, index + 1)?;
+//! }
+//! series.collection.write(dir.join("steps.pvd"))?;
+//! ```
 
-use super::{RunError, INTERFACE_SUBDIVISIONS};
-use crate::scene::BodyLevelSet;
 use immergrow_geometry::{CellRules, LevelSet};
 use immergrow_io::interface::{triangulate_interface_with, TriangleSurface};
 use immergrow_io::vtk::{BackgroundMesh, Collection, Field, PolyData};
+use immergrow_io::IoError;
 use immergrow_material::{GrowthLaw, Hyperelastic};
-use immergrow_solver::{ContactReport, Problem};
+use immergrow_solver::{ContactReport, Problem, SolverError};
 use std::path::Path;
+
+/// Sub-divisions per cell axis of the interface triangulation written to VTK.
+pub const INTERFACE_SUBDIVISIONS: usize = 3;
+
+/// Why a file of the output could not be written.
+#[derive(Debug, thiserror::Error)]
+pub enum OutputError {
+    /// Writing or building a VTK file failed.
+    #[error("{0}")]
+    Io(#[from] IoError),
+    /// The fields to write could not be evaluated.
+    #[error("{0}")]
+    Solver(#[from] SolverError),
+}
 
 /// The load parameter of a step twice: as the stage's problem sees it (its material maps it to
 /// the whole growth) and of the whole growth (what the output series is indexed by).
 #[derive(Debug, Clone, Copy)]
-pub(super) struct StepLoad {
+pub struct StepLoad {
     /// t ∈ (0, 1] of the stage.
     pub stage: f64,
     /// t0 + span · stage, of the whole growth.
     pub global: f64,
 }
 
-/// The files of a run's output directory, as they are written.
-pub(super) struct Output<'a> {
+/// The files of an output directory, as they are written, and their `.pvd` series.
+pub struct VtkSeries<'a> {
     dir: &'a Path,
     /// The `.pvd` series: (load parameter, part, file).
     pub collection: Collection,
@@ -33,8 +59,9 @@ pub(super) struct Output<'a> {
     is_root: bool,
 }
 
-impl<'a> Output<'a> {
-    /// Nothing written yet into `dir`.
+impl<'a> VtkSeries<'a> {
+    /// Nothing written yet into `dir`; only a root (`is_root`, rank 0 of a distributed run)
+    /// writes files, every process takes part in the collective field evaluation.
     pub fn new(dir: &'a Path, is_root: bool) -> Self {
         Self {
             dir,
@@ -51,15 +78,18 @@ impl<'a> Output<'a> {
     }
 }
 
-impl Output<'_> {
+impl VtkSeries<'_> {
+    /// Writes step `index` (from 1) of `problem` at the dof vector `u`: the active cells
+    /// with their fields and the interface of `body` (its level set in the problem's
+    /// reference configuration) moved by u, both added to the series at `load.global`.
     pub fn write_step<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
         &mut self,
         problem: &Problem<'_, H, L>,
-        body: &BodyLevelSet,
+        body: &dyn LevelSet<3>,
         u: &[f64],
         load: StepLoad,
         index: usize,
-    ) -> Result<(), RunError> {
+    ) -> Result<(), OutputError> {
         let space = problem.space;
         let cells = problem.dofs.active_cells();
         let t = load.global;
@@ -132,9 +162,9 @@ impl Output<'_> {
     }
 }
 
-impl Output<'_> {
+impl VtkSeries<'_> {
     /// The surface points at their deformed positions with the contact gap and pressure.
-    pub fn write_contact(&mut self, report: &ContactReport, t: f64, index: usize) -> Result<(), RunError> {
+    pub fn write_contact(&mut self, report: &ContactReport, t: f64, index: usize) -> Result<(), OutputError> {
         let mut poly = PolyData::new(report.points.iter().map(|p| p.spatial_position).collect())?;
         poly.set_vertices(true);
         poly.add_point_field(Field::scalar(
@@ -158,13 +188,13 @@ impl Output<'_> {
 /// with their weights, and the surface points with normals when surface rules exist. In a
 /// distributed run (`piece` = (rank, size)) every process writes its own cells' points as
 /// `quadrature_points_<rank>.vtp` (and `surface_points_<rank>.vtp`); rank 0 lists them all.
-pub(super) fn write_quadrature_points(
+pub fn write_quadrature_points(
     rules: &CellRules<3>,
     cells: &[usize],
     dir: &Path,
     piece: Option<(usize, usize)>,
     files: &mut Vec<String>,
-) -> Result<(), RunError> {
+) -> Result<(), OutputError> {
     let name = |base: &str, rank: usize| match piece {
         Some(_) => format!("{base}_{rank}.vtp"),
         None => format!("{base}.vtp"),
