@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::{material, radial};
+use common::{eighth_ball, material, radial};
 
 use immergrow_geometry::{CellRules, DiscreteLevelSet, RuleOptions, Sphere};
 use immergrow_mesh::{Grid, LagrangeSpace};
@@ -14,7 +14,7 @@ use immergrow_solver::ordering::{nested_dissection, nested_dissection_with};
 use immergrow_solver::stabilization::GhostPenalty;
 use immergrow_solver::{
     AutoSolver, CgSolver, CholeskySolver, Dilatation, DirichletMethod, DofMap, EmbeddedDirichlet, FactorPrecision,
-    Factorisation, LinearSolver, LuSolver, Newton, NewtonOptions, Ordering, Problem,
+    Factorisation, LinearSolver, LuSolver, Newton, NewtonOptions, Ordering, Problem, SolverError,
 };
 
 const SYMMETRY: [&str; 3] = ["x_min", "y_min", "z_min"];
@@ -546,4 +546,47 @@ fn a_single_precision_factor_preconditions_cg_to_the_double_precision_solution()
     assert_eq!(y.method, Factorisation::Lblt);
     let diff: Vec<f64> = y.x.iter().zip(&exact).map(|(a, c)| a + c).collect();
     assert!(norm(&diff) <= 1e-7 * norm(&exact), "{:e}", norm(&diff) / norm(&exact));
+}
+
+/// A fibre given by the growth law (`PrescribedGrowth::with_fibre`) is the fibre given as the
+/// problem's initial state: bitwise the same solution for a uniform fibre; a law without a
+/// fibre grows isotropically, and a zero fibre is an error at the point that names it.
+#[test]
+fn a_fibre_of_the_growth_law_is_the_fibre_of_the_initial_state() {
+    use immergrow_material::{
+        EnergyConvention, GrowthMaterial, GrowthState, GrowthTensor, MaterialError, NeoHookean, PrescribedGrowth,
+    };
+    let s = eighth_ball(3, 1, 1.25, &["x_min", "y_min", "z_min"]);
+    let theta = |_: [f64; 3], t: f64| 1.0 + 0.4 * t;
+    let solve = |law: PrescribedGrowth, state: Option<GrowthState>| {
+        let material = GrowthMaterial::new(
+            NeoHookean::new(10.0, 1.0).unwrap(),
+            law,
+            EnergyConvention::PerReferenceVolume,
+        );
+        let mut problem = Problem::new(&s.space, &s.rules, &s.dofs, &material).unwrap();
+        if let Some(state) = state {
+            problem = problem.with_initial_growth_state(state);
+        }
+        Newton::new(&problem, NewtonOptions::default())
+            .run()
+            .map(|r| r.displacement)
+    };
+    let fibre = GrowthState::new(GrowthTensor::transversely_isotropic(1.0, [0.0, 0.0, 1.0].into()).unwrap());
+    let by_state = solve(PrescribedGrowth::new(theta), Some(fibre)).unwrap();
+    let by_law = solve(PrescribedGrowth::new(theta).with_fibre(|_| [0.0, 0.0, 2.0]), None).unwrap();
+    assert_eq!(by_state, by_law);
+    let isotropic = solve(PrescribedGrowth::new(theta), None).unwrap();
+    assert_ne!(isotropic, by_law);
+    let err = solve(PrescribedGrowth::new(theta).with_fibre(|_| [0.0; 3]), None).unwrap_err();
+    assert!(
+        matches!(
+            err,
+            SolverError::Material {
+                source: MaterialError::NotUnitDirection { .. },
+                ..
+            }
+        ),
+        "{err:?}"
+    );
 }

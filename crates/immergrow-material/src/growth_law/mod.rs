@@ -78,9 +78,18 @@ pub trait GrowthLaw: Debug + Send + Sync {
         t: f64,
         dt: f64,
     ) -> Result<GrowthUpdate, MaterialError>;
+
+    /// The state of the point at reference position `x` (m) before any growth: its growth
+    /// tensor with the variables at their neutral value and the point's directions (a fibre
+    /// d₀(X)). The default is isotropic, F_g = I; [`PrescribedGrowth::with_fibre`] gives a
+    /// fibre field.
+    fn initial_state(&self, x: [f64; 3]) -> Result<GrowthState, MaterialError> {
+        let _ = x;
+        Ok(GrowthState::default())
+    }
 }
 
-/// Forwards [`GrowthLaw::update`], so that a law can be shared (`&law`) or chosen at run time
+/// Forwards [`GrowthLaw::update`] and [`GrowthLaw::initial_state`], so that a law can be shared (`&law`) or chosen at run time
 /// (`Box<dyn GrowthLaw>`).
 macro_rules! forward_growth_law {
     ($($pointer:ty),*) => {$(
@@ -95,6 +104,10 @@ macro_rules! forward_growth_law {
                 dt: f64,
             ) -> Result<GrowthUpdate, MaterialError> {
                 (**self).update(elastic, c, state_n, x, t, dt)
+            }
+
+            fn initial_state(&self, x: [f64; 3]) -> Result<GrowthState, MaterialError> {
+                (**self).initial_state(x)
             }
         }
     )*};

@@ -2,13 +2,15 @@
 
 use super::{require_orthotropic, single_variable, GrowthLaw, GrowthState, GrowthUpdate};
 use crate::error::MaterialError;
+use crate::growth_tensor::GrowthTensor;
 use crate::hyperelastic::Hyperelastic;
-use nalgebra::Matrix3;
+use nalgebra::{Matrix3, Vector3};
 use std::fmt;
 use std::sync::Arc;
 
 type ScalarField = Arc<dyn Fn([f64; 3], f64) -> f64 + Send + Sync>;
 type StretchField = Arc<dyn Fn([f64; 3], f64) -> [f64; 3] + Send + Sync>;
+type FibreField = Arc<dyn Fn([f64; 3]) -> [f64; 3] + Send + Sync>;
 
 #[derive(Clone)]
 enum Field {
@@ -38,6 +40,8 @@ enum Field {
 #[derive(Clone)]
 pub struct PrescribedGrowth {
     field: Field,
+    /// The fibre d₀(X) of transversely isotropic growth; `None`: isotropic (or the state's).
+    fibre: Option<FibreField>,
 }
 
 impl PrescribedGrowth {
@@ -46,13 +50,33 @@ impl PrescribedGrowth {
     pub fn new(theta: impl Fn([f64; 3], f64) -> f64 + Send + Sync + 'static) -> Self {
         Self {
             field: Field::Scalar(Arc::new(theta)),
+            fibre: None,
         }
+    }
+
+    /// Transversely isotropic growth F_g = I + (ϑ − 1) d₀ ⊗ d₀ along the fibre field d₀(X)
+    /// (normalised where it is evaluated; a zero or non-finite direction is an error at that
+    /// point), instead of isotropic growth F_g = ϑ I: the law's
+    /// [initial state](GrowthLaw::initial_state) carries the fibre of each point.
+    ///
+    /// ```
+    /// use immergrow_material::{GrowthLaw, PrescribedGrowth};
+    ///
+    /// let law = PrescribedGrowth::new(|_, t| 1.0 + t).with_fibre(|x| [x[0], x[1], 0.0]);
+    /// let state = law.initial_state([3.0, 4.0, 1.0]).unwrap();
+    /// let d0 = state.growth_tensor.fibre().unwrap();
+    /// assert!((d0.x - 0.6).abs() < 1e-15 && (d0.y - 0.8).abs() < 1e-15 && d0.z == 0.0);
+    /// ```
+    pub fn with_fibre(mut self, fibre: impl Fn([f64; 3]) -> [f64; 3] + Send + Sync + 'static) -> Self {
+        self.fibre = Some(Arc::new(fibre));
+        self
     }
 
     /// Stretches [ϑ₁, ϑ₂, ϑ₃](X, t) of an orthotropic growth tensor, along its frame.
     pub fn orthotropic(stretches: impl Fn([f64; 3], f64) -> [f64; 3] + Send + Sync + 'static) -> Self {
         Self {
             field: Field::Stretches(Arc::new(stretches)),
+            fibre: None,
         }
     }
 
@@ -71,7 +95,10 @@ impl fmt::Debug for PrescribedGrowth {
             Field::Scalar(_) => "theta(X, t)",
             Field::Stretches(_) => "[theta_1, theta_2, theta_3](X, t)",
         };
-        out.debug_struct("PrescribedGrowth").field("field", &field).finish()
+        out.debug_struct("PrescribedGrowth")
+            .field("field", &field)
+            .field("fibre", &self.fibre.as_ref().map(|_| "d0(X)"))
+            .finish()
     }
 }
 
@@ -103,5 +130,23 @@ impl GrowthLaw for PrescribedGrowth {
             state: GrowthState::new(growth_tensor),
             dtheta_dc: None,
         })
+    }
+
+    /// Isotropic, or with [`PrescribedGrowth::with_fibre`] the fibre d₀(X) at ϑ = 1.
+    fn initial_state(&self, x: [f64; 3]) -> Result<GrowthState, MaterialError> {
+        match &self.fibre {
+            None => Ok(GrowthState::default()),
+            Some(d0) => {
+                let d = Vector3::from(d0(x));
+                let length = d.norm();
+                // A zero or non-finite direction is passed on as it is, and refused by name.
+                let unit = if length.is_finite() && length > 0.0 {
+                    d / length
+                } else {
+                    d
+                };
+                Ok(GrowthState::new(GrowthTensor::transversely_isotropic(1.0, unit)?))
+            }
+        }
     }
 }

@@ -177,7 +177,7 @@ pub struct Problem<'a, H, L> {
     /// entry than active cells), empty without surface rules.
     surface_offsets: Vec<usize>,
     /// The growth state every point starts each evaluation from (no history is stored).
-    initial_state: GrowthState,
+    initial_state: Option<GrowthState>,
     /// Pointwise or projected J (see [`crate::dilatation`]).
     dilatation: Dilatation,
     pattern: SparsityPattern,
@@ -270,7 +270,7 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
             surface_loads: Vec::new(),
             reference: None,
             surface_offsets,
-            initial_state: GrowthState::default(),
+            initial_state: None,
             dilatation: Dilatation::Pointwise,
             pattern,
             own_cells: None,
@@ -436,13 +436,23 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
         &self.couplings
     }
 
-    /// The growth state from which every point's growth law starts (default: isotropic,
-    /// ϑ = 1). A fibre or orthotropic growth tensor given here fixes the growth directions,
-    /// e.g. `GrowthState::new(GrowthTensor::transversely_isotropic(1.0, fibre)?)` for growth
-    /// along a uniform fibre d₀ with a prescribed ϑ.
+    /// The growth state from which every point's growth law starts, the same at every point,
+    /// instead of the law's own [`GrowthLaw::initial_state`] (isotropic unless the law says
+    /// otherwise, e.g. `PrescribedGrowth::with_fibre`). A fibre or orthotropic growth tensor
+    /// given here fixes the growth directions, e.g.
+    /// `GrowthState::new(GrowthTensor::transversely_isotropic(1.0, fibre)?)` for growth along
+    /// a uniform fibre d₀ with a prescribed ϑ.
     pub fn with_initial_growth_state(mut self, state: GrowthState) -> Self {
-        self.initial_state = state;
+        self.initial_state = Some(state);
         self
+    }
+
+    /// The state the growth law starts from at the (original) reference position `x`.
+    pub(super) fn initial_state_at(&self, x: [f64; 3]) -> Result<GrowthState, immergrow_material::MaterialError> {
+        match self.initial_state {
+            Some(state) => Ok(state),
+            None => self.material.growth_law().initial_state(x),
+        }
     }
 
     /// The sparsity pattern of the tangent.

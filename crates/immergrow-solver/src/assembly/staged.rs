@@ -51,17 +51,20 @@ impl<H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'_, H, L> {
         t: f64,
         dt: f64,
     ) -> Result<MaterialPointResponse, SolverError> {
+        let material_error = |source| SolverError::Material { cell, source };
         let Some(acc) = acc else {
+            let state = self.initial_state_at(x).map_err(material_error)?;
             return self
                 .material
-                .material_point(f, &self.initial_state, x, t, dt)
-                .map_err(|source| SolverError::Material { cell, source });
+                .material_point(f, &state, x, t, dt)
+                .map_err(material_error);
         };
         let fa = &acc.deformation_gradient;
+        let state = self.initial_state_at(acc.original).map_err(material_error)?;
         let mut resp = self
             .material
-            .material_point(&(f * fa), &self.initial_state, acc.original, t, dt)
-            .map_err(|source| SolverError::Material { cell, source })?;
+            .material_point(&(f * fa), &state, acc.original, t, dt)
+            .map_err(material_error)?;
         // Pull back to the current reference configuration (see `with_reference_map`).
         let mut b = Tensor4::zeros();
         for i in 0..3 {
