@@ -54,12 +54,21 @@ pub struct ConditionEstimate {
     pub lambda_min: f64,
     /// `lambda_max / lambda_min` (dimensionless).
     pub condition: f64,
-    /// Lanczos steps used for `[lambda_max, lambda_min]`.
-    pub steps: [usize; 2],
+    /// Lanczos steps used for each of the two eigenvalues.
+    pub steps: LanczosSteps,
     /// Whether both iterations met the tolerance (otherwise the values are the best estimates
     /// after `max_steps`: `lambda_max` is then a lower bound and `lambda_min` an upper bound,
     /// so `condition` is a lower bound).
     pub converged: bool,
+}
+
+/// The Lanczos steps of a [`ConditionEstimate`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct LanczosSteps {
+    /// Steps of the iteration for λ_max (on the matrix).
+    pub largest: usize,
+    /// Steps of the iteration for λ_min (on the inverse, by solves).
+    pub smallest: usize,
 }
 
 /// [`estimate_condition_number_with`] with the default [`ConditionOptions`].
@@ -166,7 +175,10 @@ pub fn estimate_condition_number_with(
         lambda_max: top.value,
         lambda_min,
         condition: top.value / lambda_min,
-        steps: [top.steps, inverse_top.steps],
+        steps: LanczosSteps {
+            largest: top.steps,
+            smallest: inverse_top.steps,
+        },
         converged: top.converged && inverse_top.converged,
     })
 }

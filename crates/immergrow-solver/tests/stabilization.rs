@@ -372,7 +372,7 @@ fn condition_number_of_the_1d_laplacian() {
         max_steps: 20,
     };
     let e = estimate_condition_number_with(laplacian(2000).as_ref(), |_| false, &options).unwrap();
-    assert!(!e.converged && e.steps[0] == 20 && e.lambda_max < laplacian_eigenvalue(2000, 2000));
+    assert!(!e.converged && e.steps.largest == 20 && e.lambda_max < laplacian_eigenvalue(2000, 2000));
     assert!(estimate_condition_number_with(
         laplacian(5).as_ref(),
         |_| false,

@@ -6,7 +6,7 @@ use super::distributed;
 use super::RunError;
 use crate::scene::{BodyLevelSet, ContactMethod, GrowthKind, LineSearchMethod, Scene, Stabilization, SurfaceMethod};
 use immergrow_contact::ContactLaw;
-use immergrow_geometry::CellRules;
+use immergrow_geometry::{CellRules, QuadratureFallbacks};
 use immergrow_material::{GrowthMaterial, GrowthState, GrowthTensor, Hyperelastic, PrescribedGrowth};
 use immergrow_mesh::LagrangeSpace;
 use immergrow_quadrature::CutQuadrature;
@@ -104,9 +104,9 @@ pub(super) struct StageSetup<H> {
     pub ghost: Option<GhostPenalty>,
     displacement: Option<SurfaceDisplacement>,
     pub contact: Option<ContactTerm>,
-    /// Low-order fallbacks of the cut-cell rule (volume, surface, fictitious, cells), summed
+    /// Low-order fallbacks of the cut-cell rule, summed
     /// over the processes.
-    pub fallbacks: [usize; 4],
+    pub fallbacks: QuadratureFallbacks,
 }
 
 impl<H: Hyperelastic + Sync + Send + Clone + 'static> StageSetup<H> {
@@ -285,13 +285,18 @@ fn fictitious_rules(
 
 /// Low-order fallbacks of the cut-cell rule (CellRules logs a warning at build), summed over
 /// the processes.
-fn fallbacks(rules: &CellRules<3>, comm: Option<&dyn Communicator>) -> Result<[usize; 4], RunError> {
+fn fallbacks(rules: &CellRules<3>, comm: Option<&dyn Communicator>) -> Result<QuadratureFallbacks, RunError> {
     let f = rules.quadrature_fallbacks();
+    let Some(c) = comm else { return Ok(f) };
     let mut counts = [f.volume, f.surface, f.fictitious, f.cells].map(|c| c as f64);
-    if let Some(c) = comm {
-        c.sum(&mut counts)?;
-    }
-    Ok(counts.map(|c| c as usize))
+    c.sum(&mut counts)?;
+    let [volume, surface, fictitious, cells] = counts.map(|c| c as usize);
+    Ok(QuadratureFallbacks {
+        volume,
+        surface,
+        fictitious,
+        cells,
+    })
 }
 
 /// The contact term of `[contact]`: the scene's obstacles, β = β̂ μ / h_min.

@@ -88,11 +88,11 @@ impl Run<'_> {
         quadrature.method = context.method.name();
         // A resumed stage's counts are in the checkpoint's summary already.
         if resumed.is_none() {
-            let [volume, surface, fictitious, cells] = setup.fallbacks;
-            quadrature.volume_fallbacks += volume;
-            quadrature.surface_fallbacks += surface;
-            quadrature.fictitious_fallbacks += fictitious;
-            quadrature.cells_with_fallbacks += cells;
+            let f = setup.fallbacks;
+            quadrature.volume_fallbacks += f.volume;
+            quadrature.surface_fallbacks += f.surface;
+            quadrature.fictitious_fallbacks += f.fictitious;
+            quadrature.cells_with_fallbacks += f.cells;
         }
         summary.dofs = setup.dofs.n_dofs();
         summary.constrained_dofs = setup.dofs.n_constrained();
