@@ -47,8 +47,8 @@ where
     Ok(
         match estimate_condition_number_with(k, |d| dofs.is_constrained(d), &options) {
             Ok(e) => format!("{:.2e}", e.condition),
-            Err(SolverError::LinearSolver(_)) => "fails".into(),
-            Err(e) => return Err(e),
+            Err(immergrow::solver::LinalgError::Failed(_)) => "fails".into(),
+            Err(e) => return Err(e.into()),
         },
     )
 }

@@ -69,7 +69,22 @@ impl ContactResponse {
     }
 }
 
+/// The default dimensionless penalty β̂ of [`ContactLaw::scaled`], and of a scene's
+/// `[contact] penalty`.
+pub const DEFAULT_PENALTY_SCALE: f64 = 100.0;
+
 impl ContactLaw {
+    /// A law with the dimensionless penalty β̂ > 0: β = β̂ μ / h (stress/length), with μ > 0
+    /// the shear modulus (stress) and h > 0 the smallest cell size (length). μ/h is the
+    /// stiffness of one cell layer of the body, so that β̂ means the same on every grid and for
+    /// every material; a scene's `[contact] penalty` is β̂ (docs/contact.md).
+    pub fn scaled(beta_hat: f64, mu: f64, h: f64, method: ContactMethod) -> Result<Self, ContactError> {
+        let beta_hat = check_positive("penalty", beta_hat)?;
+        let mu = check_positive("shear modulus", mu)?;
+        let h = check_positive("cell size", h)?;
+        Self::new(beta_hat * mu / h, method)
+    }
+
     /// A law with penalty β > 0 (stress/length).
     pub fn new(penalty: f64, method: ContactMethod) -> Result<Self, ContactError> {
         Ok(Self {

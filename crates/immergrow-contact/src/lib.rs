@@ -32,5 +32,5 @@ pub mod law;
 pub mod obstacle;
 
 pub use error::ContactError;
-pub use law::{ContactLaw, ContactMethod, ContactResponse};
+pub use law::{ContactLaw, ContactMethod, ContactResponse, DEFAULT_PENALTY_SCALE};
 pub use obstacle::{LevelSetObstacle, Obstacle, ObstacleGeometry, PlaneObstacle, SphereObstacle};

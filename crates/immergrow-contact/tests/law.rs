@@ -154,3 +154,29 @@ fn bad_parameters_are_named() {
         .with_hessian_step(0.0)
         .is_err());
 }
+
+/// β = β̂ μ / h, and each of the three refused by name when not positive and finite.
+#[test]
+fn the_scaled_penalty_is_beta_hat_mu_over_h() {
+    let law = ContactLaw::scaled(100.0, 2.0, 0.125, ContactMethod::AugmentedLagrangian).unwrap();
+    assert_eq!(law.penalty(), 1600.0);
+    assert_eq!(law.method(), ContactMethod::AugmentedLagrangian);
+    let default = ContactLaw::scaled(
+        immergrow_contact::DEFAULT_PENALTY_SCALE,
+        1.0,
+        1.0,
+        ContactMethod::Penalty,
+    );
+    assert_eq!(default.unwrap().penalty(), 100.0);
+    for (args, name) in [
+        ((0.0, 1.0, 1.0), "penalty"),
+        ((1.0, -1.0, 1.0), "shear modulus"),
+        ((1.0, 1.0, f64::NAN), "cell size"),
+    ] {
+        let e = ContactLaw::scaled(args.0, args.1, args.2, ContactMethod::Penalty).unwrap_err();
+        assert!(
+            matches!(e, immergrow_contact::ContactError::InvalidParameter { name: n, .. } if n == name),
+            "{e}"
+        );
+    }
+}

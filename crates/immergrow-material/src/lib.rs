@@ -58,8 +58,8 @@ pub mod tensor;
 
 pub use error::MaterialError;
 pub use growth_law::{
-    GrowthLaw, GrowthRate, GrowthState, GrowthUpdate, LocalNewton, PrescribedGrowth, StrainDrivenFibreGrowth,
-    StressDrivenGrowth,
+    FibreField, GrowthLaw, GrowthRate, GrowthState, GrowthUpdate, LocalNewton, PrescribedGrowth,
+    StrainDrivenFibreGrowth, StressDrivenGrowth,
 };
 pub use growth_tensor::{EnergyConvention, GrowthKind, GrowthTensor};
 pub use hyperelastic::{FirstElasticityResponse, Hyperelastic, HyperelasticResponse};

@@ -293,3 +293,44 @@ fn evolving_laws_reject_growth_tensors_they_cannot_evolve() {
         "{err}"
     );
 }
+
+/// Circumferential fibres d₀(X) = (−X₂, X₁, 0)/|·| with the strain-driven law: at X = (1, 0, 0)
+/// the fibre is e₂. Stretched along e₂ beyond λ_crit the point grows along e₂; stretched
+/// along e₁ it does not grow, where the same stretch along a uniform e₁ fibre would. The
+/// update is the law's own from the same state, bit for bit, and a zero fibre is refused at
+/// its point.
+#[test]
+fn a_fibre_field_gives_each_point_its_own_fibre_for_an_evolving_law() {
+    let law = StrainDrivenFibreGrowth::new(GrowthRate::new(1.0, 2.5, 2.0).unwrap(), 1.0)
+        .unwrap()
+        .with_local_newton(tight_newton());
+    let circumferential = immergrow_material::FibreField::new(law, |x| [-x[1], x[0], 0.0]);
+    let elastic = NeoHookean::new(1.0, 1.0).unwrap();
+    let x = [1.0, 0.0, 0.0];
+    let state = circumferential.initial_state(x).unwrap();
+    let d0 = state.growth_tensor.fibre().unwrap();
+    assert!((d0 - Vector3::new(0.0, 1.0, 0.0)).norm() < 1e-15, "fibre {d0:?}");
+    assert_eq!(state.growth_tensor.variables(), &[1.0]);
+    let stretch = |axis: usize| {
+        let mut c = Matrix3::identity();
+        c[(axis, axis)] = 1.2_f64.powi(2);
+        c
+    };
+    let theta = |update: &immergrow_material::GrowthUpdate| update.state.growth_tensor.variables()[0];
+    let along = circumferential
+        .update(&elastic, &stretch(1), &state, x, 0.1, 0.1)
+        .unwrap();
+    let across = circumferential
+        .update(&elastic, &stretch(0), &state, x, 0.1, 0.1)
+        .unwrap();
+    assert!(theta(&along) > 1.0, "no growth along the fibre: {}", theta(&along));
+    assert_eq!(theta(&across), 1.0, "growth across the fibre");
+    let direct = law.update(&elastic, &stretch(1), &state, x, 0.1, 0.1).unwrap();
+    assert_eq!(theta(&direct), theta(&along));
+    // The isotropic law's default initial state has no fibre at all.
+    assert!(law.initial_state(x).unwrap().growth_tensor.fibre().is_none());
+    assert!(matches!(
+        circumferential.initial_state([0.0, 0.0, 0.5]),
+        Err(MaterialError::NotUnitDirection { .. })
+    ));
+}

@@ -9,7 +9,7 @@
 use crate::error::PetscError;
 use crate::ffi::{self, PetscInt};
 use crate::runtime::{check, lock, runtime, world};
-use immergrow_solver::{Communicator, SolverError};
+use immergrow_linalg::{Communicator, LinalgError};
 
 /// The processes of PETSc's world communicator.
 #[derive(Debug, Clone, Copy)]
@@ -42,7 +42,7 @@ impl Communicator for PetscCommunicator {
     fn size(&self) -> usize {
         self.size
     }
-    fn sum(&self, values: &mut [f64]) -> Result<(), SolverError> {
+    fn sum(&self, values: &mut [f64]) -> Result<(), LinalgError> {
         Ok(self.sum_in_place(values)?)
     }
 }

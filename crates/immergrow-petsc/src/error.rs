@@ -38,8 +38,8 @@ pub enum PetscError {
     },
 }
 
-impl From<PetscError> for immergrow_solver::SolverError {
+impl From<PetscError> for immergrow_linalg::LinalgError {
     fn from(e: PetscError) -> Self {
-        immergrow_solver::SolverError::LinearSolver(e.to_string())
+        immergrow_linalg::LinalgError::Failed(e.to_string())
     }
 }

@@ -28,7 +28,7 @@ use crate::error::PetscError;
 use crate::ffi::{self, PetscInt};
 use crate::runtime::{check, clear_option, lock, runtime, set_option, world};
 use faer::sparse::SparseColMatRef;
-use immergrow_solver::{Factorisation, LinearSolution, LinearSolver, SolverError};
+use immergrow_linalg::{Factorisation, LinalgError, LinearSolution, LinearSolver};
 use std::ffi::CString;
 
 /// The preconditioner (and with it the Krylov method).
@@ -985,11 +985,11 @@ impl LinearSolver for PetscSolver {
     fn name(&self) -> &'static str {
         "petsc"
     }
-    fn solve(&mut self, k: SparseColMatRef<'_, u32, f64>, b: &[f64]) -> Result<LinearSolution, SolverError> {
+    fn solve(&mut self, k: SparseColMatRef<'_, u32, f64>, b: &[f64]) -> Result<LinearSolution, LinalgError> {
         Ok(self.solve_petsc(k, b)?)
     }
     fn set_forcing(&mut self, eta: f64) {
-        self.forcing = (!eta.is_nan()).then(|| eta.min(immergrow_solver::linear::MAX_FORCING));
+        self.forcing = (!eta.is_nan()).then(|| eta.min(immergrow_linalg::linear::MAX_FORCING));
     }
     fn reset(&mut self) {
         let _guard = lock();

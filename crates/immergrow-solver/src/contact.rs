@@ -276,4 +276,8 @@ impl SurfaceLoad for ContactTerm {
         }
         Ok(out)
     }
+
+    fn is_contact(&self) -> bool {
+        true
+    }
 }

@@ -1,5 +1,6 @@
 //! The error type of the solver crate.
 
+use immergrow_linalg::LinalgError;
 use immergrow_material::MaterialError;
 use immergrow_mesh::MeshError;
 
@@ -88,6 +89,9 @@ pub enum SolverError {
     /// Both Cholesky and LU failed to factor the tangent.
     #[error("linear solver failed: {0}")]
     LinearSolver(String),
+    /// A sum over the processes of a distributed run failed.
+    #[error("communication failed: {0}")]
+    Communication(String),
     /// Another process of a distributed run failed (its log names the failure).
     #[error("{}", if *smaller_step { "a material failure on another process" } else { "an error on another process (see its log)" })]
     OtherProcess {
@@ -111,5 +115,19 @@ impl SolverError {
     pub fn calls_for_smaller_step(&self) -> bool {
         matches!(self, SolverError::Material { source, .. } if source.calls_for_smaller_step())
             || matches!(self, SolverError::OtherProcess { smaller_step: true })
+    }
+}
+
+/// Each error of the linear algebra as the solver's variant of the same name and message
+/// (a communication failure is a failure on another process's side of the sum).
+impl From<LinalgError> for SolverError {
+    fn from(e: LinalgError) -> Self {
+        match e {
+            LinalgError::LengthMismatch { what, len, expected } => SolverError::LengthMismatch { what, len, expected },
+            LinalgError::InvalidParameter { name, reason } => SolverError::InvalidParameter { name, reason },
+            LinalgError::Inconsistent(message) => SolverError::Inconsistent(message),
+            LinalgError::Failed(message) => SolverError::LinearSolver(message),
+            LinalgError::Communication(message) => SolverError::Communication(message),
+        }
     }
 }

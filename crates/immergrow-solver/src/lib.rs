@@ -3,7 +3,7 @@
 //!
 //! - [`dofs`]: active degrees of freedom on active (inside or cut) cells, symmetry and fixed
 //!   faces ([`DofMap`]);
-//! - [`pattern`]: the sparsity pattern, computed once ([`SparsityPattern`]);
+//! - [`pattern`]: the sparsity pattern of a [`DofMap`], computed once ([`SparsityPattern`]);
 //! - [`assembly`]: total-Lagrangian residual and consistent tangent ([`Problem::assemble`]),
 //!   parallel and deterministic, with the finite cell α-method and embedded Dirichlet
 //!   conditions (Nitsche, penalty) as options;
@@ -13,12 +13,14 @@
 //!   ([`ContactTerm`]);
 //! - [`stabilization`]: the ghost penalty ([`stabilization::GhostPenalty`]);
 //! - [`partition`]: z-slabs of cells per process and sums over processes (distributed runs);
-//! - [`ordering`]: geometric nested dissection of the node lattice;
-//! - [`linear`]: the [`LinearSolver`] trait: Cholesky (cached symbolic factor), LU, CG, auto;
+//! - [`ordering`]: geometric nested dissection of a [`DofMap`]'s node lattice;
+//! - [`linear`]: the [`LinearSolver`] trait: Cholesky (cached symbolic factor), LU, CG, auto
+//!   (re-exported from `immergrow-linalg`, with [`condition`], [`SparsityPattern`] and
+//!   [`Communicator`]);
 //! - [`mapping`]: pre-images of a deformed configuration, L² projection of the grown level
 //!   set and transfer of the accumulated state (staged growth without remeshing);
-//! - [`condition`]: Lanczos estimates of the condition number of the tangent;
-//! - [`newton`]: load stepping with cut-back, Newton–Raphson with line search ([`Newton`]);
+//! - [`newton`]: load stepping with cut-back, Newton–Raphson with line search ([`Newton`]),
+//!   on any [`NonlinearSystem`] ([`nonlinear`]; the [`Problem`] is one);
 //! - [`error`]: the error type [`SolverError`].
 //!
 //! ```
@@ -53,15 +55,18 @@
 #![warn(clippy::too_many_lines)]
 
 pub mod assembly;
-pub mod condition;
+/// The Lanczos condition estimate ([`immergrow_linalg::condition`]).
+pub use immergrow_linalg::condition;
 pub mod constraints;
 pub mod contact;
 pub mod dilatation;
 pub mod dofs;
 pub mod error;
-pub mod linear;
+/// The linear solvers ([`immergrow_linalg::linear`]).
+pub use immergrow_linalg::linear;
 pub mod mapping;
 pub mod newton;
+pub mod nonlinear;
 pub mod ordering;
 pub mod partition;
 pub mod pattern;
@@ -75,6 +80,7 @@ pub use contact::{ContactPointState, ContactReport, ContactTerm, UzawaLoop};
 pub use dilatation::Dilatation;
 pub use dofs::DofMap;
 pub use error::SolverError;
+pub use immergrow_linalg::{Communicator, LinalgError};
 pub use linear::{
     solve_direct, AutoSolver, CgSolver, CholeskySolver, FactorPrecision, Factorisation, LinearSolution, LinearSolver,
     LuSolver, Ordering,
@@ -83,7 +89,8 @@ pub use newton::{
     default_linear_solver, Augmentation, LineSearch, LoadPosition, Newton, NewtonOptions, NewtonResult, Predictor,
     StepObserver, StepRecord,
 };
-pub use partition::{Communicator, SlabPartition};
+pub use nonlinear::NonlinearSystem;
+pub use partition::SlabPartition;
 pub use pattern::SparsityPattern;
 pub use stabilization::GhostPenalty;
 pub use surface_load::{SurfaceLoad, SurfacePoint, SurfaceTraction};

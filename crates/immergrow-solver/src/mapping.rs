@@ -330,13 +330,37 @@ pub struct ProjectionOptions {
     pub order: usize,
 }
 
+/// Where the quadrature points of the projection's right-hand side found their value.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct ProjectionPoints {
+    /// Covered by a deformed cell (its pre-image found there).
+    pub covered: usize,
+    /// Reached by the continued map of the nearest deformed cell (within `reach`).
+    pub continued: usize,
+    /// Reached by no cell: given the outside value.
+    pub outside: usize,
+}
+
+impl ProjectionPoints {
+    /// The counts as (covered, continued, outside), the order of `summary.json`.
+    pub fn as_array(&self) -> [usize; 3] {
+        [self.covered, self.continued, self.outside]
+    }
+
+    fn add(&mut self, other: ProjectionPoints) {
+        self.covered += other.covered;
+        self.continued += other.continued;
+        self.outside += other.outside;
+    }
+}
+
 /// The result of [`project_level_set`].
 #[derive(Debug, Clone)]
 pub struct Projection {
     /// The new level set on the same space.
     pub level_set: DiscreteLevelSet<3>,
-    /// Quadrature points of the right-hand side: covered, reached by continuation, outside.
-    pub points: [usize; 3],
+    /// Where the quadrature points of the right-hand side found their value.
+    pub points: ProjectionPoints,
 }
 
 /// Tensor Gauss points (local coordinates) and weights (summing to 1) on the unit cell.
@@ -376,21 +400,25 @@ pub fn project_level_set(
     let gauss = unit_cell_gauss(options.order);
     let measure = grid.cell_measure();
     // Per cell: local right-hand side, local mass matrix is the same for every cell.
-    let per_cell: Vec<(Vec<f64>, [usize; 3])> = (0..grid.n_cells())
+    let per_cell: Vec<(Vec<f64>, ProjectionPoints)> = (0..grid.n_cells())
         .into_par_iter()
         .map(|cell| {
             let mut values = vec![0.0; nl];
             let mut b = vec![0.0; nl];
-            let mut counts = [0usize; 3];
+            let mut counts = ProjectionPoints::default();
             for &(xi, w) in &gauss {
                 let x = grid.to_physical(cell, xi);
                 let f = match deformed.preimage_extended(x, options.reach) {
                     Some(p) => {
-                        counts[if p.covered { 0 } else { 1 }] += 1;
+                        if p.covered {
+                            counts.covered += 1;
+                        } else {
+                            counts.continued += 1;
+                        }
                         old(p.position)
                     }
                     None => {
-                        counts[2] += 1;
+                        counts.outside += 1;
                         options.outside
                     }
                 };
@@ -404,16 +432,14 @@ pub fn project_level_set(
         .collect();
     let n = space.n_nodes();
     let mut rhs = vec![0.0; n];
-    let mut points = [0usize; 3];
+    let mut points = ProjectionPoints::default();
     let mut nodes = vec![0usize; nl];
     for (cell, (b, counts)) in per_cell.iter().enumerate() {
         space.cell_nodes(cell, &mut nodes);
         for (a, &node) in nodes.iter().enumerate() {
             rhs[node] += b[a];
         }
-        for k in 0..3 {
-            points[k] += counts[k];
-        }
+        points.add(*counts);
     }
     // The element mass matrix of the unit cell, scaled by the cell measure.
     let mut local_mass = vec![0.0; nl * nl];
@@ -595,8 +621,8 @@ pub struct NextStage {
     pub level_set: DiscreteLevelSet<3>,
     /// The map from the grown body's reference configuration to the original one.
     pub map: ReferenceMap,
-    /// Quadrature points of the projection: covered, reached by continuation, outside.
-    pub points: [usize; 3],
+    /// Where the quadrature points of the projection found their value.
+    pub points: ProjectionPoints,
     /// Grid nodes whose original position came from a continued map.
     pub nodes_continued: usize,
     /// Grid nodes no deformed cell reaches (far outside the body; not used).

@@ -6,7 +6,7 @@
 //! residual, which a stiff penalty fills with its reaction to the predicted penetration:
 //! - the **residual** against the internal force scale: ‖R‖₂ ≤ max(rtol · S, atol), where
 //!   S = ‖s‖₂, s_i = Σ_e |R^e_i| sums the magnitudes of the element contributions that
-//!   balance in R_i ([`crate::Assembled::force_scale`]; unit stress·length²): R is then
+//!   balance in R_i ([`Assembled::force_scale`]; unit stress·length²): R is then
 //!   rtol of the forces it is the imbalance of;
 //! - the **energy norm of the correction** against that of the step's increment:
 //!   ‖Δu_k‖_K ≤ rtol · ‖u_k − u_n‖_K, with ‖Δu_k‖²_K = |Δu_k · R_k| and
@@ -29,12 +29,12 @@
 //! Predictor: with [`NewtonOptions::extrapolate`], a step after the first starts from
 //! u_n + (Δt_{n+1}/Δt_n)(u_n − u_{n−1}); with [`Predictor::Growth`] the first step starts
 //! from u₀ + Δt₁ u_p/t_p, u_p the growth predictor (the best fit of ∇u to F_g − I at
-//! t_p = 1/steps, [`Problem::growth_predictor`]). When a predicted attempt fails, Newton is
+//! t_p = 1/steps, [`Problem::growth_predictor`](crate::Problem::growth_predictor)). When a predicted attempt fails, Newton is
 //! retried from u_n before cutting back.
 
-use crate::linear::{matvec, AutoSolver, Factorisation, LinearSolver, LuSolver, Ordering, MAX_FORCING};
-use crate::{Problem, SolverError};
-use immergrow_material::{GrowthLaw, Hyperelastic};
+use crate::linear::{matvec, Factorisation, LinearSolver, MAX_FORCING};
+use crate::nonlinear::{Assembled, NonlinearSystem};
+use crate::SolverError;
 
 /// Newton and load-stepping options.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -68,14 +68,40 @@ pub struct NewtonOptions {
     pub inexact: bool,
 }
 
+impl NewtonOptions {
+    /// The options with [`LineSearch::Auto`] and [`Predictor::Auto`] replaced by what they
+    /// mean for a system with (`contact`) or without contact.
+    pub fn resolved(self, contact: bool) -> Self {
+        let line_search = match (self.line_search, contact) {
+            (LineSearch::Auto, true) => LineSearch::Energy,
+            (LineSearch::Auto, false) => LineSearch::Residual,
+            (chosen, _) => chosen,
+        };
+        let predictor = match (self.predictor, contact) {
+            (Predictor::Auto, true) => Predictor::None,
+            (Predictor::Auto, false) => Predictor::Growth,
+            (chosen, _) => chosen,
+        };
+        Self {
+            line_search,
+            predictor,
+            ..self
+        }
+    }
+}
+
 /// How the first load step's Newton iteration starts.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Predictor {
-    /// From the initial guess u₀. Default.
+    /// [`Predictor::Growth`], unless the system has contact
+    /// ([`NonlinearSystem::has_contact`]: the predicted body may start deep inside an
+    /// obstacle), then [`Predictor::None`]. Default (the scene's `predictor = "auto"`).
     #[default]
+    Auto,
+    /// From the initial guess u₀.
     None,
     /// From u₀ + (t₁/t_p) u_p, u_p the growth predictor at t_p = 1/load_steps
-    /// ([`Problem::growth_predictor`]: the displacement whose gradient best fits F_g − I),
+    /// ([`Problem::growth_predictor`](crate::Problem::growth_predictor): the displacement whose gradient best fits F_g − I),
     /// so that Newton starts near the grown state, where the tangent is positive definite;
     /// after a cut-back of the first step, and when Newton fails from the predicted state,
     /// from u₀.
@@ -85,8 +111,12 @@ pub enum Predictor {
 /// How Newton's update u + s Δu is damped.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum LineSearch {
-    /// Backtracking s = 1, ½, ¼, … until ‖R‖ decreases (see the module docs). Default.
+    /// [`LineSearch::Energy`] when the system has contact
+    /// ([`NonlinearSystem::has_contact`]), else [`LineSearch::Residual`]. Default (the
+    /// scene's `line_search = "auto"`).
     #[default]
+    Auto,
+    /// Backtracking s = 1, ½, ¼, … until ‖R‖ decreases (see the module docs).
     Residual,
     /// Regula falsi on G(s) = Δu · R(u + s Δu), the energy's derivative along Δu (FEAP,
     /// FEBio); falls back to the residual search when Δu is not a descent direction.
@@ -104,8 +134,8 @@ impl Default for NewtonOptions {
             max_cutbacks: 8,
             line_search_steps: 4,
             extrapolate: true,
-            line_search: LineSearch::Residual,
-            predictor: Predictor::None,
+            line_search: LineSearch::Auto,
+            predictor: Predictor::Auto,
             inexact: true,
         }
     }
@@ -128,7 +158,7 @@ pub struct StepRecord {
     /// the residual one).
     pub by_increment: bool,
     /// The internal force scale S at the converged state (stress·length²; see
-    /// [`crate::Assembled::force_scale`]): the residual criterion is ‖R‖ ≤ rtol S.
+    /// [`Assembled::force_scale`]): the residual criterion is ‖R‖ ≤ rtol S.
     pub force_scale: f64,
     /// Wall-clock seconds in assembly (residuals and tangents, line search included; the
     /// first step's include the growth predictor's).
@@ -174,13 +204,13 @@ enum Attempt {
 }
 
 /// Assembly at a trial point: `None` when the material rejects it (calls for a smaller step).
-fn try_assemble<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
-    problem: &Problem<'_, H, L>,
+fn try_assemble<S: NonlinearSystem + ?Sized>(
+    problem: &S,
     u: &[f64],
     t: f64,
     dt: f64,
     with_tangent: bool,
-) -> Result<Option<crate::Assembled>, SolverError> {
+) -> Result<Option<Assembled>, SolverError> {
     match problem.assemble(u, t, dt, with_tangent) {
         Ok(a) if a.residual.iter().all(|r| r.is_finite()) => Ok(Some(a)),
         Ok(_) => Ok(None),
@@ -191,13 +221,13 @@ fn try_assemble<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
 
 /// ‖d‖²_K = dᵀ K d, summed over the processes of a distributed run (whose K is each
 /// process's part).
-fn energy_norm_squared<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
-    problem: &Problem<'_, H, L>,
+fn energy_norm_squared<S: NonlinearSystem + ?Sized>(
+    problem: &S,
     k: faer::sparse::SparseColMatRef<'_, u32, f64>,
     d: &[f64],
 ) -> Result<f64, SolverError> {
     let local = dot(d, &matvec(k, d));
-    Ok(problem.sum_over_processes(Ok(vec![local]), 1)?[0])
+    Ok(problem.sum_over_processes(vec![local])?[0])
 }
 
 impl StepRecord {
@@ -221,8 +251,8 @@ impl StepRecord {
 /// One Newton solve at load t from `u` (the predicted state); `start` is the last converged
 /// state u_n, the origin of the step's increment in the energy criterion.
 #[allow(clippy::too_many_arguments)]
-fn newton_step<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
-    problem: &Problem<'_, H, L>,
+fn newton_step<S: NonlinearSystem + ?Sized>(
+    problem: &S,
     linear: &mut dyn LinearSolver,
     u: &mut Vec<f64>,
     start: &[f64],
@@ -241,7 +271,7 @@ fn newton_step<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
     record.residuals.push(r);
     let r0 = r;
     let residual_tolerance =
-        |a: &crate::Assembled| (options.relative_tolerance * a.force_scale).max(options.absolute_tolerance);
+        |a: &Assembled| (options.relative_tolerance * a.force_scale).max(options.absolute_tolerance);
     log::debug!(
         "t = {t:.6}: Newton 0, |R| = {r:.3e}, force scale {:.3e}",
         assembled.force_scale
@@ -275,7 +305,7 @@ fn newton_step<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
         // rows are decoupled, with unit diagonal and zero right-hand side); the residual does
         // not see them, so they are zeroed here rather than left to drift.
         let mut du = solution.x;
-        problem.dofs.zero_constrained(&mut du);
+        problem.zero_constrained(&mut du);
         // ‖Δu‖_K ≤ rtol ‖u_k − u_n‖_K (module docs); |Δu · R| = Δuᵀ K Δu for an exact solve.
         let correction_energy = dot(&du, &assembled.residual).abs();
         let by_increment = step_energy > 0.0 && correction_energy <= options.relative_tolerance.powi(2) * step_energy;
@@ -285,7 +315,8 @@ fn newton_step<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
             LineSearch::Energy => {
                 energy_line_search(problem, u, &du, &assembled.residual, t, dt, full_step_tangent, options)?
             }
-            LineSearch::Residual => None,
+            // Auto was resolved by Newton::run.
+            LineSearch::Residual | LineSearch::Auto => None,
         };
         let (trial, next, r_next, s) = match searched {
             Some(found) => found,
@@ -345,12 +376,12 @@ fn expect_convergence(residuals: &[f64], tolerance: f64) -> bool {
 }
 
 /// A trial point of a line search: u + s Δu, its assembly, ‖R‖ and s.
-type Trial = (Vec<f64>, crate::Assembled, f64, f64);
+type Trial = (Vec<f64>, Assembled, f64, f64);
 
 /// Backtracking on ‖R‖ (see the module docs); `None` when no trial could be assembled.
 #[allow(clippy::too_many_arguments)]
-fn residual_line_search<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
-    problem: &Problem<'_, H, L>,
+fn residual_line_search<S: NonlinearSystem + ?Sized>(
+    problem: &S,
     u: &[f64],
     du: &[f64],
     r: f64,
@@ -394,8 +425,8 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
 /// active-set cycling that ‖R‖ backtracking allows at large penalties. `None` (fall back to
 /// the residual search) when Δu is not a descent direction or no trial could be assembled.
 #[allow(clippy::too_many_arguments)]
-fn energy_line_search<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
-    problem: &Problem<'_, H, L>,
+fn energy_line_search<S: NonlinearSystem + ?Sized>(
+    problem: &S,
     u: &[f64],
     du: &[f64],
     residual: &[f64],
@@ -408,7 +439,7 @@ fn energy_line_search<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
     if g0.is_nan() || g0 >= 0.0 {
         return Ok(None);
     }
-    let at = |s: f64, with_tangent: bool| -> Result<Option<(Vec<f64>, crate::Assembled, f64)>, SolverError> {
+    let at = |s: f64, with_tangent: bool| -> Result<Option<(Vec<f64>, Assembled, f64)>, SolverError> {
         let trial: Vec<f64> = u.iter().zip(du).map(|(ui, di)| ui + s * di).collect();
         Ok(try_assemble(problem, &trial, t, dt, with_tangent)?.map(|a| {
             let g = dot(du, &a.residual);
@@ -485,23 +516,17 @@ pub const ENERGY_LINE_SEARCH_RATIO: f64 = 0.5;
 /// Evaluations of the energy line search inside the bracket at least.
 pub const ENERGY_LINE_SEARCH_STEPS: usize = 10;
 
-/// The default linear solver for `problem`: [`AutoSolver`] with nested dissection when the
-/// tangent is symmetric, LU otherwise.
-pub fn default_linear_solver<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
-    problem: &Problem<'_, H, L>,
-) -> Box<dyn LinearSolver> {
-    if problem.is_symmetric() {
-        Box::new(AutoSolver::new(Ordering::Custom(
-            crate::ordering::nested_dissection_with(problem.space, problem.dofs, problem.extra_couplings()),
-        )))
-    } else {
-        Box::new(LuSolver::default())
-    }
+/// The default linear solver of `system` ([`NonlinearSystem::default_linear_solver`]; for a
+/// [`Problem`](crate::Problem): [`AutoSolver`](crate::AutoSolver) with nested dissection when the tangent is
+/// symmetric, LU otherwise).
+pub fn default_linear_solver<S: NonlinearSystem + ?Sized>(system: &S) -> Box<dyn LinearSolver> {
+    system.default_linear_solver()
 }
 
 /// A load stepping to run: Newton with load steps, cut-backs and, on request, an
-/// augmented-Lagrangian loop (see the module documentation). The one way to solve a
-/// [`Problem`]; what is not set takes its default:
+/// augmented-Lagrangian loop (see the module documentation), on any [`NonlinearSystem`]
+/// (a [`Problem`](crate::Problem), a coupled field, a system of one's own). The one way to
+/// solve one; what is not set takes its default:
 ///
 /// ```text
 /// let result = Newton::new(&problem, options).run()?;            // from u = 0, t = 0 to 1
@@ -517,8 +542,8 @@ pub fn default_linear_solver<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
 /// After every converged step the linear solver is [restarted](LinearSolver::restart), so
 /// that the rest of a run depends on u and the position alone: a run resumed from any
 /// converged step takes the same path, bit for bit, as the one that went through it.
-pub struct Newton<'r, 'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> {
-    problem: &'r Problem<'a, H, L>,
+pub struct Newton<'r, S: NonlinearSystem + ?Sized> {
+    problem: &'r S,
     options: NewtonOptions,
     start: Option<(Vec<f64>, LoadPosition)>,
     linear: Option<&'r mut dyn LinearSolver>,
@@ -526,10 +551,10 @@ pub struct Newton<'r, 'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> {
     augmentation: Option<Augmentation<'r>>,
 }
 
-impl<'r, 'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Newton<'r, 'a, H, L> {
+impl<'r, S: NonlinearSystem + ?Sized> Newton<'r, S> {
     /// Newton on `problem` with `options`, from u = 0 at t = 0, with the
     /// [`default_linear_solver`], no observer and no augmentation.
-    pub fn new(problem: &'r Problem<'a, H, L>, options: NewtonOptions) -> Self {
+    pub fn new(problem: &'r S, options: NewtonOptions) -> Self {
         Self {
             problem,
             options,
@@ -591,14 +616,15 @@ impl<'r, 'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Newton<'r, 'a, H, L> {
             augmentation,
         } = self;
         if start.is_none() {
-            warn_unconstrained(problem);
+            problem.warn_before_run();
         }
-        let (u, position) = start.unwrap_or_else(|| (vec![0.0; problem.dofs.n_dofs()], LoadPosition::start(&options)));
+        let options = options.resolved(problem.has_contact());
+        let (u, position) = start.unwrap_or_else(|| (vec![0.0; problem.n_dofs()], LoadPosition::start(&options)));
         let mut default_linear;
         let linear = match linear {
             Some(linear) => linear,
             None => {
-                default_linear = default_linear_solver(problem);
+                default_linear = problem.default_linear_solver();
                 default_linear.as_mut()
             }
         };
@@ -608,29 +634,6 @@ impl<'r, 'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Newton<'r, 'a, H, L> {
             None => &mut ignore,
         };
         load_stepping(problem, u, position, &options, linear, observer, augmentation)
-    }
-}
-
-/// Warns (log) of what the problem leaves free ([`crate::constraints`]): rigid-body motions
-/// that neither a constrained dof nor an embedded displacement condition stops, and grid
-/// faces that the body fills with nothing constrained on them.
-fn warn_unconstrained<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(problem: &Problem<'_, H, L>) {
-    if !problem.has_embedded_dirichlet() {
-        let free = crate::constraints::free_rigid_body_modes(problem.space, problem.dofs);
-        if free > 0 {
-            log::warn!(
-                "{free} rigid-body motion(s) are held by no constraint (symmetry plane, fixed face or \
-                 surface displacement): the tangent is singular along them unless a load holds them"
-            );
-        }
-    }
-    let clipped = crate::constraints::clipped_faces(problem.space, problem.rules, problem.dofs);
-    if !clipped.is_empty() {
-        log::warn!(
-            "the body fills the grid up to the face(s) {} with nothing constrained there: if it \
-             extends beyond the grid it is clipped, and the cut face is traction-free",
-            clipped.join(", ")
-        );
     }
 }
 
@@ -675,8 +678,8 @@ impl LoadPosition {
 pub type StepObserver<'f> = &'f mut dyn FnMut(&StepRecord, &[f64], &LoadPosition);
 
 /// The checks of [`load_stepping`]'s arguments: options, the initial guess and the position.
-fn check_start<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
-    problem: &Problem<'_, H, L>,
+fn check_start<S: NonlinearSystem + ?Sized>(
+    problem: &S,
     u0: &[f64],
     position: &LoadPosition,
     options: &NewtonOptions,
@@ -693,11 +696,11 @@ fn check_start<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
             reason: "tolerances must be non-negative numbers".into(),
         });
     }
-    if u0.len() != problem.dofs.n_dofs() {
+    if u0.len() != problem.n_dofs() {
         return Err(SolverError::LengthMismatch {
             what: "the initial guess",
             len: u0.len(),
-            expected: problem.dofs.n_dofs(),
+            expected: problem.n_dofs(),
         });
     }
     let consistent = position.t.is_finite()
@@ -721,8 +724,8 @@ fn check_start<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
 /// while `update` changes the multipliers, Newton again from `trial`; the repeated solves'
 /// residuals go to `record.augmentations`. A failed repeat keeps the last converged `trial`.
 #[allow(clippy::too_many_arguments)]
-fn augment_step<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
-    problem: &Problem<'_, H, L>,
+fn augment_step<S: NonlinearSystem + ?Sized>(
+    problem: &S,
     linear: &mut dyn LinearSolver,
     options: &NewtonOptions,
     update: &mut Augmentation<'_>,
@@ -768,16 +771,16 @@ struct PredictorRate {
 
 /// The growth predictor's rate du/dt over the first nominal step `nominal`; none with
 /// `Predictor::None` or when the problem has no growth to predict.
-fn predictor_rate<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
-    problem: &Problem<'_, H, L>,
+fn predictor_rate<S: NonlinearSystem + ?Sized>(
+    problem: &S,
     options: &NewtonOptions,
     linear: &mut dyn LinearSolver,
     nominal: f64,
 ) -> Result<Option<PredictorRate>, SolverError> {
-    if options.predictor == Predictor::None {
+    if options.predictor != Predictor::Growth {
         return Ok(None);
     }
-    Ok(problem.growth_predictor(nominal, linear)?.map(|p| PredictorRate {
+    Ok(problem.first_step_prediction(nominal, linear)?.map(|p| PredictorRate {
         rate: p.displacement.iter().map(|v| v / nominal).collect(),
         seconds: Some((p.assembly_seconds, p.solve_seconds)),
     }))
@@ -804,8 +807,8 @@ fn first_iterate(
     }
 }
 
-fn load_stepping<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
-    problem: &Problem<'_, H, L>,
+fn load_stepping<S: NonlinearSystem + ?Sized>(
+    problem: &S,
     u0: Vec<f64>,
     position: LoadPosition,
     options: &NewtonOptions,

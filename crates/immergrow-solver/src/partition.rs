@@ -17,16 +17,7 @@ use immergrow_geometry::CellKind;
 use immergrow_mesh::{Grid, LagrangeSpace};
 use std::ops::Range;
 
-/// The processes of a distributed run: rank, size and an element-wise sum.
-pub trait Communicator: Sync + std::fmt::Debug {
-    /// This process, `0..size()`.
-    fn rank(&self) -> usize;
-    /// The number of processes.
-    fn size(&self) -> usize;
-    /// Replaces `values` by its element-wise sum over all processes (collective: every process
-    /// calls it with a slice of the same length and gets the same result).
-    fn sum(&self, values: &mut [f64]) -> Result<(), SolverError>;
-}
+pub use immergrow_linalg::Communicator;
 
 /// Weight of a cut cell against an inside cell in [`SlabPartition::balanced`] (its cut
 /// quadrature has several times the points of the tensor rule, and it is built as well).

@@ -49,6 +49,7 @@ use crate::pattern::SparsityPattern;
 use crate::{DofMap, SolverError};
 use faer::sparse::{SparseColMat, SparseColMatRef, Triplet};
 use immergrow_geometry::{CellKind, CellRules};
+use immergrow_material::Hyperelastic;
 use immergrow_mesh::{InteriorFace, LagrangeSpace, MAX_DEGREE};
 
 /// The ghost-penalty matrix `G` of the displacement field, stored face by face.
@@ -73,6 +74,30 @@ pub struct GhostPenalty {
 }
 
 impl GhostPenalty {
+    /// The default γ (the scene's `[stabilization] gamma`).
+    pub const DEFAULT_GAMMA: f64 = 0.1;
+
+    /// As [`GhostPenalty::new`] with the stress scale taken from the elastic law: μ = A_0101,
+    /// the shear stiffness of its first elasticity tensor at F = I (the shear modulus of an
+    /// isotropic law: λ δ_iJ δ_kL + μ (δ_ik δ_JL + δ_iL δ_Jk) at F = I gives A_0101 = μ).
+    /// Errors as `new` does, and if the law cannot be evaluated at F = I.
+    pub fn for_law(
+        space: &LagrangeSpace<3>,
+        dofs: &DofMap,
+        rules: &CellRules<3>,
+        gamma: f64,
+        law: &impl Hyperelastic,
+    ) -> Result<Self, SolverError> {
+        let at_rest =
+            law.first_elasticity(&nalgebra::Matrix3::identity())
+                .map_err(|e| SolverError::InvalidParameter {
+                    name: "law",
+                    reason: format!("cannot be evaluated at F = I: {e}"),
+                })?;
+        // Row 3i + J, column 3k + L (crate::tensor's layout): (i, J, k, L) = (0, 1, 0, 1).
+        Self::new(space, dofs, rules, gamma, at_rest.first_elasticity[(1, 1)])
+    }
+
     /// Builds the penalty of `space` on the faces `F_g` defined by `rules` and `dofs`, with the
     /// dimensionless parameter `gamma` (γ ≥ 0) and the stress scale `mu` (μ > 0, usually the
     /// shear modulus).

@@ -68,4 +68,11 @@ pub trait SurfaceLoad: Sync {
     fn is_symmetric(&self) -> bool {
         true
     }
+
+    /// Whether the load is contact: it switches on and off with the state, so that Newton's
+    /// automatic settings take the energy line search and no growth predictor
+    /// ([`NonlinearSystem::has_contact`](crate::NonlinearSystem::has_contact)).
+    fn is_contact(&self) -> bool {
+        false
+    }
 }

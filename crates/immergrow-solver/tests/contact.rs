@@ -8,7 +8,10 @@ use immergrow_geometry::{CellRules, DiscreteLevelSet, HalfSpace, RuleOptions, Sp
 use immergrow_material::GrowthState;
 use immergrow_mesh::{Grid, LagrangeSpace};
 use immergrow_quadrature::Saye;
-use immergrow_solver::{default_linear_solver, ContactTerm, DofMap, Newton, NewtonOptions, Problem, SolverError};
+use immergrow_solver::{
+    default_linear_solver, ContactTerm, DofMap, LineSearch, Newton, NewtonOptions, NonlinearSystem, Predictor, Problem,
+    SolverError,
+};
 use nalgebra::Matrix3;
 
 struct Setup {
@@ -300,7 +303,22 @@ fn an_obstacle_that_never_touches_assembles_nothing() {
         .unwrap()
         .with_surface_load(&contact)
         .unwrap();
-    let options = NewtonOptions::default();
+    // The automatic settings differ with a contact term (energy line search, no growth
+    // predictor); the comparison needs the same Newton path, so both are fixed.
+    assert!(!plain.has_contact() && with_contact.has_contact());
+    assert_eq!(
+        NewtonOptions::default().resolved(true),
+        NewtonOptions {
+            line_search: LineSearch::Energy,
+            predictor: Predictor::None,
+            ..NewtonOptions::default()
+        }
+    );
+    let options = NewtonOptions {
+        line_search: LineSearch::Residual,
+        predictor: Predictor::None,
+        ..NewtonOptions::default()
+    };
     let run = |p: &Problem<'_, _, _>| {
         let mut linear = default_linear_solver(p);
         Newton::new(p, options).linear_solver(linear.as_mut()).run().unwrap()

@@ -24,8 +24,11 @@ fn patch_with(degree: usize, dilatation: Dilatation) {
     let problem = Problem::new(&setup.space, &setup.rules, &setup.dofs, &mat)
         .unwrap()
         .with_dilatation(dilatation);
+    // From u = 0 (without stabilisation the predictor leaves the nodes outside the body to
+    // round-off; see the predictor's own patch test below).
     let options = NewtonOptions {
         load_steps: 2,
+        predictor: Predictor::None,
         ..Default::default()
     };
     let result = Newton::new(&problem, options).run().unwrap();
@@ -70,11 +73,13 @@ fn benchmark_with(n: usize, extrapolate: bool) -> (immergrow_solver::NewtonResul
     let setup = eighth_ball(n, 1, 1.25, &SYMMETRY);
     let mat = material(10.0, 1.0, |x| 1.0 + 0.3 * radial(x));
     let problem = Problem::new(&setup.space, &setup.rules, &setup.dofs, &mat).unwrap();
+    // From u = 0, so that there are iterations to see Newton's rate.
     let options = NewtonOptions {
         load_steps: 2,
         relative_tolerance: 1e-12,
         absolute_tolerance: 1e-14,
         extrapolate,
+        predictor: Predictor::None,
         ..Default::default()
     };
     (Newton::new(&problem, options).run().unwrap(), setup)
@@ -296,4 +301,65 @@ fn the_builder_defaults_are_the_explicit_settings() {
         .unwrap();
     assert_eq!(implicit.displacement, explicit.displacement);
     assert_eq!(observed, explicit.steps.len());
+}
+
+/// The growth predictor on the constant-growth patch. It gives u = (ϑ − 1) X up to
+/// round-off, so Newton stops at once. Without stabilisation, the values at nodes outside the
+/// body, whose basis functions reach it only in slivers, are fixed only to round-off times the
+/// condition number. The field in the body is exact to round-off anyway: measured 7.8e-14 in
+/// the body, against 2.9e-3 at the node (1.25, 0.3125, 0.625), r = 1.43. With the ghost
+/// penalty every nodal value is exact. The patch tests above therefore run without the
+/// predictor (Newton from u = 0 happens to fix those nodes too). This test takes the
+/// predictor, checks the field in the body without stabilisation, and checks every node with
+/// the ghost penalty.
+#[test]
+fn the_growth_predictor_solves_the_patch_in_the_body_and_with_the_ghost_penalty_at_every_node() {
+    let setup = eighth_ball(4, 2, 1.25, &SYMMETRY);
+    let mat = material(10.0, 1.0, |_| 1.5);
+    let options = NewtonOptions {
+        load_steps: 2,
+        predictor: Predictor::Growth,
+        ..Default::default()
+    };
+    let plain = Problem::new(&setup.space, &setup.rules, &setup.dofs, &mat).unwrap();
+    let result = Newton::new(&plain, options).run().unwrap();
+    assert!(
+        result.steps.iter().all(|s| s.iterations() == 0),
+        "the predictor was not exact"
+    );
+    let mut inside = 0.0_f64;
+    for i in 0..20 {
+        for j in 0..20 {
+            for k in 0..20 {
+                let x = [i as f64 * 0.05, j as f64 * 0.05, k as f64 * 0.05];
+                if x.iter().map(|v| v * v).sum::<f64>() < 0.998 {
+                    let v = setup
+                        .dofs
+                        .displacement_at(&setup.space, &result.displacement, x)
+                        .unwrap();
+                    inside = (0..3).map(|c| (v[c] - 0.5 * x[c]).abs()).fold(inside, f64::max);
+                }
+            }
+        }
+    }
+    // Round-off of u = 0.5 X (size 0.5) through the solves of an unstabilised tangent.
+    assert!(inside < 1e-10, "field error {inside:e} in the body");
+    let ghost = GhostPenalty::new(&setup.space, &setup.dofs, &setup.rules, 0.1, 1.0).unwrap();
+    let stabilised = Problem::new(&setup.space, &setup.rules, &setup.dofs, &mat)
+        .unwrap()
+        .with_constant_form(&ghost)
+        .unwrap();
+    let result = Newton::new(&stabilised, options).run().unwrap();
+    let u = setup.dofs.nodal_displacements(&result.displacement);
+    let nodal = setup
+        .dofs
+        .active_nodes()
+        .iter()
+        .flat_map(|&node| {
+            let x = setup.space.node_coords(node);
+            (0..3).map(move |c| (node, x, c))
+        })
+        .map(|(node, x, c)| (u[node][c] - 0.5 * x[c]).abs())
+        .fold(0.0_f64, f64::max);
+    assert!(nodal < 1e-8, "nodal error {nodal:e} with the ghost penalty");
 }

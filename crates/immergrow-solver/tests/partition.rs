@@ -30,7 +30,7 @@ impl Communicator for ThreadCommunicator {
     fn size(&self) -> usize {
         self.size
     }
-    fn sum(&self, values: &mut [f64]) -> Result<(), SolverError> {
+    fn sum(&self, values: &mut [f64]) -> Result<(), immergrow_solver::LinalgError> {
         let (acc, barrier) = &*self.shared;
         barrier.wait();
         {
@@ -66,7 +66,11 @@ impl LinearSolver for Capture {
     fn name(&self) -> &'static str {
         "capture"
     }
-    fn solve(&mut self, k: SparseColMatRef<'_, u32, f64>, b: &[f64]) -> Result<LinearSolution, SolverError> {
+    fn solve(
+        &mut self,
+        k: SparseColMatRef<'_, u32, f64>,
+        b: &[f64],
+    ) -> Result<LinearSolution, immergrow_solver::LinalgError> {
         self.entries = entries(k);
         self.rhs = b.to_vec();
         Ok(LinearSolution {

@@ -227,6 +227,35 @@ fn doubling_gamma_doubles_the_penalty() {
     assert!(zero.triplets().iter().all(|t| t.val == 0.0));
 }
 
+/// The stress scale taken from the elastic law is its shear modulus, for the compressible
+/// and the nearly incompressible law: the penalty is that of `new` with μ, bit for bit.
+#[test]
+fn the_ghost_penalty_of_a_law_takes_its_shear_modulus() {
+    let s = eighth_ball(3, 2, 1.25, 1.0, &["x_min", "y_min", "z_min"]);
+    let by_mu = GhostPenalty::new(&s.space, &s.dofs, &s.rules, 0.1, 2.5).unwrap();
+    let laws: [&dyn Fn() -> GhostPenalty; 2] = [
+        &|| GhostPenalty::for_law(&s.space, &s.dofs, &s.rules, 0.1, &NeoHookean::new(40.0, 2.5).unwrap()).unwrap(),
+        &|| {
+            let law = immergrow_material::NearlyIncompressibleNeoHookean::new(2.5, 1e4).unwrap();
+            GhostPenalty::for_law(&s.space, &s.dofs, &s.rules, 0.1, &law).unwrap()
+        },
+    ];
+    for by_law in laws {
+        let (a, b) = (by_mu.triplets(), by_law().triplets());
+        assert_eq!(a.len(), b.len());
+        for (x, y) in a.iter().zip(&b) {
+            assert_eq!((x.row, x.col), (y.row, y.col));
+            assert!(
+                (x.val - y.val).abs() <= 4.0 * f64::EPSILON * x.val.abs(),
+                "{} against {}",
+                x.val,
+                y.val
+            );
+        }
+    }
+    assert_eq!(GhostPenalty::DEFAULT_GAMMA, 0.1);
+}
+
 fn material(mu: f64) -> GrowthMaterial<NeoHookean, PrescribedGrowth> {
     GrowthMaterial::new(
         NeoHookean::new(10.0, mu).unwrap(),
@@ -398,7 +427,7 @@ fn condition_number_skips_decoupled_dofs() {
     let coupled = laplacian(5);
     assert!(matches!(
         estimate_condition_number(coupled.as_ref(), |i| i == 2),
-        Err(SolverError::Inconsistent(_))
+        Err(immergrow_solver::LinalgError::Inconsistent(_))
     ));
 }
 
@@ -416,7 +445,7 @@ fn condition_number_refuses_indefinite_and_singular_matrices() {
     .unwrap();
     assert!(matches!(
         estimate_condition_number(indefinite.as_ref(), |_| false),
-        Err(SolverError::LinearSolver(_))
+        Err(immergrow_solver::LinalgError::Failed(_))
     ));
     // Pure Neumann 1-D Laplacian: singular (constants in the kernel).
     let mut t = Vec::new();
@@ -475,7 +504,7 @@ fn condition_table(degree: usize, gamma: f64) -> Vec<(f64, f64, f64, f64)> {
                     assert!(e.converged, "ε = {eps}: {e:?}");
                     e.condition
                 }
-                Err(SolverError::LinearSolver(_)) => f64::INFINITY,
+                Err(immergrow_solver::LinalgError::Failed(_)) => f64::INFINITY,
                 Err(e) => panic!("ε = {eps}: {e}"),
             };
             let kappa_g = estimate_condition_number_with(kg, skip, &options).unwrap();

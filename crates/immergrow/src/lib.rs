@@ -39,6 +39,7 @@ pub mod scene;
 pub use immergrow_contact as contact;
 pub use immergrow_geometry as geometry;
 pub use immergrow_io as io;
+pub use immergrow_linalg as linalg;
 pub use immergrow_material as material;
 pub use immergrow_mesh as mesh;
 pub use immergrow_quadrature as quadrature;

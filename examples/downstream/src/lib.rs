@@ -307,12 +307,11 @@ pub fn simulate(setup: &Setup, config: &Config) -> Result<Outcome, Box<dyn std::
         g_max: 0.25,
         length: 0.05,
     };
-    let material = GrowthMaterial::new(
-        NeoHookean::new(10.0, 1.0)?,
-        growth,
-        EnergyConvention::PerReferenceVolume,
-    );
-    let ghost = GhostPenalty::new(&setup.space, &setup.dofs, &setup.rules, 0.1, 1.0)?;
+    let elastic = NeoHookean::new(10.0, 1.0)?;
+    // The ghost penalty takes its stress scale (μ) from the elastic law.
+    let gamma = GhostPenalty::DEFAULT_GAMMA;
+    let ghost = GhostPenalty::for_law(&setup.space, &setup.dofs, &setup.rules, gamma, &elastic)?;
+    let material = GrowthMaterial::new(elastic, growth, EnergyConvention::PerReferenceVolume);
     let pressure = FollowerPressure {
         pressure: config.pressure,
         min_nz: 0.5,
@@ -324,7 +323,13 @@ pub fn simulate(setup: &Setup, config: &Config) -> Result<Outcome, Box<dyn std::
             curvature: 1.5,
             axis: [0.5, 0.5],
         })],
-        immergrow::contact::ContactLaw::new(100.0 / h, immergrow::contact::ContactMethod::Penalty)?,
+        // β = β̂ μ / h with the default β̂ of scenes (100).
+        immergrow::contact::ContactLaw::scaled(
+            immergrow::contact::DEFAULT_PENALTY_SCALE,
+            1.0,
+            h,
+            immergrow::contact::ContactMethod::Penalty,
+        )?,
     );
     let mut problem = Problem::new(&setup.space, &setup.rules, &setup.dofs, &material)?
         .with_constant_form(&ghost)?
@@ -342,7 +347,7 @@ pub fn simulate(setup: &Setup, config: &Config) -> Result<Outcome, Box<dyn std::
     let result = Newton::new(&problem, options).linear_solver(linear.as_mut()).run()?;
     let u = &result.displacement;
     // Reactions: the same problem without the base constraint, at the converged u.
-    let ghost_free = GhostPenalty::new(&setup.space, &setup.free_dofs, &setup.rules, 0.1, 1.0)?;
+    let ghost_free = GhostPenalty::for_law(&setup.space, &setup.free_dofs, &setup.rules, gamma, &elastic)?;
     let mut free = Problem::new(&setup.space, &setup.rules, &setup.free_dofs, &material)?
         .with_constant_form(&ghost_free)?
         .with_surface_load(&pressure)?;

@@ -9,6 +9,7 @@
 //! implicit Euler, solved per point by a safeguarded [`LocalNewton`], and return the
 //! consistent sensitivity ∂ϑ/∂C = −(∂R/∂ϑ)⁻¹ ∂R/∂C that the global tangent needs.
 
+mod fibre_field;
 mod fibre_stretch;
 mod growth_rate;
 mod implicit_euler;
@@ -16,6 +17,7 @@ mod local_newton;
 mod prescribed;
 mod stress_driven;
 
+pub use fibre_field::{FibreDirection, FibreField};
 pub use fibre_stretch::StrainDrivenFibreGrowth;
 pub use growth_rate::GrowthRate;
 pub use local_newton::LocalNewton;
@@ -81,8 +83,8 @@ pub trait GrowthLaw: Debug + Send + Sync {
 
     /// The state of the point at reference position `x` (m) before any growth: its growth
     /// tensor with the variables at their neutral value and the point's directions (a fibre
-    /// d₀(X)). The default is isotropic, F_g = I; [`PrescribedGrowth::with_fibre`] gives a
-    /// fibre field.
+    /// d₀(X)). The default is isotropic, F_g = I; [`PrescribedGrowth::with_fibre`] and
+    /// [`FibreField`] (for any law) give a fibre field.
     fn initial_state(&self, x: [f64; 3]) -> Result<GrowthState, MaterialError> {
         let _ = x;
         Ok(GrowthState::default())

@@ -2,9 +2,8 @@
 
 use super::{require_orthotropic, single_variable, GrowthLaw, GrowthState, GrowthUpdate};
 use crate::error::MaterialError;
-use crate::growth_tensor::GrowthTensor;
 use crate::hyperelastic::Hyperelastic;
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::Matrix3;
 use std::fmt;
 use std::sync::Arc;
 
@@ -136,17 +135,7 @@ impl GrowthLaw for PrescribedGrowth {
     fn initial_state(&self, x: [f64; 3]) -> Result<GrowthState, MaterialError> {
         match &self.fibre {
             None => Ok(GrowthState::default()),
-            Some(d0) => {
-                let d = Vector3::from(d0(x));
-                let length = d.norm();
-                // A zero or non-finite direction is passed on as it is, and refused by name.
-                let unit = if length.is_finite() && length > 0.0 {
-                    d / length
-                } else {
-                    d
-                };
-                Ok(GrowthState::new(GrowthTensor::transversely_isotropic(1.0, unit)?))
-            }
+            Some(d0) => super::fibre_field::fibre_state(d0(x)),
         }
     }
 }

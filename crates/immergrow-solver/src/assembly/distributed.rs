@@ -5,7 +5,6 @@ use super::driver::LocalAssembly;
 use super::postprocess::{CellFields, ProbeValues};
 use super::{Assembled, Problem};
 use crate::partition::{Communicator, SlabPartition};
-use crate::pattern::SparsityPattern;
 use crate::{DofMap, SolverError};
 use immergrow_geometry::CellRules;
 use immergrow_material::{GrowthLaw, GrowthMaterial, Hyperelastic};
@@ -97,7 +96,7 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
         partition: &SlabPartition,
         comm: &'a dyn Communicator,
     ) -> Result<Self, SolverError> {
-        let empty = SparsityPattern::for_cells(space, dofs, &[], std::iter::empty())?;
+        let empty = crate::pattern::for_cells(space, dofs, &[], std::iter::empty())?;
         Self::with_pattern(space, rules, dofs, material, empty)?.partitioned(partition, comm)
     }
 
@@ -119,7 +118,7 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
             .filter(|&c| partition.owns_cell(c))
             .collect();
         let constrained = self.own_constrained_dofs(partition);
-        self.pattern = SparsityPattern::for_cells(self.space, self.dofs, &cells, std::iter::empty())?;
+        self.pattern = crate::pattern::for_cells(self.space, self.dofs, &cells, std::iter::empty())?;
         if !self.surface_offsets.is_empty() {
             self.surface_offsets = std::iter::once(0)
                 .chain(cells.iter().scan(0, |sum, &cell| {

@@ -204,20 +204,7 @@ impl<H, L> std::fmt::Debug for Problem<'_, H, L> {
     }
 }
 
-/// Output of [`Problem::assemble`].
-#[derive(Debug, Clone)]
-pub struct Assembled {
-    /// The residual, one entry per dof (zero at constrained dofs).
-    pub residual: Vec<f64>,
-    /// The internal force scale S = ‖s‖₂, s_i = Σ_e |R^e_i| over every term's element
-    /// contributions to the unconstrained dof i (the constant form's row (G u)_i counted as
-    /// one contribution), unit stress·length²: the size of the forces that balance in R, the
-    /// scale of Newton's residual criterion ‖R‖ ≤ rtol S.
-    pub force_scale: f64,
-    /// The tangent dR/du as values on [`Problem::pattern`] (1 on the diagonal of
-    /// constrained dofs, 0 elsewhere in their rows and columns), if requested.
-    pub tangent: Option<Vec<f64>>,
-}
+pub use crate::nonlinear::Assembled;
 
 /// What one evaluation of the terms is at: the load parameter t, the increment dt handed to
 /// the growth law, and whether the tangent is wanted.
@@ -236,7 +223,7 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
         dofs: &'a DofMap,
         material: &'a GrowthMaterial<H, L>,
     ) -> Result<Self, SolverError> {
-        let pattern = SparsityPattern::new(space, dofs, std::iter::empty())?;
+        let pattern = crate::pattern::for_dofs(space, dofs, std::iter::empty())?;
         Self::with_pattern(space, rules, dofs, material, pattern)
     }
 
@@ -333,7 +320,7 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
         form.for_each_coupling(&mut |a, b| couplings.push((a.min(b), a.max(b))));
         couplings.sort_unstable();
         couplings.dedup();
-        self.pattern = SparsityPattern::for_cells(self.space, self.dofs, self.cells(), couplings.iter().copied())?;
+        self.pattern = crate::pattern::for_cells(self.space, self.dofs, self.cells(), couplings.iter().copied())?;
         let mut summed = vec![0.0; self.pattern.nnz()];
         form.add_to_values(&self.pattern, &mut summed).map_err(|(r, c)| {
             let hint = if self.comm.is_some() {
@@ -462,7 +449,12 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
 
     /// The tangent as a matrix borrowing `values` (from [`Assembled::tangent`]).
     pub fn matrix<'m>(&'m self, values: &'m [f64]) -> Result<SparseColMatRef<'m, u32, f64>, SolverError> {
-        self.pattern.matrix(values)
+        Ok(self.pattern.matrix(values)?)
+    }
+
+    /// Whether a surface load is contact ([`SurfaceLoad::is_contact`]).
+    pub fn has_contact_load(&self) -> bool {
+        self.surface_loads.iter().any(|load| load.is_contact())
     }
 
     /// Whether the tangent is symmetric (false with Nitsche's method).

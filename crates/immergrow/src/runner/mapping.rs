@@ -92,7 +92,7 @@ fn map<H>(
             map: next.map,
             probes,
         },
-        quadrature_points: next.points,
+        quadrature_points: next.points.as_array(),
         nodes_continued: next.nodes_continued,
         nodes_outside: next.nodes_outside,
     })

@@ -114,6 +114,13 @@ impl From<crate::output::OutputError> for RunError {
     }
 }
 
+/// A failed sum over the processes (or another linear-algebra error) as the solver's error.
+impl From<immergrow_solver::LinalgError> for RunError {
+    fn from(e: immergrow_solver::LinalgError) -> Self {
+        RunError::Solver(e.into())
+    }
+}
+
 impl RunError {
     /// The library's refusal of the value of scene key `key`, kept as the source.
     pub(crate) fn setting(key: &'static str, source: impl std::error::Error + Send + Sync + 'static) -> Self {

@@ -43,11 +43,14 @@ impl RunContext {
             load_steps: scene.solver.load_steps,
             relative_tolerance: scene.solver.tolerance,
             max_iterations: scene.solver.max_iterations,
-            line_search: match (scene.solver.line_search, scene.contact.is_some()) {
-                (LineSearchMethod::Residual, _) | (LineSearchMethod::Auto, false) => LineSearch::Residual,
-                (LineSearchMethod::Energy, _) | (LineSearchMethod::Auto, true) => LineSearch::Energy,
+            // Auto is resolved by Newton from the problem (energy line search and no growth
+            // predictor with a contact term, the one [contact] adds).
+            line_search: match scene.solver.line_search {
+                LineSearchMethod::Auto => LineSearch::Auto,
+                LineSearchMethod::Residual => LineSearch::Residual,
+                LineSearchMethod::Energy => LineSearch::Energy,
             },
-            predictor: scene.solver.predictor.solver(scene.contact.is_some()),
+            predictor: scene.solver.predictor.solver(),
             ..Default::default()
         };
         Ok(Self {
@@ -306,7 +309,7 @@ fn contact_term(scene: &Scene, h_min: f64) -> Result<Option<ContactTerm>, RunErr
         ContactMethod::Penalty => immergrow_contact::ContactMethod::Penalty,
         ContactMethod::AugmentedLagrangian => immergrow_contact::ContactMethod::AugmentedLagrangian,
     };
-    let law = ContactLaw::new(c.penalty * scene.material.model.mu() / h_min, method)
+    let law = ContactLaw::scaled(c.penalty, scene.material.model.mu(), h_min, method)
         .map_err(|e| RunError::setting("contact.penalty", e))?;
     Ok(Some(ContactTerm::new(scene.obstacles()?, law)))
 }

@@ -80,7 +80,7 @@ impl Default for Contact {
     fn default() -> Self {
         Self {
             method: ContactMethod::Penalty,
-            penalty: 100.0,
+            penalty: immergrow_contact::DEFAULT_PENALTY_SCALE,
             tolerance: 1e-4,
             max_updates: 20,
             obstacles: Vec::new(),

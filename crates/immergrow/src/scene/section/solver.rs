@@ -144,11 +144,13 @@ pub enum PredictorMethod {
 }
 
 impl PredictorMethod {
-    /// The solver's setting for a scene with (`contact`) or without contact.
-    pub fn solver(self, contact: bool) -> immergrow_solver::Predictor {
-        match (self, contact) {
-            (PredictorMethod::None, _) | (PredictorMethod::Auto, true) => immergrow_solver::Predictor::None,
-            (PredictorMethod::Growth, _) | (PredictorMethod::Auto, false) => immergrow_solver::Predictor::Growth,
+    /// The solver's setting (`auto` is resolved by Newton from the problem: no predictor with
+    /// a contact term).
+    pub fn solver(self) -> immergrow_solver::Predictor {
+        match self {
+            PredictorMethod::Auto => immergrow_solver::Predictor::Auto,
+            PredictorMethod::None => immergrow_solver::Predictor::None,
+            PredictorMethod::Growth => immergrow_solver::Predictor::Growth,
         }
     }
 }

@@ -30,7 +30,9 @@ pub enum Stabilization {
 
 impl Default for Stabilization {
     fn default() -> Self {
-        Stabilization::GhostPenalty { gamma: 0.1 }
+        Stabilization::GhostPenalty {
+            gamma: immergrow_solver::GhostPenalty::DEFAULT_GAMMA,
+        }
     }
 }
 

@@ -21,7 +21,7 @@
 //! Cost: per step one sparse product (λ_max) or one pair of triangular solves (λ_min), plus
 //! the reorthogonalisation; memory `n · steps` doubles for the Lanczos basis.
 
-use crate::SolverError;
+use crate::LinalgError;
 use faer::linalg::solvers::Solve;
 use faer::sparse::SparseColMatRef;
 use faer::{Mat, Side};
@@ -75,7 +75,7 @@ pub struct LanczosSteps {
 pub fn estimate_condition_number(
     k: SparseColMatRef<'_, u32, f64>,
     skip: impl Fn(usize) -> bool,
-) -> Result<ConditionEstimate, SolverError> {
+) -> Result<ConditionEstimate, LinalgError> {
     estimate_condition_number_with(k, skip, &ConditionOptions::default())
 }
 
@@ -87,29 +87,29 @@ pub fn estimate_condition_number(
 /// off-diagonal entry in their rows and columns must be zero.
 ///
 /// Errors if `k` is not square, has non-finite entries, couples a skipped dof, if no dof is
-/// left, if the options are out of range, or (as [`SolverError::LinearSolver`]) if `k` is
+/// left, if the options are out of range, or (as [`LinalgError::LinearSolver`]) if `k` is
 /// not numerically positive definite: Cholesky fails or an eigenvalue estimate is not
 /// positive, i.e. `k` is singular or indefinite.
 pub fn estimate_condition_number_with(
     k: SparseColMatRef<'_, u32, f64>,
     skip: impl Fn(usize) -> bool,
     options: &ConditionOptions,
-) -> Result<ConditionEstimate, SolverError> {
+) -> Result<ConditionEstimate, LinalgError> {
     if !(options.tolerance > 0.0 && options.tolerance < 1.0) {
-        return Err(SolverError::InvalidParameter {
+        return Err(LinalgError::InvalidParameter {
             name: "tolerance",
             reason: format!("must be in (0, 1), got {}", options.tolerance),
         });
     }
     if options.max_steps == 0 {
-        return Err(SolverError::InvalidParameter {
+        return Err(LinalgError::InvalidParameter {
             name: "max_steps",
             reason: "must be at least 1".into(),
         });
     }
     let n = k.nrows();
     if k.ncols() != n {
-        return Err(SolverError::Inconsistent(format!(
+        return Err(LinalgError::Inconsistent(format!(
             "matrix is {}×{}, a square matrix is required",
             n,
             k.ncols()
@@ -118,13 +118,13 @@ pub fn estimate_condition_number_with(
     let free: Vec<bool> = (0..n).map(|i| !skip(i)).collect();
     for t in k.triplet_iter() {
         if !t.val.is_finite() {
-            return Err(SolverError::Inconsistent(format!(
+            return Err(LinalgError::Inconsistent(format!(
                 "matrix entry ({}, {}) is not finite",
                 t.row, t.col
             )));
         }
         if t.row != t.col && *t.val != 0.0 && !(free[t.row] && free[t.col]) {
-            return Err(SolverError::Inconsistent(format!(
+            return Err(LinalgError::Inconsistent(format!(
                 "skipped dof is coupled by the entry ({}, {})",
                 t.row, t.col
             )));
@@ -132,7 +132,7 @@ pub fn estimate_condition_number_with(
     }
     let n_free = free.iter().filter(|f| **f).count();
     if n_free == 0 {
-        return Err(SolverError::Inconsistent("no dof is left to estimate".into()));
+        return Err(LinalgError::Inconsistent("no dof is left to estimate".into()));
     }
 
     let top = largest_eigenvalue(&free, n_free, options, |x, y| {
@@ -142,14 +142,14 @@ pub fn estimate_condition_number_with(
         }
     });
     if !(top.value > 0.0 && top.value.is_finite()) {
-        return Err(SolverError::LinearSolver(format!(
+        return Err(LinalgError::Failed(format!(
             "largest eigenvalue estimate {} is not positive: the matrix is not positive definite",
             top.value
         )));
     }
 
     let llt = k.sp_cholesky(Side::Lower).map_err(|e| {
-        SolverError::LinearSolver(format!(
+        LinalgError::Failed(format!(
             "Cholesky factorisation failed ({e:?}): the matrix is singular or indefinite"
         ))
     })?;
@@ -164,7 +164,7 @@ pub fn estimate_condition_number_with(
         }
     });
     if !(inverse_top.value > 0.0 && inverse_top.value.is_finite()) {
-        return Err(SolverError::LinearSolver(format!(
+        return Err(LinalgError::Failed(format!(
             "largest eigenvalue estimate {} of the inverse is not positive and finite: the matrix is \
              singular or indefinite",
             inverse_top.value

@@ -16,7 +16,7 @@
 //! refinement with the same factors (x ← x + K⁻¹(b − K x)), stopped when the correction no
 //! longer shrinks: unstabilised small cut cells make K badly conditioned.
 
-use crate::SolverError;
+use crate::LinalgError;
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::perm::Perm;
 use faer::sparse::linalg::cholesky::{
@@ -84,7 +84,7 @@ pub trait LinearSolver: Send {
     /// Short name (`cholesky`, `lu`, `cg`, `auto`).
     fn name(&self) -> &'static str;
     /// Solves `k x = b`.
-    fn solve(&mut self, k: SparseColMatRef<'_, u32, f64>, b: &[f64]) -> Result<LinearSolution, SolverError>;
+    fn solve(&mut self, k: SparseColMatRef<'_, u32, f64>, b: &[f64]) -> Result<LinearSolution, LinalgError>;
     /// Forgets cached symbolic work.
     fn reset(&mut self) {}
     /// Forgets what earlier solves left for later ones (a kept factor, a reused
@@ -137,9 +137,9 @@ pub fn matvec(k: SparseColMatRef<'_, u32, f64>, x: &[f64]) -> Vec<f64> {
     y
 }
 
-fn check_sizes(k: SparseColMatRef<'_, u32, f64>, b: &[f64]) -> Result<(), SolverError> {
+fn check_sizes(k: SparseColMatRef<'_, u32, f64>, b: &[f64]) -> Result<(), LinalgError> {
     if k.nrows() != b.len() || k.ncols() != b.len() {
-        return Err(SolverError::Inconsistent(format!(
+        return Err(LinalgError::Inconsistent(format!(
             "matrix is {}×{} but the right-hand side has {} entries",
             k.nrows(),
             k.ncols(),
@@ -332,7 +332,7 @@ impl CholeskySolver {
     }
 
     /// Computes (or returns the cached) symbolic factor for the pattern of `k`.
-    pub fn symbolic(&mut self, k: SparseColMatRef<'_, u32, f64>) -> Result<&SymbolicCholesky<u32>, SolverError> {
+    pub fn symbolic(&mut self, k: SparseColMatRef<'_, u32, f64>) -> Result<&SymbolicCholesky<u32>, LinalgError> {
         let stale = self.symbolic.as_ref().is_some_and(|s| s.nrows() != k.nrows());
         if self.symbolic.is_none() || stale {
             let n = k.nrows();
@@ -345,7 +345,7 @@ impl CholeskySolver {
                 ),
                 Ordering::Custom(perm) => {
                     if perm.len() != n {
-                        return Err(SolverError::Inconsistent(format!(
+                        return Err(LinalgError::Inconsistent(format!(
                             "ordering has {} entries, the matrix {} rows",
                             perm.len(),
                             n
@@ -355,7 +355,7 @@ impl CholeskySolver {
                     let mut inverse = vec![u32::MAX; n];
                     for (new, &old) in perm.iter().enumerate() {
                         if old >= n || inverse[old] != u32::MAX {
-                            return Err(SolverError::Inconsistent("ordering is not a permutation".into()));
+                            return Err(LinalgError::Inconsistent("ordering is not a permutation".into()));
                         }
                         inverse[old] = new as u32;
                     }
@@ -369,14 +369,14 @@ impl CholeskySolver {
                     )
                 }
             }
-            .map_err(|e| SolverError::LinearSolver(format!("symbolic Cholesky: {e:?}")))?;
+            .map_err(|e| LinalgError::Failed(format!("symbolic Cholesky: {e:?}")))?;
             self.symbolic = Some(symbolic);
         }
         Ok(self.symbolic.as_ref().expect("just computed"))
     }
 
     /// Number of stored values of the factor L (computes the symbolic factor if needed).
-    pub fn factor_nnz(&mut self, k: SparseColMatRef<'_, u32, f64>) -> Result<usize, SolverError> {
+    pub fn factor_nnz(&mut self, k: SparseColMatRef<'_, u32, f64>) -> Result<usize, LinalgError> {
         Ok(self.symbolic(k)?.len_val())
     }
 
@@ -385,7 +385,7 @@ impl CholeskySolver {
         &mut self,
         k: SparseColMatRef<'_, u32, f64>,
         b: &[f64],
-    ) -> Result<Option<LinearSolution>, SolverError> {
+    ) -> Result<Option<LinearSolution>, LinalgError> {
         check_sizes(k, b)?;
         if self.precision == FactorPrecision::Single {
             match self.try_solve_single(k, b)? {
@@ -409,7 +409,7 @@ impl CholeskySolver {
         let par = factor_parallelism();
         self.values.resize(symbolic.len_val(), 0.0);
         let mut buffer = MemBuffer::try_new(symbolic.factorize_numeric_llt_scratch::<f64>(par, Default::default()))
-            .map_err(|_| SolverError::LinearSolver("out of memory for the Cholesky workspace".into()))?;
+            .map_err(|_| LinalgError::Failed("out of memory for the Cholesky workspace".into()))?;
         let factor = symbolic.factorize_numeric_llt::<f64>(
             &mut self.values,
             k,
@@ -449,7 +449,7 @@ impl CholeskySolver {
         b: &[f64],
         max_iterations: usize,
         tolerance: f64,
-    ) -> Result<Option<LinearSolution>, SolverError> {
+    ) -> Result<Option<LinearSolution>, LinalgError> {
         check_sizes(k, b)?;
         let stale = self.symbolic.as_ref().is_none_or(|s| s.nrows() != k.nrows());
         if self.kept == KeptFactor::None || stale {
@@ -511,7 +511,7 @@ impl CholeskySolver {
     /// [`SingleOutcome::Slow`] when CG does not reach [`REUSE_TOLERANCE`] in
     /// [`SINGLE_ITERATIONS`] (K too ill-conditioned for f32: the caller factors in double
     /// precision).
-    fn try_solve_single(&mut self, k: SparseColMatRef<'_, u32, f64>, b: &[f64]) -> Result<SingleOutcome, SolverError> {
+    fn try_solve_single(&mut self, k: SparseColMatRef<'_, u32, f64>, b: &[f64]) -> Result<SingleOutcome, LinalgError> {
         self.symbolic(k)?;
         let symbolic = self.symbolic.as_ref().expect("computed above");
         let par = factor_parallelism();
@@ -536,7 +536,7 @@ impl CholeskySolver {
             symbolic.solve_in_place_scratch::<f32>(1, par).size_bytes()
         );
         let mut buffer = MemBuffer::try_new(symbolic.factorize_numeric_llt_scratch::<f32>(par, Default::default()))
-            .map_err(|_| SolverError::LinearSolver("out of memory for the Cholesky workspace".into()))?;
+            .map_err(|_| LinalgError::Failed("out of memory for the Cholesky workspace".into()))?;
         let factor = symbolic.factorize_numeric_llt::<f32>(
             &mut self.single,
             k32,
@@ -569,7 +569,7 @@ impl CholeskySolver {
         &mut self,
         k: SparseColMatRef<'_, u32, f64>,
         b: &[f64],
-    ) -> Result<Option<LinearSolution>, SolverError> {
+    ) -> Result<Option<LinearSolution>, LinalgError> {
         check_sizes(k, b)?;
         self.symbolic(k)?;
         let symbolic = self.symbolic.as_ref().expect("computed above");
@@ -582,7 +582,7 @@ impl CholeskySolver {
         let mut inverse = vec![0u32; n];
         let mut buffer =
             MemBuffer::try_new(symbolic.factorize_numeric_intranode_lblt_scratch::<f64>(par, Default::default()))
-                .map_err(|_| SolverError::LinearSolver("out of memory for the LBLᵀ workspace".into()))?;
+                .map_err(|_| LinalgError::Failed("out of memory for the LBLᵀ workspace".into()))?;
         let lblt = symbolic.factorize_numeric_intranode_lblt::<f64>(
             &mut self.values,
             &mut subdiag,
@@ -616,11 +616,11 @@ impl LinearSolver for CholeskySolver {
     fn name(&self) -> &'static str {
         "cholesky"
     }
-    fn solve(&mut self, k: SparseColMatRef<'_, u32, f64>, b: &[f64]) -> Result<LinearSolution, SolverError> {
+    fn solve(&mut self, k: SparseColMatRef<'_, u32, f64>, b: &[f64]) -> Result<LinearSolution, LinalgError> {
         let solved = self.try_solve(k, b);
         self.forcing = REUSE_TOLERANCE;
         solved?.ok_or_else(|| {
-            SolverError::LinearSolver("Cholesky failed: the tangent is not symmetric positive definite".into())
+            LinalgError::Failed("Cholesky failed: the tangent is not symmetric positive definite".into())
         })
     }
     fn reset(&mut self) {
@@ -647,22 +647,22 @@ impl LinearSolver for LuSolver {
     fn name(&self) -> &'static str {
         "lu"
     }
-    fn solve(&mut self, k: SparseColMatRef<'_, u32, f64>, b: &[f64]) -> Result<LinearSolution, SolverError> {
+    fn solve(&mut self, k: SparseColMatRef<'_, u32, f64>, b: &[f64]) -> Result<LinearSolution, LinalgError> {
         check_sizes(k, b)?;
         if self.symbolic.is_none() {
             self.symbolic = Some(
                 factorize_symbolic_lu(k.symbolic(), Default::default())
-                    .map_err(|e| SolverError::LinearSolver(format!("symbolic LU: {e:?}")))?,
+                    .map_err(|e| LinalgError::Failed(format!("symbolic LU: {e:?}")))?,
             );
         }
         let symbolic = self.symbolic.as_ref().expect("computed above");
         let par = factor_parallelism();
         let mut numeric = NumericLu::new();
         let mut buffer = MemBuffer::try_new(symbolic.factorize_numeric_lu_scratch::<f64>(par, Default::default()))
-            .map_err(|_| SolverError::LinearSolver("out of memory for the LU workspace".into()))?;
+            .map_err(|_| LinalgError::Failed("out of memory for the LU workspace".into()))?;
         let lu = symbolic
             .factorize_numeric_lu(&mut numeric, k, par, MemStack::new(&mut buffer), Default::default())
-            .map_err(|e| SolverError::LinearSolver(format!("LU: {e:?}")))?;
+            .map_err(|e| LinalgError::Failed(format!("LU: {e:?}")))?;
         let mut solve_buffer = MemBuffer::new(symbolic.solve_in_place_scratch::<f64>(1, par));
         let apply =
             |m: MatMut<'_, f64>| lu.solve_in_place_with_conj(Conj::No, m, par, MemStack::new(&mut solve_buffer));
@@ -672,7 +672,7 @@ impl LinearSolver for LuSolver {
                 method: Factorisation::Lu,
                 iterations,
             })
-            .ok_or_else(|| SolverError::LinearSolver("LU solution is not finite (singular tangent)".into()))
+            .ok_or_else(|| LinalgError::Failed("LU solution is not finite (singular tangent)".into()))
     }
     fn reset(&mut self) {
         self.symbolic = None;
@@ -700,10 +700,10 @@ impl Default for CgSolver {
 }
 
 /// Inverses of the 3 × 3 diagonal blocks of K (node blocks), row-major.
-fn block_jacobi(k: SparseColMatRef<'_, u32, f64>) -> Result<Vec<[f64; 9]>, SolverError> {
+fn block_jacobi(k: SparseColMatRef<'_, u32, f64>) -> Result<Vec<[f64; 9]>, LinalgError> {
     let n = k.nrows();
     if n % 3 != 0 {
-        return Err(SolverError::Inconsistent("block Jacobi needs 3 dofs per node".into()));
+        return Err(LinalgError::Inconsistent("block Jacobi needs 3 dofs per node".into()));
     }
     let mut blocks = vec![[0.0; 9]; n / 3];
     let (col_ptr, row_idx, val) = (k.symbolic().col_ptr(), k.symbolic().row_idx(), k.val());
@@ -718,7 +718,7 @@ fn block_jacobi(k: SparseColMatRef<'_, u32, f64>) -> Result<Vec<[f64; 9]>, Solve
     for (node, b) in blocks.iter_mut().enumerate() {
         let m = nalgebra::Matrix3::from_row_slice(b.as_slice());
         let inv = m.try_inverse().ok_or_else(|| {
-            SolverError::LinearSolver(format!(
+            LinalgError::Failed(format!(
                 "block Jacobi: the diagonal block of node rank {node} is singular"
             ))
         })?;
@@ -735,7 +735,7 @@ impl LinearSolver for CgSolver {
     fn name(&self) -> &'static str {
         "cg"
     }
-    fn solve(&mut self, k: SparseColMatRef<'_, u32, f64>, b: &[f64]) -> Result<LinearSolution, SolverError> {
+    fn solve(&mut self, k: SparseColMatRef<'_, u32, f64>, b: &[f64]) -> Result<LinearSolution, LinalgError> {
         check_sizes(k, b)?;
         let blocks = block_jacobi(k)?;
         let precondition = |r: &[f64]| -> Vec<f64> {
@@ -764,7 +764,7 @@ impl LinearSolver for CgSolver {
             let kp = matvec(k, &p);
             let pkp = dot(&p, &kp);
             if pkp.is_nan() || pkp <= 0.0 {
-                return Err(SolverError::LinearSolver(format!(
+                return Err(LinalgError::Failed(format!(
                     "CG breakdown at iteration {iteration}: the tangent is not positive definite"
                 )));
             }
@@ -788,7 +788,7 @@ impl LinearSolver for CgSolver {
                 p[i] = z[i] + beta * p[i];
             }
         }
-        Err(SolverError::LinearSolver(format!(
+        Err(LinalgError::Failed(format!(
             "CG did not reach the relative residual {:e} in {} iterations",
             self.relative_tolerance, self.max_iterations
         )))
@@ -858,7 +858,7 @@ impl AutoSolver {
 
 impl AutoSolver {
     /// LBLᵀ, and LU when LBLᵀ gives no finite solution or leaves a residual above 1e-8 ‖b‖.
-    fn indefinite(&mut self, k: SparseColMatRef<'_, u32, f64>, b: &[f64]) -> Result<LinearSolution, SolverError> {
+    fn indefinite(&mut self, k: SparseColMatRef<'_, u32, f64>, b: &[f64]) -> Result<LinearSolution, LinalgError> {
         if let Some(x) = self.cholesky.solve_indefinite(k, b)? {
             let r: Vec<f64> = matvec(k, &x.x).iter().zip(b).map(|(a, c)| a - c).collect();
             if norm(&r) <= 1e-8 * norm(b) {
@@ -872,7 +872,7 @@ impl AutoSolver {
 
 impl AutoSolver {
     /// One solve at the forcing term set for it.
-    fn solve_once(&mut self, k: SparseColMatRef<'_, u32, f64>, b: &[f64]) -> Result<LinearSolution, SolverError> {
+    fn solve_once(&mut self, k: SparseColMatRef<'_, u32, f64>, b: &[f64]) -> Result<LinearSolution, LinalgError> {
         if self.choice.is_none() {
             let factor_nnz = self.cholesky.factor_nnz(k)?;
             log::debug!(
@@ -931,7 +931,7 @@ impl LinearSolver for AutoSolver {
     fn name(&self) -> &'static str {
         "auto"
     }
-    fn solve(&mut self, k: SparseColMatRef<'_, u32, f64>, b: &[f64]) -> Result<LinearSolution, SolverError> {
+    fn solve(&mut self, k: SparseColMatRef<'_, u32, f64>, b: &[f64]) -> Result<LinearSolution, LinalgError> {
         let solved = self.solve_once(k, b);
         self.cholesky.forcing = REUSE_TOLERANCE;
         solved
@@ -953,7 +953,7 @@ impl LinearSolver for AutoSolver {
 }
 
 /// Solves `k x = b` once with a fresh [`AutoSolver`] (AMD ordering).
-pub fn solve_direct(k: SparseColMatRef<'_, u32, f64>, b: &[f64]) -> Result<(Vec<f64>, Factorisation), SolverError> {
+pub fn solve_direct(k: SparseColMatRef<'_, u32, f64>, b: &[f64]) -> Result<(Vec<f64>, Factorisation), LinalgError> {
     let s = AutoSolver::new(Ordering::Amd).solve(k, b)?;
     Ok((s.x, s.method))
 }
