@@ -87,7 +87,7 @@ pub fn estimate_condition_number(
 /// off-diagonal entry in their rows and columns must be zero.
 ///
 /// Errors if `k` is not square, has non-finite entries, couples a skipped dof, if no dof is
-/// left, if the options are out of range, or (as [`LinalgError::LinearSolver`]) if `k` is
+/// left, if the options are out of range, or (as [`LinalgError::Failed`]) if `k` is
 /// not numerically positive definite: Cholesky fails or an eigenvalue estimate is not
 /// positive, i.e. `k` is singular or indefinite.
 pub fn estimate_condition_number_with(

@@ -3,7 +3,7 @@
 //! [`Newton`](crate::Newton) solves R(u; t) = 0 for t from 0 to 1 (load steps, cut-backs,
 //! line searches, the convergence criteria of docs/model.md (M45)–(M47)) on any system that
 //! assembles its residual and tangent on a fixed sparsity pattern; the finite element
-//! [`Problem`](crate::Problem) is one, a coupled field or a downstream crate's own operator
+//! [`Problem`] is one, a coupled field or a downstream crate's own operator
 //! is another (the role of MFEM's `Operator` under its `NewtonSolver`). Only the first three
 //! methods are required; the rest default to a single process without constraints, growth
 //! predictor or warnings, solved by LU.
@@ -23,7 +23,7 @@ pub struct Assembled {
     /// scale of Newton's residual criterion ‖R‖ ≤ rtol S. A system of another kind gives the
     /// size of the terms that balance in its R, in R's units.
     pub force_scale: f64,
-    /// The tangent dR/du as values on the system's pattern (for a [`Problem`](crate::Problem)
+    /// The tangent dR/du as values on the system's pattern (for a [`Problem`]
     /// [`Problem::pattern`](crate::Problem::pattern); 1 on the diagonal of constrained dofs,
     /// 0 elsewhere in their rows and columns), if requested.
     pub tangent: Option<Vec<f64>>,
