@@ -3,22 +3,9 @@
 
 use immergrow::output::{StepLoad, VtkSeries};
 use immergrow::prelude::*;
-use std::path::Path;
 
-/// The numbers of the ASCII `DataArray` named `name` in a VTK XML file.
-fn data_array(path: &Path, name: &str) -> Vec<f64> {
-    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    let start = text
-        .find(&format!("Name=\"{name}\""))
-        .unwrap_or_else(|| panic!("{}: no array {name}", path.display()));
-    let body = &text[start..];
-    let open = body.find('>').unwrap() + 1;
-    let close = body.find("</DataArray>").unwrap();
-    body[open..close]
-        .split_whitespace()
-        .map(|v| v.parse().unwrap())
-        .collect()
-}
+mod vtk;
+use vtk::data_array;
 
 /// Uniform growth ϑ = 1.5 of the eighth ball is stress-free, u = 0.5 X: the written cells
 /// carry ϑ = 1.5, J = J_g = 3.375 and J_e = 1 in every cell, the interface file is written,

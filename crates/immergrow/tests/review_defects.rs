@@ -2,7 +2,10 @@
 
 use immergrow::runner::run;
 use immergrow::scene::Scene;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
+
+mod vtk;
+use vtk::data_array;
 
 /// A scratch directory removed when dropped.
 struct Scratch(PathBuf);
@@ -21,22 +24,6 @@ impl Drop for Scratch {
     fn drop(&mut self) {
         std::fs::remove_dir_all(&self.0).ok();
     }
-}
-
-/// The numbers of the ASCII `DataArray` named `name` in a VTK XML file.
-fn data_array(path: &Path, name: &str) -> Vec<f64> {
-    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    let tag = format!("Name=\"{name}\"");
-    let start = text
-        .find(&tag)
-        .unwrap_or_else(|| panic!("{}: no array {name}", path.display()));
-    let body = &text[start..];
-    let open = body.find('>').unwrap() + 1;
-    let close = body.find("</DataArray>").unwrap();
-    body[open..close]
-        .split_whitespace()
-        .map(|v| v.parse().unwrap())
-        .collect()
 }
 
 #[test]
