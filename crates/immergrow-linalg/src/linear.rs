@@ -844,6 +844,25 @@ impl AutoSolver {
         }
     }
 
+    /// Whether [`AutoSolver::recommended`] keeps the factor between Newton systems (the
+    /// scene's `[solver] reuse_factor` default): the same Newton path with about half the
+    /// factorisations on the growing sphere (docs/benchmarks.md).
+    pub const RECOMMENDED_REUSE_FACTOR: bool = true;
+
+    /// The factor precision of [`AutoSolver::recommended`] (the scene's
+    /// `[solver] factor_precision` default): an f32 factor preconditioning CG in f64 to the
+    /// same 1e-12 residual, faster and half the memory (docs/benchmarks.md).
+    pub const RECOMMENDED_PRECISION: FactorPrecision = FactorPrecision::Single;
+
+    /// The solver a simulation gets when it asks for none: [`AutoSolver::new`] with
+    /// [`AutoSolver::RECOMMENDED_REUSE_FACTOR`] and [`AutoSolver::RECOMMENDED_PRECISION`],
+    /// the settings of a scene that writes no `[solver]`.
+    pub fn recommended(ordering: Ordering) -> Self {
+        let mut solver = Self::new(ordering).with_factor_precision(Self::RECOMMENDED_PRECISION);
+        solver.reuse_factor = Self::RECOMMENDED_REUSE_FACTOR;
+        solver
+    }
+
     /// Sets the precision of the Cholesky factor ([`FactorPrecision`]).
     pub fn with_factor_precision(mut self, precision: FactorPrecision) -> Self {
         self.cholesky.precision = precision;

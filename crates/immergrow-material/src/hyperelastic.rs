@@ -131,6 +131,53 @@ macro_rules! forward_hyperelastic {
 
 forward_hyperelastic!(&T, Box<T>, std::sync::Arc<T>);
 
+/// The Lamé moduli of a law's linearisation at rest (Fₑ = I), read from its first-elasticity
+/// tangent: for an isotropic law A_iJkL(I) = λ δ_iJ δ_kL + μ (δ_ik δ_JL + δ_iL δ_Jk), so
+/// λ = A_1122 and μ = A_1212 (docs/model.md (M10)). Units: stress.
+///
+/// This is how the defaults that depend on the material find its stiffness without knowing
+/// the law: the ghost penalty's and the contact penalty's stress scale μ, and the dilatation
+/// chosen from λ/μ. For the nearly incompressible law λ = κ − 2μ/3.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RestModuli {
+    /// λ = A_1122 at F = I (stress).
+    pub lambda: f64,
+    /// μ = A_1212 at F = I, the shear modulus (stress).
+    pub mu: f64,
+}
+
+impl RestModuli {
+    /// The moduli of `law` at F = I. Errors if the law cannot be evaluated there, or if μ is
+    /// not positive and finite (no law the solver can stabilise).
+    pub fn of(law: &(impl Hyperelastic + ?Sized)) -> Result<Self, MaterialError> {
+        let at_rest = law.first_elasticity(&Matrix3::identity())?;
+        // Row 3i + J, column 3k + L (crate::tensor's layout).
+        let a = &at_rest.first_elasticity;
+        let moduli = Self {
+            lambda: a[(0, 4)],
+            mu: a[(1, 1)],
+        };
+        if !(moduli.mu.is_finite() && moduli.mu > 0.0) {
+            return Err(MaterialError::InvalidParameter {
+                name: "mu (A_1212 of the tangent at rest)",
+                value: moduli.mu,
+                requirement: "positive and finite".into(),
+            });
+        }
+        if !moduli.lambda.is_finite() {
+            return Err(MaterialError::NonFinite {
+                quantity: "lambda (A_1122 of the tangent at rest)",
+            });
+        }
+        Ok(moduli)
+    }
+
+    /// λ/μ, the measure of compressibility the dilatation default is chosen by.
+    pub fn lambda_over_mu(&self) -> f64 {
+        self.lambda / self.mu
+    }
+}
+
 /// Jₑ = det Fₑ after checking Fₑ is finite and Jₑ > 0.
 pub(crate) fn check_elastic_jacobian(f_e: &Matrix3<f64>) -> Result<f64, MaterialError> {
     if !f_e.iter().all(|v| v.is_finite()) {

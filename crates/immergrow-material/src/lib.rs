@@ -62,7 +62,7 @@ pub use growth_law::{
     StrainDrivenFibreGrowth, StressDrivenGrowth,
 };
 pub use growth_tensor::{EnergyConvention, GrowthKind, GrowthTensor};
-pub use hyperelastic::{FirstElasticityResponse, Hyperelastic, HyperelasticResponse};
+pub use hyperelastic::{FirstElasticityResponse, Hyperelastic, HyperelasticResponse, RestModuli};
 pub use material_point::{GrowthMaterial, MaterialPointResponse};
 pub use nearly_incompressible::NearlyIncompressibleNeoHookean;
 pub use neo_hookean::NeoHookean;

@@ -119,10 +119,11 @@ impl<H: Hyperelastic + Sync, L: GrowthLaw + Sync> NonlinearSystem for Problem<'_
         self.growth_predictor(t, linear)
     }
 
-    /// [`AutoSolver`] with nested dissection when the tangent is symmetric, LU otherwise.
+    /// [`AutoSolver::recommended`] (factor reuse, an f32 factor refined by CG: a scene's
+    /// defaults) with nested dissection when the tangent is symmetric, LU otherwise.
     fn default_linear_solver(&self) -> Box<dyn LinearSolver> {
         if self.is_symmetric() {
-            Box::new(AutoSolver::new(Ordering::Custom(
+            Box::new(AutoSolver::recommended(Ordering::Custom(
                 crate::ordering::nested_dissection_with(self.space, self.dofs, self.extra_couplings()),
             )))
         } else {

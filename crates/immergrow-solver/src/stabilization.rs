@@ -88,14 +88,11 @@ impl GhostPenalty {
         gamma: f64,
         law: &impl Hyperelastic,
     ) -> Result<Self, SolverError> {
-        let at_rest =
-            law.first_elasticity(&nalgebra::Matrix3::identity())
-                .map_err(|e| SolverError::InvalidParameter {
-                    name: "law",
-                    reason: format!("cannot be evaluated at F = I: {e}"),
-                })?;
-        // Row 3i + J, column 3k + L (crate::tensor's layout): (i, J, k, L) = (0, 1, 0, 1).
-        Self::new(space, dofs, rules, gamma, at_rest.first_elasticity[(1, 1)])
+        let moduli = immergrow_material::RestModuli::of(law).map_err(|e| SolverError::InvalidParameter {
+            name: "law",
+            reason: format!("no stress scale at F = I: {e}"),
+        })?;
+        Self::new(space, dofs, rules, gamma, moduli.mu)
     }
 
     /// Builds the penalty of `space` on the faces `F_g` defined by `rules` and `dofs`, with the

@@ -35,6 +35,9 @@ pub mod logging;
 pub mod output;
 pub mod runner;
 pub mod scene;
+pub mod simulation;
+
+pub use simulation::{Simulation, SimulationBuilder, SimulationError};
 
 pub use immergrow_contact as contact;
 pub use immergrow_geometry as geometry;

@@ -34,6 +34,7 @@ pub use crate::material::{
 };
 pub use crate::mesh::{Grid, LagrangeSpace};
 pub use crate::quadrature::{CutQuadrature, Saye};
+pub use crate::simulation::{Simulation, SimulationBuilder, SimulationError};
 pub use crate::solver::{
     default_linear_solver, ContactTerm, Dilatation, DirichletMethod, DofMap, EmbeddedDirichlet, GhostPenalty,
     LinearSolver, Newton, NewtonOptions, NewtonResult, Problem, SolverError, SurfaceLoad,

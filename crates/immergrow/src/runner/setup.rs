@@ -4,7 +4,7 @@
 
 use super::distributed;
 use super::RunError;
-use crate::scene::{BodyLevelSet, ContactMethod, GrowthKind, LineSearchMethod, Scene, Stabilization, SurfaceMethod};
+use crate::scene::{BodyLevelSet, ContactMethod, GrowthKind, Scene, Stabilization, SurfaceMethod};
 use immergrow_contact::ContactLaw;
 use immergrow_geometry::{CellRules, QuadratureFallbacks};
 use immergrow_material::{GrowthMaterial, GrowthState, GrowthTensor, Hyperelastic, PrescribedGrowth};
@@ -13,8 +13,7 @@ use immergrow_quadrature::CutQuadrature;
 use immergrow_solver::mapping::ReferenceMap;
 use immergrow_solver::stabilization::GhostPenalty;
 use immergrow_solver::{
-    Communicator, ContactTerm, DirichletMethod, DofMap, EmbeddedDirichlet, LineSearch, NewtonOptions, Problem,
-    SlabPartition,
+    Communicator, ContactTerm, DirichletMethod, DofMap, EmbeddedDirichlet, NewtonOptions, Problem, SlabPartition,
 };
 use nalgebra::Vector3;
 
@@ -39,20 +38,7 @@ impl RunContext {
     pub fn new(scene: &Scene) -> Result<Self, RunError> {
         let space = scene.space()?;
         let h_min = space.grid().cell_size().iter().cloned().fold(f64::INFINITY, f64::min);
-        let options = NewtonOptions {
-            load_steps: scene.solver.load_steps,
-            relative_tolerance: scene.solver.tolerance,
-            max_iterations: scene.solver.max_iterations,
-            // Auto is resolved by Newton from the problem (energy line search and no growth
-            // predictor with a contact term, the one [contact] adds).
-            line_search: match scene.solver.line_search {
-                LineSearchMethod::Auto => LineSearch::Auto,
-                LineSearchMethod::Residual => LineSearch::Residual,
-                LineSearchMethod::Energy => LineSearch::Energy,
-            },
-            predictor: scene.solver.predictor.solver(),
-            ..Default::default()
-        };
+        let options = scene.solver.newton_options();
         Ok(Self {
             method: scene.quadrature()?,
             options,

@@ -98,12 +98,13 @@ pub struct Solver {
     pub line_search: LineSearchMethod,
     /// With `linear = "auto"` on a symmetric problem: keep the Cholesky factor and solve the
     /// next Newton systems by CG preconditioned with it, factoring only when that fails
-    /// ([`immergrow_solver::AutoSolver::reuse_factor`]). Default false. A scene file may
+    /// ([`immergrow_solver::AutoSolver::reuse_factor`]). Default true
+    /// ([`immergrow_solver::AutoSolver::RECOMMENDED_REUSE_FACTOR`]). A scene file may
     /// write it only where it applies: not with another `linear`, nor with Nitsche's method
     /// (whose unsymmetric tangent `auto` solves by LU).
     pub reuse_factor: bool,
-    /// With `linear = "auto"` (on a symmetric problem) or `"cholesky"`: `double` (default)
-    /// or `single`, an f32 factor (half the memory) that preconditions CG in f64 to the same
+    /// With `linear = "auto"` (on a symmetric problem) or `"cholesky"`: `double` or `single`
+    /// (default, [`immergrow_solver::AutoSolver::RECOMMENDED_PRECISION`]), an f32 factor (half the memory) that preconditions CG in f64 to the same
     /// 1e-12 residual ([`immergrow_solver::FactorPrecision`]). Written elsewhere, an error.
     pub factor_precision: FactorPrecisionMethod,
     /// The first Newton iterate: `auto` (default: `growth` without `[contact]`, `none` with
@@ -116,6 +117,24 @@ pub struct Solver {
 }
 
 impl Solver {
+    /// Newton's settings of this section; `auto` line search and predictor are passed on,
+    /// for Newton to resolve from the problem (energy line search and no growth predictor
+    /// with a contact term).
+    pub fn newton_options(&self) -> immergrow_solver::NewtonOptions {
+        immergrow_solver::NewtonOptions {
+            load_steps: self.load_steps,
+            relative_tolerance: self.tolerance,
+            max_iterations: self.max_iterations,
+            line_search: match self.line_search {
+                LineSearchMethod::Auto => immergrow_solver::LineSearch::Auto,
+                LineSearchMethod::Residual => immergrow_solver::LineSearch::Residual,
+                LineSearchMethod::Energy => immergrow_solver::LineSearch::Energy,
+            },
+            predictor: self.predictor.solver(),
+            ..Default::default()
+        }
+    }
+
     /// Whether `reuse_factor` is used: with `linear = "auto"` on a `symmetric` tangent (the
     /// runner's `auto` solves an unsymmetric one by LU).
     pub fn reuse_factor_applies(&self, symmetric: bool) -> bool {
@@ -159,10 +178,10 @@ impl PredictorMethod {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum FactorPrecisionMethod {
-    /// f64 factor. Default.
-    #[default]
+    /// f64 factor.
     Double,
-    /// f32 factor as the preconditioner of CG in f64.
+    /// f32 factor as the preconditioner of CG in f64. Default.
+    #[default]
     Single,
 }
 
@@ -198,8 +217,11 @@ impl Default for Solver {
             max_iterations: 25,
             linear: LinearMethod::Auto,
             line_search: LineSearchMethod::Auto,
-            reuse_factor: true,
-            factor_precision: FactorPrecisionMethod::Single,
+            reuse_factor: immergrow_solver::AutoSolver::RECOMMENDED_REUSE_FACTOR,
+            factor_precision: match immergrow_solver::AutoSolver::RECOMMENDED_PRECISION {
+                immergrow_solver::FactorPrecision::Single => FactorPrecisionMethod::Single,
+                immergrow_solver::FactorPrecision::Double => FactorPrecisionMethod::Double,
+            },
             predictor: PredictorMethod::Auto,
             petsc: PetscSettings::default(),
         }
