@@ -16,15 +16,13 @@
 //!   cargo run --release --example staged_growth [-- --max-n 16] [--json]
 //!   cargo run --release --example staged_growth -- --theta3 [--n 16] [--stages 6]
 //!
-//! Composed from the library directly (no scene file), as a user's own driver would be.
+//! Each run is a scene (the scene's `[stages]`), run by the same stage code as `immergrow run`
+//! (`runner::run_grown`, which also projects the final grown body onto the grid, as a next
+//! stage would see it, for its volume and radius).
 
-use immergrow::geometry::{CellRules, DiscreteLevelSet, LevelSet, RuleOptions, Sphere};
-use immergrow::material::{EnergyConvention, GrowthMaterial, NeoHookean, PrescribedGrowth};
-use immergrow::mesh::{Grid, LagrangeSpace};
-use immergrow::quadrature::Saye;
-use immergrow::solver::mapping::{next_stage, MassMatrix, ProjectionOptions, ReferenceMap};
-use immergrow::solver::stabilization::GhostPenalty;
-use immergrow::solver::{default_linear_solver, DofMap, Newton, NewtonOptions, Problem};
+use immergrow::geometry::LevelSet;
+use immergrow::runner::run_grown;
+use immergrow::scene::Scene;
 use std::time::Instant;
 
 #[derive(Debug, Clone, serde::Serialize)]
@@ -41,27 +39,12 @@ struct Run {
     seconds: f64,
     /// Newton iterations per stage (sum over its load steps).
     newton: Vec<usize>,
-    /// Wall seconds per stage (Newton and the mapping after it).
+    /// Wall seconds per stage (set-up, Newton and the mapping after it).
     stage_seconds: Vec<f64>,
 }
 
-fn rules_for(level_set: &DiscreteLevelSet<3>) -> Result<CellRules<3>, Box<dyn std::error::Error>> {
-    let space = level_set.space();
-    let options = RuleOptions {
-        geometry_degree: space.degree(),
-        interior_order: space.degree() + 1,
-        surface: false,
-    };
-    Ok(CellRules::build(
-        space.grid(),
-        level_set,
-        &Saye::new(space.degree() + 2)?,
-        options,
-    )?)
-}
-
 /// Largest |r − radius| of the zero level set along 400 rays of the positive octant.
-fn radius_error(level_set: &DiscreteLevelSet<3>, radius: f64) -> f64 {
+fn radius_error(level_set: &dyn LevelSet<3>, radius: f64) -> f64 {
     let mut worst = 0.0_f64;
     for i in 0..20 {
         for j in 0..20 {
@@ -85,94 +68,92 @@ fn radius_error(level_set: &DiscreteLevelSet<3>, radius: f64) -> f64 {
     worst
 }
 
-/// Grows the eighth ball R₀ with ϑ(X) (total) in `stages` stages on n³ Q1 cells of [0, 1.25]³.
+/// The scene: the eighth ball R₀ growing to ϑ(X) (total, the expression `theta`) in `stages`
+/// stages of 2 load steps on n³ Q1 cells of [0, 1.25]³ (compressible Neo-Hookean λ = 10,
+/// μ = 1, the pointwise dilatation, ghost penalty, Saye's rule with 3 points per segment),
+/// projected with `mass`.
+fn scene(n: usize, r0: f64, theta: &str, stages: usize, mass: &str) -> Result<Scene, Box<dyn std::error::Error>> {
+    let text = format!(
+        r#"
+[mesh]
+max = [1.25, 1.25, 1.25]
+cells = [{n}, {n}, {n}]
+dilatation = "pointwise"
+[geometry]
+shape = "sphere"
+radius = {r0:?}
+[quadrature]
+order = 3
+[material]
+lambda = 10.0
+mu = 1.0
+[growth]
+theta = "{theta}"
+[boundary]
+symmetry = ["x_min", "y_min", "z_min"]
+[solver]
+load_steps = 2
+[stages]
+count = {stages}
+mass = "{mass}"
+[output]
+vtk = false
+"#
+    );
+    Ok(Scene::from_toml_str(&text, "staged_growth")?)
+}
+
+/// Grows the scene's ball in stages; with `exact_radius`, the final body against the ball of
+/// that radius.
 fn grow(
     n: usize,
     r0: f64,
-    theta: fn([f64; 3]) -> f64,
+    theta: &str,
     stages: usize,
-    mass: MassMatrix,
+    mass: &'static str,
     exact_radius: Option<f64>,
 ) -> Result<Run, Box<dyn std::error::Error>> {
     let clock = Instant::now();
-    let grid = Grid::new([0.0; 3], [1.25; 3], [n; 3])?;
-    let space = LagrangeSpace::new(grid, 1)?;
-    let h = 1.25 / n as f64;
-    let mut body = DiscreteLevelSet::interpolate(space.clone(), &Sphere::new([0.0; 3], r0)?);
-    let mut map = ReferenceMap::identity(&space);
-    let (mut newton, mut stage_seconds) = (Vec::new(), Vec::new());
-    let (mut mapping_seconds, mut mapping_volume_change) = (0.0, 0.0_f64);
-    let mut volume = 0.0;
-    for stage in 1..=stages {
-        let stage_clock = Instant::now();
-        let rules = rules_for(&body)?;
-        if stage > 1 {
-            mapping_volume_change = mapping_volume_change.max((rules.total_volume() - volume).abs() / volume);
-        }
-        let dofs = DofMap::new(&space, &rules, &["x_min", "y_min", "z_min"])?;
-        let (t0, span) = ((stage - 1) as f64 / stages as f64, 1.0 / stages as f64);
-        let material = GrowthMaterial::new(
-            NeoHookean::new(10.0, 1.0)?,
-            PrescribedGrowth::new(move |x, t| 1.0 + (t0 + span * t) * (theta(x) - 1.0)),
-            EnergyConvention::PerReferenceVolume,
-        );
-        let ghost = GhostPenalty::new(&space, &dofs, &rules, 0.1, 1.0)?;
-        let mut problem = Problem::new(&space, &rules, &dofs, &material)?.with_constant_form(&ghost)?;
-        if stage > 1 {
-            problem = problem.with_reference_map(&map)?;
-        }
-        let mut linear = default_linear_solver(&problem);
-        let options = NewtonOptions {
-            load_steps: 2,
-            ..NewtonOptions::default()
-        };
-        let result = Newton::new(&problem, options).linear_solver(linear.as_mut()).run()?;
-        newton.push(result.steps.iter().map(|s| s.iterations()).sum());
-        volume = problem
-            .cell_fields(&result.displacement, 1.0)?
-            .iter()
-            .map(|c| c.deformed_volume)
-            .sum();
-        // Map the grown body back onto the grid, with the map to the original configuration;
-        // after the last stage too, for the final body's radius and volume as the next stage
-        // would see it.
-        let mapping_clock = Instant::now();
-        let options = ProjectionOptions {
-            mass,
-            outside: -3.0 * h,
-            reach: 2.0,
-            order: 3,
-        };
-        let old = &body;
-        let next = next_stage(&space, &dofs, &result.displacement, &|x| old.value(x), &map, &options)?;
-        body = next.level_set;
-        if stage < stages {
-            map = next.map;
-            mapping_seconds += mapping_clock.elapsed().as_secs_f64();
-        }
-        stage_seconds.push(stage_clock.elapsed().as_secs_f64());
+    let scene = scene(n, r0, theta, stages, mass)?;
+    let dir = std::env::temp_dir().join(format!("immergrow-staged-growth-{}-{n}-{mass}", std::process::id()));
+    let (summary, body) = run_grown(&scene, &dir, &mut |_| {})?;
+    let seconds = clock.elapsed().as_secs_f64();
+    std::fs::remove_dir_all(&dir).ok();
+    // The final body's volume as the next stage would see it: its cell rules.
+    let final_volume = scene
+        .cell_rules_for(&body, scene.quadrature()?.as_ref(), false)?
+        .total_volume();
+    let mut mapping_volume_change = 0.0_f64;
+    for pair in summary.stages.windows(2) {
+        let before = pair[0].volume.deformed;
+        mapping_volume_change = mapping_volume_change.max((pair[1].volume.reference - before).abs() / before);
     }
-    let final_volume = rules_for(&body)?.total_volume();
+    let newton = (1..=stages)
+        .map(|k| {
+            let steps = summary.steps.iter().filter(|s| s.stage == k);
+            steps.map(|s| s.residuals.len() - 1).sum()
+        })
+        .collect();
+    let stage_seconds = summary
+        .stages
+        .iter()
+        .map(|s| s.timings.setup + s.timings.newton + s.timings.mapping)
+        .collect();
+    let ball = |r: f64| std::f64::consts::PI / 6.0 * r.powi(3);
     let (volume_error, radius_err) = match exact_radius {
-        Some(r) => (
-            (final_volume - std::f64::consts::PI / 6.0 * r.powi(3)).abs() / (std::f64::consts::PI / 6.0 * r.powi(3)),
-            radius_error(&body, r),
-        ),
+        Some(r) => ((final_volume - ball(r)).abs() / ball(r), radius_error(&body, r)),
         None => (f64::NAN, f64::NAN),
     };
     Ok(Run {
         n,
-        mass: match mass {
-            MassMatrix::Consistent => "consistent",
-            MassMatrix::Lumped => "lumped",
-        },
+        mass,
         stages,
         volume: final_volume,
         volume_error,
         radius_error: radius_err,
         mapping_volume_change,
-        mapping_seconds,
-        seconds: clock.elapsed().as_secs_f64(),
+        mapping_seconds: summary.timings.mapping,
+        seconds,
         newton,
         stage_seconds,
     })
@@ -196,14 +177,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     if args.iter().any(|a| a == "--theta3") {
         let n = value_after(&args, "--n")?.unwrap_or(16);
         let stages = value_after(&args, "--stages")?.unwrap_or(6);
-        let run = grow(
-            n,
-            0.4,
-            |x| 3.0 - 0.5 * (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]) / 0.16,
-            stages,
-            MassMatrix::Consistent,
-            None,
-        )?;
+        let run = grow(n, 0.4, "3 - 0.5*r^2/0.16", stages, "consistent", None)?;
         if json {
             println!("{}", serde_json::to_string(&run)?);
             return Ok(());
@@ -225,8 +199,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let max_n = value_after(&args, "--max-n")?.unwrap_or(32);
     let mut rows = Vec::new();
     for n in [8, 16, 32].into_iter().filter(|&n| n <= max_n) {
-        for mass in [MassMatrix::Consistent, MassMatrix::Lumped] {
-            rows.push(grow(n, 0.5, |_| 2.0, 4, mass, Some(1.0))?);
+        for mass in ["consistent", "lumped"] {
+            rows.push(grow(n, 0.5, "2", 4, mass, Some(1.0))?);
         }
     }
     if json {

@@ -8,8 +8,8 @@ use immergrow::benchmarks::growing_sphere::GrowingSphere;
 use immergrow_material::EnergyConvention;
 use immergrow_solver::stabilization::GhostPenalty;
 use immergrow_solver::{
-    default_linear_solver, Dilatation, Factorisation, LoadPosition, Newton, NewtonOptions, Predictor, Problem,
-    SolverError,
+    default_linear_solver, AutoSolver, Dilatation, Factorisation, LoadPosition, Newton, NewtonOptions, Ordering,
+    Predictor, Problem, SolverError,
 };
 
 const SYMMETRY: [&str; 3] = ["x_min", "y_min", "z_min"];
@@ -221,7 +221,10 @@ fn growth_predictor_avoids_indefinite_tangents_and_keeps_the_solution() {
             predictor,
             ..Default::default()
         };
-        Newton::new(&problem, options).run().unwrap()
+        // A plain f64 factor per Newton system (no reuse, no f32 factor): each factorisation
+        // tells whether that tangent is positive definite (Cholesky) or not (LBLᵀ).
+        let mut linear = AutoSolver::new(Ordering::Amd);
+        Newton::new(&problem, options).linear_solver(&mut linear).run().unwrap()
     };
     let plain = run(Predictor::None);
     let predicted = run(Predictor::Growth);

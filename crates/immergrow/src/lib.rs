@@ -12,8 +12,10 @@
 //!   the geometry mapping of staged growth;
 //! - [`io`]: VTK output;
 //!
-//! and holds the scene files ([`scene`]), the runner of `immergrow run` ([`runner`]) and the
-//! growing-sphere reference solution ([`benchmarks`]). A guide for users is `docs/guide.md`.
+//! and holds the owning [`Simulation`] with a scene's defaults ([`simulation`]; the shortest way
+//! to a simulation of one's own, walked through in docs/tutorial.md), the scene files
+//! ([`scene`]), the runner of `immergrow run` ([`runner`]) and the growing-sphere reference
+//! solution ([`benchmarks`]). A guide for users is `docs/guide.md`.
 //!
 //! ```
 //! use immergrow::geometry::{DiscreteLevelSet, LevelSet, Sphere};

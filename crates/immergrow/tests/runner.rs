@@ -446,3 +446,47 @@ fn stages_may_end_at_given_growth_targets() {
     let d = summary.probes[0].displacement.unwrap();
     assert!((d[0] - 0.25).abs() < 1e-9 && (d[1] - 0.25).abs() < 1e-9, "{d:?}");
 }
+
+/// The stress-free ball R₀ = 0.5 grown by ϑ = 1.5 in 2 stages: the grown body that
+/// `run_grown` projects onto the grid is the ball of radius 0.75, to second order in h (the
+/// nodal level set and the L² projections are both O(h²) in the volume).
+fn grown_volume_error(n: usize) -> f64 {
+    let text = format!(
+        r#"
+[mesh]
+max = [1.25, 1.25, 1.25]
+cells = [{n}, {n}, {n}]
+[geometry]
+shape = "sphere"
+radius = 0.5
+[growth]
+theta = "1.5"
+[boundary]
+symmetry = ["x_min", "y_min", "z_min"]
+[stages]
+count = 2
+[output]
+vtk = false
+"#
+    );
+    let scene = Scene::from_toml_str(&text, "grown body").unwrap();
+    let dir = std::env::temp_dir().join(format!("immergrow-run-grown-{n}-{}", std::process::id()));
+    let (summary, body) = immergrow::runner::run_grown(&scene, &dir, &mut |_| {}).unwrap();
+    std::fs::remove_dir_all(&dir).ok();
+    assert_eq!(summary.stages.len(), 2);
+    let volume = scene
+        .cell_rules_for(&body, scene.quadrature().unwrap().as_ref(), false)
+        .unwrap()
+        .total_volume();
+    let exact = std::f64::consts::PI / 6.0 * 0.75f64.powi(3);
+    (volume - exact).abs() / exact
+}
+
+#[test]
+fn the_grown_body_projected_after_the_last_stage_converges_at_second_order() {
+    let (coarse, fine) = (grown_volume_error(8), grown_volume_error(16));
+    let rate = (coarse / fine).log2();
+    eprintln!("grown volume error {coarse:.3e} -> {fine:.3e}, rate {rate:.2}");
+    // Theory 2; 0.4 below for pre-asymptotic wobble on these coarse grids.
+    assert!(rate > 1.6, "rate {rate}");
+}

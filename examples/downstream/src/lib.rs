@@ -1,6 +1,7 @@
-//! A user's own immersed growth simulation, composed from immergrow's traits alone: every
-//! physics ingredient below is defined here, outside the library, and plugged into the stock
-//! assembler and Newton solver.
+//! A user's own immersed growth simulation, composed from immergrow's traits: every physics
+//! ingredient below is defined here, outside the library, and handed to the library's
+//! [`Simulation`] builder, which owns the grid, the cut-cell rules, the unknowns and the
+//! terms and takes a scene's defaults for everything not set ([`simulation`]).
 //!
 //! - [`GyroidScaffold`]: a `LevelSet` — a block of a solid gyroid lattice (a tissue-engineering
 //!   scaffold) resting on the plane z = 0;
@@ -12,10 +13,9 @@
 //!   t = −p J F⁻ᵀ N per unit reference area (Nanson), with its derivative ∂t/∂F.
 
 use immergrow::contact::{Obstacle, ObstacleGeometry};
-use immergrow::geometry::LevelSet;
-use immergrow::material::{GrowthLaw, GrowthState, GrowthTensor, GrowthUpdate, Hyperelastic, MaterialError};
-use immergrow::solver::{SolverError, SurfaceLoad, SurfacePoint, SurfaceTraction};
-use nalgebra::Matrix3;
+use immergrow::material::{GrowthState, GrowthTensor, GrowthUpdate, MaterialError};
+use immergrow::prelude::*;
+use immergrow::solver::{LineSearch, SurfacePoint, SurfaceTraction};
 use std::sync::Arc;
 
 /// The solid gyroid sin(kx)cos(ky) + sin(ky)cos(kz) + sin(kz)cos(kx) > −`level` inside the box
@@ -194,13 +194,6 @@ impl SurfaceLoad for FollowerPressure {
     }
 }
 
-use immergrow::geometry::{CellRules, DiscreteLevelSet, RuleOptions};
-use immergrow::material::{EnergyConvention, GrowthMaterial, NeoHookean};
-use immergrow::mesh::{Grid, LagrangeSpace};
-use immergrow::quadrature::Saye;
-use immergrow::solver::stabilization::GhostPenalty;
-use immergrow::solver::{default_linear_solver, ContactTerm, DofMap, Newton, NewtonOptions, NewtonResult, Problem};
-
 /// What to simulate.
 #[derive(Debug, Clone, Copy)]
 pub struct Config {
@@ -214,163 +207,101 @@ pub struct Config {
     pub load_steps: usize,
 }
 
-/// The set-up of a run: grid, space, body, rules and dofs (borrowed by the problem).
-pub struct Setup {
-    /// Q1 space on the grid.
-    pub space: LagrangeSpace<3>,
-    /// The scaffold.
-    pub body: Arc<GyroidScaffold>,
-    /// Cut-cell rules with surface rules.
-    pub rules: CellRules<3>,
-    /// Dofs, base z = 0 fixed.
-    pub dofs: DofMap,
-    /// The same active dofs without the fixed base (for reactions).
-    pub free_dofs: DofMap,
-}
-
-/// Builds the grid, the scaffold, its cut-cell rules and the dofs.
-pub fn setup(config: &Config) -> Result<Setup, Box<dyn std::error::Error>> {
-    let n = config.cells;
-    let grid = Grid::new([0.0; 3], [1.0; 3], [n; 3])?;
-    let space = LagrangeSpace::new(grid.clone(), 1)?;
-    let body = Arc::new(GyroidScaffold {
+/// The scaffold: a gyroid of period 0.4 in the block [0.2, 0.8]² × [0, 0.45].
+pub fn scaffold() -> GyroidScaffold {
+    GyroidScaffold {
         k: 2.0 * std::f64::consts::PI / 0.4,
         level: 0.5,
         lo: [0.2, 0.2, 0.0],
         hi: [0.8, 0.8, 0.45],
-    });
-    let level_set = DiscreteLevelSet::interpolate(space.clone(), body.as_ref());
-    let options = RuleOptions {
-        geometry_degree: 1,
-        interior_order: 2,
-        surface: true,
-    };
-    let rules = CellRules::build(&grid, &level_set, &Saye::new(3)?, options)?;
-    let free_dofs = DofMap::new(&space, &rules, &[])?;
-    let mut dofs = DofMap::new(&space, &rules, &[])?;
-    dofs.fix_faces(&space, &["z_min"])?;
-    Ok(Setup {
-        space,
-        body,
-        rules,
-        dofs,
-        free_dofs,
-    })
+    }
 }
 
-/// The outcome of a run.
+/// The follower pressure of `config` on the faces whose normal points up (N_z > 0.5).
+pub fn pressure(config: &Config) -> FollowerPressure {
+    FollowerPressure {
+        pressure: config.pressure,
+        min_nz: 0.5,
+    }
+}
+
+/// The simulation: the scaffold (λ = 10, μ = 1, nutrient growth g_max = 0.25, ℓ = 0.05) on
+/// `config.cells`³ Q1 cells of [0, 1]³, clamped on z = 0, under the follower pressure, with
+/// the organ above it when asked for. Everything else is the library's default (a scene's):
+/// Saye's quadrature, the ghost penalty, the contact penalty β̂ = 100, Newton with the growth
+/// predictor.
+pub fn simulation(config: &Config) -> Result<Simulation<NeoHookean, NutrientGrowth>, SimulationError> {
+    let body = scaffold();
+    let growth = NutrientGrowth {
+        body: Arc::new(body.clone()),
+        g_max: 0.25,
+        length: 0.05,
+    };
+    let n = config.cells;
+    let grid = Grid::new([0.0; 3], [1.0; 3], [n; 3])?;
+    let mut builder = Simulation::builder(grid, body, NeoHookean::new(10.0, 1.0)?, growth)
+        .fixed(&["z_min"])
+        .surface_load(pressure(config))
+        // The follower pressure is not conservative (no energy): backtracking on ‖R‖.
+        .newton(NewtonOptions {
+            load_steps: config.load_steps,
+            line_search: LineSearch::Residual,
+            ..NewtonOptions::default()
+        });
+    if config.organ {
+        builder = builder.obstacle(ParaboloidOrgan {
+            apex: 0.47,
+            curvature: 1.5,
+            axis: [0.5, 0.5],
+        });
+    }
+    builder.build()
+}
+
+/// The balance of forces at the end of a run.
 #[derive(Debug, Clone)]
 pub struct Outcome {
-    /// Newton's result (displacement and per-step records).
-    pub result: NewtonResult,
     /// Total applied pressure force Σ w t on the body at the end (force).
     pub pressure_force: [f64; 3],
     /// Total contact force on the body at the end (force).
     pub contact_force: [f64; 3],
-    /// Total reaction of the fixed base: the residual of the unconstrained problem summed
-    /// over the base dofs (force).
+    /// The force of the clamped base on the body ([`Simulation::reaction`], force).
     pub reaction: [f64; 3],
-    /// Sum of the unconstrained residual over every dof (force): −(applied + contact) in
-    /// exact arithmetic, since Σ_a N_a = 1 makes the internal forces self-equilibrated.
+    /// The residual of the unconstrained problem summed over every dof (force): the
+    /// reaction plus the free rows' residual; −(applied + contact) in exact arithmetic,
+    /// since Σ_a N_a = 1 makes the internal forces self-equilibrated.
     pub residual_sum: [f64; 3],
     /// Surface points with contact pressure.
     pub active_contact_points: usize,
 }
 
-/// Sums a surface load's traction Σ w t over every surface point at u (force).
-fn total_traction<H, L>(
-    problem: &Problem<'_, H, L>,
-    load: &dyn SurfaceLoad,
+/// The forces at the converged dof vector `u` of `simulation`.
+pub fn outcome(
+    simulation: &Simulation<NeoHookean, NutrientGrowth>,
+    config: &Config,
     u: &[f64],
-    t: f64,
-) -> Result<[f64; 3], SolverError>
-where
-    H: Hyperelastic + Sync,
-    L: GrowthLaw + Sync,
-{
-    let mut total = [0.0; 3];
+) -> Result<Outcome, SimulationError> {
+    let problem = simulation.problem()?;
+    let load = pressure(config);
+    let mut pressure_force = [0.0; 3];
     for point in problem.surface_points(u)? {
-        if let Some(tr) = load.traction(&point, t)? {
-            for (total_k, t_k) in total.iter_mut().zip(tr.traction) {
-                *total_k += point.weight * t_k;
+        if let Some(t) = load.traction(&point, 1.0)? {
+            for (total, t_k) in pressure_force.iter_mut().zip(t.traction) {
+                *total += point.weight * t_k;
             }
         }
     }
-    Ok(total)
-}
-
-/// Grows the scaffold (λ = 10, μ = 1, nutrient growth g_max = 0.25, ℓ = 0.05) under the
-/// follower pressure, optionally against the organ, and measures the balance of forces.
-pub fn simulate(setup: &Setup, config: &Config) -> Result<Outcome, Box<dyn std::error::Error>> {
-    let growth = NutrientGrowth {
-        body: setup.body.clone(),
-        g_max: 0.25,
-        length: 0.05,
-    };
-    let elastic = NeoHookean::new(10.0, 1.0)?;
-    // The ghost penalty takes its stress scale (μ) from the elastic law.
-    let gamma = GhostPenalty::DEFAULT_GAMMA;
-    let ghost = GhostPenalty::for_law(&setup.space, &setup.dofs, &setup.rules, gamma, &elastic)?;
-    let material = GrowthMaterial::new(elastic, growth, EnergyConvention::PerReferenceVolume);
-    let pressure = FollowerPressure {
-        pressure: config.pressure,
-        min_nz: 0.5,
-    };
-    let h = 1.0 / config.cells as f64;
-    let organ = ContactTerm::new(
-        vec![Box::new(ParaboloidOrgan {
-            apex: 0.47,
-            curvature: 1.5,
-            axis: [0.5, 0.5],
-        })],
-        // β = β̂ μ / h with the default β̂ of scenes (100).
-        immergrow::contact::ContactLaw::scaled(
-            immergrow::contact::DEFAULT_PENALTY_SCALE,
-            1.0,
-            h,
-            immergrow::contact::ContactMethod::Penalty,
-        )?,
-    );
-    let mut problem = Problem::new(&setup.space, &setup.rules, &setup.dofs, &material)?
-        .with_constant_form(&ghost)?
-        .with_surface_load(&pressure)?;
-    if config.organ {
-        problem = problem.with_surface_load(&organ)?;
+    let reaction = simulation.reaction(u, 1.0)?;
+    // The constrained problem's residual is zero at the constrained rows.
+    let mut residual_sum = reaction;
+    for (d, r) in problem.residual(u, 1.0, 0.0)?.iter().enumerate() {
+        residual_sum[d % 3] += r;
     }
-    let mut linear = default_linear_solver(&problem);
-    let options = NewtonOptions {
-        load_steps: config.load_steps,
-        // The follower pressure is not conservative (no energy): backtracking on ‖R‖.
-        line_search: immergrow::solver::LineSearch::Residual,
-        ..NewtonOptions::default()
-    };
-    let result = Newton::new(&problem, options).linear_solver(linear.as_mut()).run()?;
-    let u = &result.displacement;
-    // Reactions: the same problem without the base constraint, at the converged u.
-    let ghost_free = GhostPenalty::for_law(&setup.space, &setup.free_dofs, &setup.rules, gamma, &elastic)?;
-    let mut free = Problem::new(&setup.space, &setup.rules, &setup.free_dofs, &material)?
-        .with_constant_form(&ghost_free)?
-        .with_surface_load(&pressure)?;
-    if config.organ {
-        free = free.with_surface_load(&organ)?;
-    }
-    let r = free.residual(u, 1.0, 1.0 / config.load_steps as f64)?;
-    let (mut reaction, mut residual_sum) = ([0.0; 3], [0.0; 3]);
-    for (d, value) in r.iter().enumerate() {
-        residual_sum[d % 3] += value;
-        if setup.dofs.is_constrained(d) {
-            reaction[d % 3] += value;
-        }
-    }
-    let pressure_force = total_traction(&problem, &pressure, u, 1.0)?;
-    let (contact_force, active_contact_points) = if config.organ {
-        let report = organ.report(&problem, u)?;
-        (report.force, report.active_points)
-    } else {
-        ([0.0; 3], 0)
+    let (contact_force, active_contact_points) = match simulation.contact_report(u)? {
+        Some(report) => (report.force, report.active_points),
+        None => ([0.0; 3], 0),
     };
     Ok(Outcome {
-        result,
         pressure_force,
         contact_force,
         reaction,

@@ -1,10 +1,10 @@
 //! Tissue growing in a gyroid scaffold under a follower pressure, pressed against a curved
-//! neighbouring organ: a simulation composed from immergrow's traits in a user's own crate.
+//! neighbouring organ: a simulation of a user's own crate, built from its own level set,
+//! growth law, obstacle and surface load by the library's `Simulation`.
 //!
 //!   cargo run --release --manifest-path examples/downstream/Cargo.toml [-- --n 16]
 
-use immergrow_io::vtk::{BackgroundMesh, Field};
-use scaffold_growth::{setup, simulate, Config};
+use scaffold_growth::{outcome, simulation, Config};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -19,16 +19,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         load_steps: 4,
     };
     let clock = std::time::Instant::now();
-    let s = setup(&config)?;
+    let s = simulation(&config)?;
     println!(
         "gyroid scaffold on {n}^3 cells: {} active cells ({} cut), {} dofs, body volume {:.5}",
-        s.dofs.active_cells().len(),
-        s.rules.cut_cells().len(),
-        s.dofs.n_dofs(),
-        s.rules.total_volume()
+        s.dofs().active_cells().len(),
+        s.rules().cut_cells().len(),
+        s.dofs().n_dofs(),
+        s.rules().total_volume()
     );
-    let out = simulate(&s, &config)?;
-    for step in &out.result.steps {
+    let dir = std::path::Path::new("out/scaffold");
+    let result = s.solve_with_output(dir)?;
+    for step in &result.steps {
         let r: Vec<String> = step.residuals.iter().map(|r| format!("{r:.1e}")).collect();
         println!(
             "load t = {:.3}: {} Newton iterations ({:.2} s assembly, {:.2} s solve), |R| = {}",
@@ -39,6 +40,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             r.join(" ")
         );
     }
+    let out = outcome(&s, &config, &result.displacement)?;
     println!("pressure force on the body  {:?}", out.pressure_force);
     println!(
         "contact force on the body   {:?} ({} points)",
@@ -46,13 +48,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     );
     println!("reaction of the fixed base  {:?}", out.reaction);
     println!("balance (sum of residuals)  {:?}", out.residual_sum);
-    let mut mesh = BackgroundMesh::new(&s.space, s.dofs.active_cells())?;
-    mesh.add_node_field(&Field::vector(
-        "u",
-        s.dofs.nodal_displacements(&out.result.displacement),
-    ))?;
-    std::fs::create_dir_all("out")?;
-    mesh.write("out/scaffold.vtu")?;
-    println!("wrote out/scaffold.vtu; {:.1} s", clock.elapsed().as_secs_f64());
+    println!(
+        "wrote {}/steps.pvd (cells, interface, contact points per step); {:.1} s",
+        dir.display(),
+        clock.elapsed().as_secs_f64()
+    );
     Ok(())
 }

@@ -2,7 +2,7 @@
 //! balances the applied pressure (and contact) force, and the user's follower pressure has a
 //! consistent tangent.
 
-use scaffold_growth::{setup, simulate, Config};
+use scaffold_growth::{outcome, simulation, Config};
 
 #[test]
 #[allow(clippy::needless_range_loop)] // k indexes three force vectors alike
@@ -14,8 +14,9 @@ fn the_base_reaction_balances_the_applied_loads() {
             organ,
             load_steps: 2,
         };
-        let s = setup(&config).unwrap();
-        let out = simulate(&s, &config).unwrap();
+        let s = simulation(&config).unwrap();
+        let result = s.solve().unwrap();
+        let out = outcome(&s, &config, &result.displacement).unwrap();
         let applied: Vec<f64> = (0..3).map(|k| out.pressure_force[k] + out.contact_force[k]).collect();
         let scale = applied.iter().map(|v| v.abs()).fold(0.0, f64::max);
         eprintln!(
@@ -49,7 +50,9 @@ fn the_follower_pressure_tangent_matches_finite_differences() {
         organ: false,
         load_steps: 1,
     };
-    let s = setup(&config).unwrap();
+    // The organ-free simulation's own pieces, with a material that does not grow, so that the
+    // tangent checked is the elastic one plus the pressure's.
+    let s = simulation(&config).unwrap();
     let material = GrowthMaterial::new(
         NeoHookean::new(10.0, 1.0).unwrap(),
         PrescribedGrowth::new(|_, _| 1.0),
@@ -59,19 +62,20 @@ fn the_follower_pressure_tangent_matches_finite_differences() {
         pressure: 0.5,
         min_nz: 0.5,
     };
-    let problem = Problem::new(&s.space, &s.rules, &s.dofs, &material)
+    let problem = Problem::new(s.space(), s.rules(), s.dofs(), &material)
         .unwrap()
         .with_surface_load(&pressure)
         .unwrap();
     assert!(!problem.is_symmetric());
-    let n = s.dofs.n_dofs();
+    let dofs = s.dofs();
+    let n = dofs.n_dofs();
     let mut state = 0x9e37_79b9_7f4a_7c15u64;
     let u: Vec<f64> = (0..n)
         .map(|d| {
             state ^= state << 13;
             state ^= state >> 7;
             state ^= state << 17;
-            if s.dofs.is_constrained(d) {
+            if dofs.is_constrained(d) {
                 0.0
             } else {
                 1e-2 * ((state >> 11) as f64 / (1u64 << 53) as f64 - 0.5)
@@ -83,7 +87,7 @@ fn the_follower_pressure_tangent_matches_finite_differences() {
     let eps = 1e-6;
     let (mut worst, mut largest) = (0.0_f64, 0.0_f64);
     // Every 7th free dof: enough columns to meet every kind of surface point.
-    for j in (0..n).filter(|&j| !s.dofs.is_constrained(j)).step_by(7) {
+    for j in (0..n).filter(|&j| !dofs.is_constrained(j)).step_by(7) {
         let (mut up, mut um) = (u.clone(), u.clone());
         up[j] += eps;
         um[j] -= eps;

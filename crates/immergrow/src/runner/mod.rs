@@ -37,7 +37,7 @@ pub use summary::{
 
 use crate::checkpoint::{self, Checkpoint, CheckpointError, CHECKPOINT_FILE};
 use crate::output::VtkSeries;
-use crate::scene::{MaterialModel, Scene};
+use crate::scene::{BodyLevelSet, MaterialModel, Scene};
 use immergrow_io::IoError;
 use immergrow_material::{Hyperelastic, NearlyIncompressibleNeoHookean, NeoHookean};
 use immergrow_solver::{Communicator, SolverError};
@@ -175,21 +175,50 @@ pub fn resume(scene: &Scene, out_dir: &Path, events: &mut dyn FnMut(RunEvent)) -
     run_from(scene, out_dir, events, Start::Resumed(Box::new(checkpoint)))
 }
 
+/// Runs `scene` as [`run`] does, then projects the grown body of its last stage onto the grid
+/// as a next stage would see it (docs/model.md (M54)–(M58), the scene's `[stages]` mass
+/// matrix): the grown shape as a level set on the scene's space, in the original
+/// configuration's frame, to measure it or to start another simulation from. One process
+/// only.
+pub fn run_grown(
+    scene: &Scene,
+    out_dir: &Path,
+    events: &mut dyn FnMut(RunEvent),
+) -> Result<(Summary, BodyLevelSet), RunError> {
+    let (summary, body) = run_from_with(scene, out_dir, events, Start::Fresh, true)?;
+    let body = body.ok_or(RunError::Unsupported {
+        key: "stages",
+        reason: "the grown body is projected by one process only".into(),
+    })?;
+    Ok((summary, body))
+}
+
 fn run_from(
     scene: &Scene,
     out_dir: &Path,
     events: &mut dyn FnMut(RunEvent),
     start: Start,
 ) -> Result<Summary, RunError> {
+    Ok(run_from_with(scene, out_dir, events, start, false)?.0)
+}
+
+/// The run, with the grown body projected after the last stage when `project_grown`.
+fn run_from_with(
+    scene: &Scene,
+    out_dir: &Path,
+    events: &mut dyn FnMut(RunEvent),
+    start: Start,
+    project_grown: bool,
+) -> Result<(Summary, Option<BodyLevelSet>), RunError> {
     match scene.material.model {
         MaterialModel::NeoHookean { lambda, mu } => {
             let elastic = NeoHookean::new(lambda, mu).map_err(|e| RunError::setting("material", e))?;
-            run_with(scene, elastic, out_dir, events, start)
+            run_with(scene, elastic, out_dir, events, start, project_grown)
         }
         MaterialModel::NearlyIncompressible { mu, kappa } => {
             let elastic =
                 NearlyIncompressibleNeoHookean::new(mu, kappa).map_err(|e| RunError::setting("material", e))?;
-            run_with(scene, elastic, out_dir, events, start)
+            run_with(scene, elastic, out_dir, events, start, project_grown)
         }
     }
 }
@@ -206,14 +235,19 @@ fn run_with<H: Hyperelastic + Sync + Send + Clone + 'static>(
     out_dir: &Path,
     events: &mut dyn FnMut(RunEvent),
     start_from: Start,
-) -> Result<Summary, RunError> {
+    project_grown: bool,
+) -> Result<(Summary, Option<BodyLevelSet>), RunError> {
     let start = Instant::now();
     let distributed = distributed::distribution(scene)?;
     let comm = distributed.as_deref();
     distributed::check_supported(scene, comm)?;
     let (mut run, resumed) = Run::begin(scene, comm, out_dir, start, start_from)?;
-    let result = run.stages(elastic, events, resumed);
-    run.finish(result)
+    let project_grown = project_grown && comm.is_none();
+    let (result, grown) = match run.stages(elastic, events, resumed, project_grown) {
+        Ok(grown) => (Ok(()), grown),
+        Err(e) => (Err(e), None),
+    };
+    Ok((run.finish(result)?, grown))
 }
 
 /// A run between its set-up and its end: what every stage reads and the output it adds to.
@@ -283,8 +317,10 @@ impl<'a> Run<'a> {
         elastic: H,
         events: &mut dyn FnMut(RunEvent),
         resumed: Option<Box<Checkpoint>>,
-    ) -> Result<(), RunError> {
+        project_grown: bool,
+    ) -> Result<Option<BodyLevelSet>, RunError> {
         events(RunEvent::Phase("setup"));
+        let mut grown = None;
         let context = RunContext::new(self.scene)?;
         let mut carried = Carried::new(self.scene, &context.space)?;
         let (first_stage, mut resumed_stage) = match resumed {
@@ -318,8 +354,14 @@ impl<'a> Run<'a> {
             let (reported, seconds) = timing::timed(|| self.report(&context, &setup, &problem, &carried, &solved));
             reported?;
             self.summary.timings.output += seconds;
+            if project_grown {
+                events(RunEvent::Phase("mapping"));
+                let mapped = mapping::to_next_stage(self.scene, &context, &setup, &solved.displacement, &carried)?;
+                grown = Some(mapped.carried.body);
+            }
         }
-        self.finish_files()
+        self.finish_files()?;
+        Ok(grown)
     }
 
     /// The summary's status and failure, written (rank 0); the run's result.
