@@ -25,6 +25,11 @@ use crate::obstacle::ObstacleGeometry;
 
 /// How the non-penetration condition g_N ≥ 0 is enforced.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(rename_all = "snake_case")
+)]
 pub enum ContactMethod {
     /// Pure penalty: the penetration is ≈ p/β.
     Penalty,

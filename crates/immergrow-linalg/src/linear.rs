@@ -282,6 +282,11 @@ enum KeptFactor {
 
 /// The precision of the Cholesky factor (`[solver] factor_precision`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(rename_all = "snake_case")
+)]
 pub enum FactorPrecision {
     /// f64 values; the solve is refined iteratively. Default.
     #[default]

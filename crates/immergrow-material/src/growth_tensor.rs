@@ -18,11 +18,18 @@ const DIRECTION_TOLERANCE: f64 = 1e-6;
 /// - [`PerIntermediateVolume`](Self::PerIntermediateVolume) (ψ per unit grown volume, as in
 ///   many growth codes): W(F) = J_g ψ(Cₑ), so W, S, ℂ, P and A all gain the factor J_g.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(rename_all = "snake_case")
+)]
 pub enum EnergyConvention {
     /// W = ψ(Cₑ): energy per unit reference volume (the paper's default).
     #[default]
+    #[cfg_attr(feature = "serde", serde(rename = "reference"))]
     PerReferenceVolume,
     /// W = J_g ψ(Cₑ): ψ is energy per unit intermediate (grown) volume.
+    #[cfg_attr(feature = "serde", serde(rename = "intermediate"))]
     PerIntermediateVolume,
 }
 

@@ -308,6 +308,11 @@ impl<'a> DeformedMesh<'a> {
 
 /// Which mass matrix the projection uses.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(rename_all = "snake_case")
+)]
 pub enum MassMatrix {
     /// The consistent mass matrix M_ij = ∫ N_i N_j, solved by sparse Cholesky (docs/model.md (M56)).
     #[default]

@@ -92,6 +92,11 @@ impl NewtonOptions {
 
 /// How the first load step's Newton iteration starts.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(rename_all = "snake_case")
+)]
 pub enum Predictor {
     /// [`Predictor::Growth`], unless the system has contact
     /// ([`NonlinearSystem::has_contact`]: the predicted body may start deep inside an
@@ -110,6 +115,11 @@ pub enum Predictor {
 
 /// How Newton's update u + s Δu is damped.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(rename_all = "snake_case")
+)]
 pub enum LineSearch {
     /// [`LineSearch::Energy`] when the system has contact
     /// ([`NonlinearSystem::has_contact`]), else [`LineSearch::Residual`]. Default (the

@@ -7,8 +7,8 @@ use immergrow::geometry::image::{write_nifti, VoxelImage};
 use immergrow::geometry::LevelSet;
 use immergrow::mesh::BoxFace;
 use immergrow::scene::{
-    BodyLevelSet, Energy, Growth, GrowthKind, LevelSetMethod, LinearMethod, Material, MaterialModel, Quadrature, Scene,
-    SceneError, SceneErrorKind, Shape, Stabilization, SurfaceMethod,
+    BodyLevelSet, DirichletMethod, EnergyConvention, Growth, GrowthKind, LevelSetMethod, LinearMethod, Material,
+    MaterialModel, Quadrature, Scene, SceneError, SceneErrorKind, Shape, Stabilization,
 };
 use std::f64::consts::PI;
 use std::path::{Path, PathBuf};
@@ -94,7 +94,7 @@ fn sphere_benchmark_is_the_papers_scene() {
         scene.material.model,
         MaterialModel::NeoHookean { lambda: 10.0, mu: 1.0 }
     );
-    assert_eq!(scene.material.energy, Energy::Reference);
+    assert_eq!(scene.material.energy, EnergyConvention::PerReferenceVolume);
     assert_eq!(scene.growth.theta.source(), "1 + 0.3*r");
     assert_eq!(
         scene.boundary.symmetry,
@@ -144,10 +144,7 @@ fn a_minimal_scene_takes_the_documented_defaults() {
     assert_eq!(scene.solver.max_iterations, 25);
     assert_eq!(scene.solver.linear, LinearMethod::Auto);
     assert!(scene.solver.reuse_factor);
-    assert_eq!(
-        scene.solver.factor_precision,
-        immergrow::scene::FactorPrecisionMethod::Single
-    );
+    assert_eq!(scene.solver.factor_precision, immergrow::scene::FactorPrecision::Single);
     assert_eq!(scene.output.dir, PathBuf::from("out"));
     assert!(scene.output.vtk && scene.output.probes.is_empty());
     // Defaults of the other variants.
@@ -161,7 +158,7 @@ fn a_minimal_scene_takes_the_documented_defaults() {
     assert_eq!(s.stabilization, Stabilization::Alpha { alpha: 1e-6 });
     let s = parse(&format!("{SYMMETRY}[boundary.surface]\n"));
     let surface = s.boundary.surface.unwrap();
-    assert_eq!((surface.method, surface.penalty), (SurfaceMethod::Nitsche, 100.0));
+    assert_eq!((surface.method, surface.penalty), (DirichletMethod::Nitsche, 100.0));
     assert!(surface.displacement.iter().all(|u| u.eval([0.3, 0.2, 0.1], 1.0) == 0.0));
 }
 

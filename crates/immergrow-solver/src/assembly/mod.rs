@@ -121,6 +121,11 @@ pub trait ConstantForm: Sync {
 
 /// How an embedded Dirichlet condition is imposed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(rename_all = "snake_case")
+)]
 pub enum DirichletMethod {
     /// Symmetric-in-the-limit Nitsche method (consistent).
     Nitsche,

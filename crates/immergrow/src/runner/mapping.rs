@@ -6,9 +6,9 @@ use super::summary::MappingSummary;
 use super::{
     timing, RunError, MAPPING_OUTSIDE_CELLS, MAPPING_REACH_CELLS, PROBE_BOUNDARY_TOLERANCE, PROBE_REACH_CELLS,
 };
-use crate::scene::{BodyLevelSet, ProjectionMass, Scene};
+use crate::scene::{BodyLevelSet, Scene};
 use immergrow_geometry::LevelSet;
-use immergrow_solver::mapping::{next_stage, MassMatrix, ProjectionOptions};
+use immergrow_solver::mapping::{next_stage, ProjectionOptions};
 
 /// The next stage's carried state, and what the mapping did.
 pub(super) struct Mapped {
@@ -61,10 +61,7 @@ fn map<H>(
     let space = &context.space;
     let body = &carried.body;
     let options = ProjectionOptions {
-        mass: match scene.stages.mass {
-            ProjectionMass::Consistent => MassMatrix::Consistent,
-            ProjectionMass::Lumped => MassMatrix::Lumped,
-        },
+        mass: scene.stages.mass,
         outside: -MAPPING_OUTSIDE_CELLS * context.h_min,
         reach: MAPPING_REACH_CELLS,
         order: space.degree() + 2,

@@ -168,7 +168,7 @@ fn sphere_reference(scene: &Scene) -> Option<RadialSolution> {
         }
     };
     let growth = RadialGrowth::new(value, derivative);
-    let problem = GrowingSphere::new(lambda, mu, radius, scene.material.energy.convention(), growth).ok()?;
+    let problem = GrowingSphere::new(lambda, mu, radius, scene.material.energy, growth).ok()?;
     match problem.solve(1e-11) {
         Ok(s) => Some(s),
         Err(e) => {

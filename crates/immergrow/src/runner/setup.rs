@@ -4,7 +4,7 @@
 
 use super::distributed;
 use super::RunError;
-use crate::scene::{BodyLevelSet, ContactMethod, GrowthKind, Scene, Stabilization, SurfaceMethod};
+use crate::scene::{BodyLevelSet, GrowthKind, Scene, Stabilization};
 use immergrow_contact::ContactLaw;
 use immergrow_geometry::{CellRules, QuadratureFallbacks};
 use immergrow_material::{GrowthMaterial, GrowthState, GrowthTensor, Hyperelastic, PrescribedGrowth};
@@ -12,9 +12,7 @@ use immergrow_mesh::LagrangeSpace;
 use immergrow_quadrature::CutQuadrature;
 use immergrow_solver::mapping::ReferenceMap;
 use immergrow_solver::stabilization::GhostPenalty;
-use immergrow_solver::{
-    Communicator, ContactTerm, DirichletMethod, DofMap, EmbeddedDirichlet, NewtonOptions, Problem, SlabPartition,
-};
+use immergrow_solver::{Communicator, ContactTerm, DofMap, EmbeddedDirichlet, NewtonOptions, Problem, SlabPartition};
 use nalgebra::Vector3;
 
 /// What every stage of a run shares.
@@ -128,7 +126,7 @@ impl<H: Hyperelastic + Sync + Send + Clone + 'static> StageSetup<H> {
         let material = GrowthMaterial::new(
             elastic,
             PrescribedGrowth::new(move |x, t| growth.theta_at(x, t0 + span * t)),
-            scene.material.energy.convention(),
+            scene.material.energy,
         );
         let ghost = match scene.stabilization {
             Stabilization::GhostPenalty { gamma } => {
@@ -200,10 +198,7 @@ impl<H: Hyperelastic + Sync + Send + Clone + 'static> StageSetup<H> {
         }
         if let (Some(c), Some(g)) = (scene.boundary.surface.as_ref(), self.displacement.as_ref()) {
             problem = problem.with_embedded_dirichlet(EmbeddedDirichlet {
-                method: match c.method {
-                    SurfaceMethod::Nitsche => DirichletMethod::Nitsche,
-                    SurfaceMethod::Penalty => DirichletMethod::Penalty,
-                },
+                method: c.method,
                 penalty: c.penalty,
                 displacement: g.as_ref(),
             })?;
@@ -291,10 +286,7 @@ fn fallbacks(rules: &CellRules<3>, comm: Option<&dyn Communicator>) -> Result<Qu
 /// The contact term of `[contact]`: the scene's obstacles, β = β̂ μ / h_min.
 fn contact_term(scene: &Scene, h_min: f64) -> Result<Option<ContactTerm>, RunError> {
     let Some(c) = &scene.contact else { return Ok(None) };
-    let method = match c.method {
-        ContactMethod::Penalty => immergrow_contact::ContactMethod::Penalty,
-        ContactMethod::AugmentedLagrangian => immergrow_contact::ContactMethod::AugmentedLagrangian,
-    };
+    let method = c.method;
     let law = ContactLaw::scaled(c.penalty, scene.material.model.mu(), h_min, method)
         .map_err(|e| RunError::setting("contact.penalty", e))?;
     Ok(Some(ContactTerm::new(scene.obstacles()?, law)))

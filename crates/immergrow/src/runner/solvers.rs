@@ -25,14 +25,14 @@ pub(super) fn linear_solver<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
     };
     Ok(match scene.solver.linear {
         LinearMethod::Auto if symmetric => {
-            let mut auto = AutoSolver::new(nd()).with_factor_precision(scene.solver.factor_precision.solver());
+            let mut auto = AutoSolver::new(nd()).with_factor_precision(scene.solver.factor_precision);
             auto.reuse_factor = scene.solver.reuse_factor;
             Box::new(auto)
         }
         LinearMethod::Auto | LinearMethod::Lu => Box::new(LuSolver::default()),
         LinearMethod::Cholesky => {
             let mut cholesky = CholeskySolver::new(nd());
-            cholesky.precision = scene.solver.factor_precision.solver();
+            cholesky.precision = scene.solver.factor_precision;
             Box::new(cholesky)
         }
         LinearMethod::Cg => Box::new(CgSolver::default()),

@@ -43,19 +43,23 @@ mod validate;
 pub use build::{BodyLevelSet, Census, ImageLevelSet};
 pub use error::{SceneError, SceneErrorKind};
 pub use expr::{Expr, ExprError};
-pub use section::boundary::{Boundary, SurfaceCondition, SurfaceMethod};
-pub use section::contact::{Contact, ContactMethod};
+pub use section::boundary::{Boundary, SurfaceCondition};
+pub use section::contact::Contact;
 pub use section::geometry::{Geometry, LevelSetMethod, Shape};
 pub use section::growth::{Growth, GrowthKind, GrowthLawKind, DEFAULT_THETA};
-pub use section::material::{Energy, Material, MaterialModel};
+pub use section::material::{Material, MaterialModel};
 pub use section::mesh::{DilatationMethod, Mesh};
 pub use section::output::Output;
 pub use section::quadrature::Quadrature;
-pub use section::solver::{
-    FactorPrecisionMethod, LineSearchMethod, LinearMethod, PetscPreconditioner, PetscSettings, PredictorMethod, Solver,
-};
+pub use section::solver::{LinearMethod, PetscPreconditioner, PetscSettings, Solver};
 pub use section::stabilization::Stabilization;
-pub use section::stages::{ProjectionMass, Stages};
+pub use section::stages::Stages;
+// The library's own settings enums, which the sections hold and scene files name by their
+// snake_case names (the crates' `serde` feature).
+pub use immergrow_contact::ContactMethod;
+pub use immergrow_material::EnergyConvention;
+pub use immergrow_solver::mapping::MassMatrix;
+pub use immergrow_solver::{DirichletMethod, FactorPrecision, LineSearch, Predictor};
 
 use locate::{Locator, SceneProblem};
 use section::solver::WrittenSolver;
@@ -252,7 +256,7 @@ impl Scene {
     /// Whether the run's tangent is symmetric: it is not with a `[boundary.surface]` imposed
     /// by Nitsche's method (then `linear = "auto"` solves by LU).
     pub fn has_symmetric_tangent(&self) -> bool {
-        !matches!(&self.boundary.surface, Some(s) if s.method == SurfaceMethod::Nitsche)
+        !matches!(&self.boundary.surface, Some(s) if s.method == DirichletMethod::Nitsche)
     }
 
     /// The scene's name in messages (the file name, or `<scene>` for a scene built in code).

@@ -79,7 +79,7 @@ where
             growth,
             degree: crate::scene::Mesh::default().degree,
             exact_degree: None,
-            energy: crate::scene::Energy::default().convention(),
+            energy: crate::scene::Material::default().energy,
             quadrature: None,
             dilatation: DilatationMethod::default(),
             stabilization: Stabilization::default(),
@@ -183,7 +183,7 @@ where
     /// updated until the penetration is at most `tolerance` (length), at most `max_updates`
     /// times (the scene's defaults: 1e-4 and 20).
     pub fn augmented_lagrangian(mut self, tolerance: f64, max_updates: usize) -> Self {
-        self.contact.method = crate::scene::ContactMethod::AugmentedLagrangian;
+        self.contact.method = ContactMethod::AugmentedLagrangian;
         self.contact.tolerance = tolerance;
         self.contact.max_updates = max_updates;
         self
@@ -285,14 +285,11 @@ where
             None
         } else {
             let h_min = self.grid.cell_size().into_iter().fold(f64::INFINITY, f64::min);
-            let method = match self.contact.method {
-                crate::scene::ContactMethod::Penalty => ContactMethod::Penalty,
-                crate::scene::ContactMethod::AugmentedLagrangian => ContactMethod::AugmentedLagrangian,
-            };
+            let method = self.contact.method;
             let law = ContactLaw::scaled(self.contact.penalty, moduli.mu, h_min, method)?;
             Some(ContactTerm::new(self.obstacles, law))
         };
-        let uzawa = matches!(self.contact.method, crate::scene::ContactMethod::AugmentedLagrangian)
+        let uzawa = matches!(self.contact.method, ContactMethod::AugmentedLagrangian)
             .then_some((self.contact.tolerance, self.contact.max_updates));
         Ok(Simulation {
             dilatation: self.dilatation.solver(moduli.lambda_over_mu(), self.degree),

@@ -8,24 +8,14 @@ use crate::scene::expr::Expr;
 use crate::scene::locate::{element, SceneProblem};
 use crate::scene::Scene;
 use immergrow_mesh::BoxFace;
+use immergrow_solver::DirichletMethod;
 use serde::{Deserialize, Serialize, Serializer};
-
-/// How a Dirichlet condition on the embedded surface {f = 0} is imposed.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum SurfaceMethod {
-    /// Nitsche's method (consistent, symmetric). Default.
-    #[default]
-    Nitsche,
-    /// A penalty term.
-    Penalty,
-}
 
 /// `[boundary.surface]`: a prescribed displacement on the body's surface {f = 0}.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SurfaceCondition {
-    /// Nitsche or penalty. Default [`SurfaceMethod::Nitsche`].
-    pub method: SurfaceMethod,
+    /// Nitsche or penalty. Default [`DirichletMethod::Nitsche`].
+    pub method: DirichletMethod,
     /// The three displacement components (length), expressions of x, y, z, r, t. Default
     /// `["0", "0", "0"]`.
     pub displacement: [Expr; 3],
@@ -36,7 +26,7 @@ pub struct SurfaceCondition {
 impl Default for SurfaceCondition {
     fn default() -> Self {
         Self {
-            method: SurfaceMethod::Nitsche,
+            method: DirichletMethod::Nitsche,
             displacement: std::array::from_fn(|_| Expr::constant(0.0)),
             penalty: 100.0,
         }
@@ -73,7 +63,7 @@ pub(crate) struct RawBoundary {
 #[derive(Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(crate) struct RawSurface {
-    pub method: Option<SurfaceMethod>,
+    pub method: Option<DirichletMethod>,
     pub displacement: Option<[String; 3]>,
     pub penalty: Option<f64>,
 }

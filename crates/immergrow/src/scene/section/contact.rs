@@ -8,19 +8,8 @@ use crate::scene::convert::{not_applicable, positive};
 use crate::scene::error::SceneErrorKind;
 use crate::scene::locate::{element, SceneProblem};
 use crate::scene::Scene;
+use immergrow_contact::ContactMethod;
 use serde::{Deserialize, Serialize, Serializer};
-
-/// How contact is enforced (`contact.method`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum ContactMethod {
-    /// Pure penalty: penetration ≈ pressure / β. Default.
-    #[default]
-    Penalty,
-    /// Penalty with Uzawa updates of the multipliers until the penetration is below
-    /// `tolerance`.
-    AugmentedLagrangian,
-}
 
 /// `[contact]`: frictionless contact of the body's surface with rigid obstacles
 /// (`[[contact.obstacles]]`, each a shape with the keys of `[geometry]`; the obstacle is the

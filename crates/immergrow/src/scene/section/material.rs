@@ -5,28 +5,8 @@
 use crate::scene::convert::{only, positive, required};
 use crate::scene::locate::SceneProblem;
 use crate::scene::Scene;
+use immergrow_material::EnergyConvention;
 use serde::{Deserialize, Serialize};
-
-/// Which volume the strain-energy density refers to.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Energy {
-    /// W = ψ(Cₑ) per unit reference volume (the paper's). Default.
-    #[default]
-    Reference,
-    /// W = J_g ψ(Cₑ): ψ per unit intermediate (grown) volume.
-    Intermediate,
-}
-
-impl Energy {
-    /// The material crate's convention.
-    pub fn convention(self) -> immergrow_material::EnergyConvention {
-        match self {
-            Energy::Reference => immergrow_material::EnergyConvention::PerReferenceVolume,
-            Energy::Intermediate => immergrow_material::EnergyConvention::PerIntermediateVolume,
-        }
-    }
-}
 
 /// The elastic law, selected by the key `model`. Moduli in the stress unit.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -78,8 +58,8 @@ pub struct Material {
     /// The law and its moduli.
     #[serde(flatten)]
     pub model: MaterialModel,
-    /// The energy convention. Default [`Energy::Reference`].
-    pub energy: Energy,
+    /// The energy convention. Default [`EnergyConvention::PerReferenceVolume`].
+    pub energy: EnergyConvention,
 }
 
 #[derive(Debug, Default, Deserialize)]
@@ -89,7 +69,7 @@ pub(crate) struct RawMaterial {
     pub lambda: Option<f64>,
     pub mu: Option<f64>,
     pub kappa: Option<f64>,
-    pub energy: Option<Energy>,
+    pub energy: Option<EnergyConvention>,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]

@@ -3,10 +3,11 @@
 //! and the section as written back, side by side: a key of `[solver]` is added here (and in
 //! docs/scenes.md).
 
-use super::boundary::{RawBoundary, SurfaceMethod};
+use super::boundary::RawBoundary;
 use crate::scene::convert::{not_applicable, positive};
 use crate::scene::locate::{child, SceneProblem};
 use crate::scene::Scene;
+use immergrow_solver::{DirichletMethod, FactorPrecision, LineSearch, Predictor};
 use serde::{Deserialize, Serialize, Serializer};
 
 /// The linear solver of each Newton iteration.
@@ -94,8 +95,8 @@ pub struct Solver {
     pub max_iterations: usize,
     /// The linear solver. Default [`LinearMethod::Auto`].
     pub linear: LinearMethod,
-    /// Newton's line search. Default [`LineSearchMethod::Auto`].
-    pub line_search: LineSearchMethod,
+    /// Newton's line search. Default [`LineSearch::Auto`].
+    pub line_search: LineSearch,
     /// With `linear = "auto"` on a symmetric problem: keep the Cholesky factor and solve the
     /// next Newton systems by CG preconditioned with it, factoring only when that fails
     /// ([`immergrow_solver::AutoSolver::reuse_factor`]). Default true
@@ -104,13 +105,14 @@ pub struct Solver {
     /// (whose unsymmetric tangent `auto` solves by LU).
     pub reuse_factor: bool,
     /// With `linear = "auto"` (on a symmetric problem) or `"cholesky"`: `double` or `single`
-    /// (default, [`immergrow_solver::AutoSolver::RECOMMENDED_PRECISION`]), an f32 factor (half the memory) that preconditions CG in f64 to the same
-    /// 1e-12 residual ([`immergrow_solver::FactorPrecision`]). Written elsewhere, an error.
-    pub factor_precision: FactorPrecisionMethod,
+    /// (the default, [`immergrow_solver::AutoSolver::RECOMMENDED_PRECISION`]): an f32 factor
+    /// (half the memory) that preconditions CG in f64 to the same 1e-12 residual
+    /// ([`immergrow_solver::FactorPrecision`]). Written elsewhere, an error.
+    pub factor_precision: FactorPrecision,
     /// The first Newton iterate: `auto` (default: `growth` without `[contact]`, `none` with
     /// it), `none` (u = 0) or `growth` (the small-strain solution about the stress-free grown
     /// state; [`immergrow_solver::Predictor`]).
-    pub predictor: PredictorMethod,
+    pub predictor: Predictor,
     /// `[solver.petsc]`: the PETSc backend's settings (used with `linear = "petsc"`; the
     /// table is an error with another `linear`).
     pub petsc: PetscSettings,
@@ -125,12 +127,8 @@ impl Solver {
             load_steps: self.load_steps,
             relative_tolerance: self.tolerance,
             max_iterations: self.max_iterations,
-            line_search: match self.line_search {
-                LineSearchMethod::Auto => immergrow_solver::LineSearch::Auto,
-                LineSearchMethod::Residual => immergrow_solver::LineSearch::Residual,
-                LineSearchMethod::Energy => immergrow_solver::LineSearch::Energy,
-            },
-            predictor: self.predictor.solver(),
+            line_search: self.line_search,
+            predictor: self.predictor,
             ..Default::default()
         }
     }
@@ -148,67 +146,6 @@ impl Solver {
     }
 }
 
-/// `[solver] predictor`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum PredictorMethod {
-    /// `growth` for a scene without `[contact]`, `none` with it (the predicted body may
-    /// start deep inside an obstacle). Default.
-    #[default]
-    Auto,
-    /// Newton starts from u = 0.
-    None,
-    /// Newton starts from the growth predictor.
-    Growth,
-}
-
-impl PredictorMethod {
-    /// The solver's setting (`auto` is resolved by Newton from the problem: no predictor with
-    /// a contact term).
-    pub fn solver(self) -> immergrow_solver::Predictor {
-        match self {
-            PredictorMethod::Auto => immergrow_solver::Predictor::Auto,
-            PredictorMethod::None => immergrow_solver::Predictor::None,
-            PredictorMethod::Growth => immergrow_solver::Predictor::Growth,
-        }
-    }
-}
-
-/// `[solver] factor_precision`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum FactorPrecisionMethod {
-    /// f64 factor.
-    Double,
-    /// f32 factor as the preconditioner of CG in f64. Default.
-    #[default]
-    Single,
-}
-
-impl FactorPrecisionMethod {
-    /// The solver's setting.
-    pub fn solver(self) -> immergrow_solver::FactorPrecision {
-        match self {
-            FactorPrecisionMethod::Double => immergrow_solver::FactorPrecision::Double,
-            FactorPrecisionMethod::Single => immergrow_solver::FactorPrecision::Single,
-        }
-    }
-}
-
-/// Newton's line search (`solver.line_search`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum LineSearchMethod {
-    /// `energy` when the scene has `[contact]`, `residual` otherwise. Default.
-    #[default]
-    Auto,
-    /// Backtracking until ‖R‖ decreases.
-    Residual,
-    /// Regula falsi on the energy's derivative along the Newton direction (robust at large
-    /// contact penalties).
-    Energy,
-}
-
 impl Default for Solver {
     fn default() -> Self {
         Self {
@@ -216,13 +153,10 @@ impl Default for Solver {
             tolerance: 1e-10,
             max_iterations: 25,
             linear: LinearMethod::Auto,
-            line_search: LineSearchMethod::Auto,
+            line_search: LineSearch::Auto,
             reuse_factor: immergrow_solver::AutoSolver::RECOMMENDED_REUSE_FACTOR,
-            factor_precision: match immergrow_solver::AutoSolver::RECOMMENDED_PRECISION {
-                immergrow_solver::FactorPrecision::Single => FactorPrecisionMethod::Single,
-                immergrow_solver::FactorPrecision::Double => FactorPrecisionMethod::Double,
-            },
-            predictor: PredictorMethod::Auto,
+            factor_precision: immergrow_solver::AutoSolver::RECOMMENDED_PRECISION,
+            predictor: Predictor::Auto,
             petsc: PetscSettings::default(),
         }
     }
@@ -243,12 +177,12 @@ impl Serialize for WrittenSolver<'_> {
             tolerance: f64,
             max_iterations: usize,
             linear: LinearMethod,
-            line_search: LineSearchMethod,
+            line_search: LineSearch,
             #[serde(skip_serializing_if = "Option::is_none")]
             reuse_factor: Option<bool>,
             #[serde(skip_serializing_if = "Option::is_none")]
-            factor_precision: Option<FactorPrecisionMethod>,
-            predictor: PredictorMethod,
+            factor_precision: Option<FactorPrecision>,
+            predictor: Predictor,
             #[serde(skip_serializing_if = "Option::is_none")]
             petsc: Option<&'a PetscSettings>,
         }
@@ -275,10 +209,10 @@ pub(crate) struct RawSolver {
     pub tolerance: Option<f64>,
     pub max_iterations: Option<usize>,
     pub linear: Option<LinearMethod>,
-    pub line_search: Option<LineSearchMethod>,
+    pub line_search: Option<LineSearch>,
     pub reuse_factor: Option<bool>,
-    pub factor_precision: Option<FactorPrecisionMethod>,
-    pub predictor: Option<PredictorMethod>,
+    pub factor_precision: Option<FactorPrecision>,
+    pub predictor: Option<Predictor>,
     pub petsc: Option<RawPetsc>,
 }
 
@@ -332,9 +266,9 @@ fn petsc(raw: Option<&RawPetsc>) -> PetscSettings {
 /// Whether `[boundary.surface]` imposes its displacement by Nitsche's method (its default),
 /// which makes the tangent unsymmetric.
 fn nitsche(boundary: Option<&RawBoundary>) -> bool {
-    boundary
-        .and_then(|b| b.surface.as_ref())
-        .is_some_and(|s| s.method.unwrap_or_default() == SurfaceMethod::Nitsche)
+    boundary.and_then(|b| b.surface.as_ref()).is_some_and(|s| {
+        s.method.unwrap_or(super::boundary::SurfaceCondition::default().method) == DirichletMethod::Nitsche
+    })
 }
 
 /// The solver settings; `reuse_factor`, `factor_precision` and `[solver.petsc]` are errors

@@ -5,18 +5,8 @@
 use crate::scene::convert::not_applicable;
 use crate::scene::locate::SceneProblem;
 use crate::scene::Scene;
+use immergrow_solver::mapping::MassMatrix;
 use serde::{Deserialize, Serialize, Serializer};
-
-/// The mass matrix of the geometry mapping's L² projection (`stages.mass`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum ProjectionMass {
-    /// The consistent mass matrix (docs/model.md (M56)), solved by sparse Cholesky. Default.
-    #[default]
-    Consistent,
-    /// The row-sum lumped mass matrix: no solve, a 4–5 times larger error.
-    Lumped,
-}
 
 /// `[stages]`: staged growth without remeshing (docs/model.md (M54)–(M58)). Stage k of `count` reaches
 /// ϑ_k = 1 + (k/count)(ϑ − 1) of the `[growth]` total; between stages the grown body is
@@ -30,9 +20,9 @@ pub struct Stages {
     /// (0, 1] and ending at 1, instead of the equal fractions k/count (then `count` is its
     /// length). Default none.
     pub targets: Option<Vec<f64>>,
-    /// Mass matrix of the projection between stages. Default [`ProjectionMass::Consistent`];
+    /// Mass matrix of the projection between stages. Default [`MassMatrix::Consistent`];
     /// a scene file may write it only with more than one stage.
-    pub mass: ProjectionMass,
+    pub mass: MassMatrix,
 }
 
 impl Serialize for Stages {
@@ -44,7 +34,7 @@ impl Serialize for Stages {
             #[serde(skip_serializing_if = "Option::is_none")]
             targets: Option<&'a Vec<f64>>,
             #[serde(skip_serializing_if = "Option::is_none")]
-            mass: Option<ProjectionMass>,
+            mass: Option<MassMatrix>,
         }
         Written {
             count: self.count,
@@ -72,7 +62,7 @@ impl Default for Stages {
         Self {
             count: 1,
             targets: None,
-            mass: ProjectionMass::Consistent,
+            mass: MassMatrix::Consistent,
         }
     }
 }
@@ -82,7 +72,7 @@ impl Default for Stages {
 pub(crate) struct RawStages {
     pub count: Option<usize>,
     pub targets: Option<Vec<f64>>,
-    pub mass: Option<ProjectionMass>,
+    pub mass: Option<MassMatrix>,
 }
 
 /// The stages; `mass` is an error when written for a single stage (nothing is mapped).
