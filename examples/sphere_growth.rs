@@ -86,10 +86,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
 
     let m = &scene.mesh;
     println!(
-        "Growing eighth ball, theta = {}, {:?}, energy {:?}; grid {}x{}x{} cells of [0,1.25]^3, Q{}, {}",
+        "Growing eighth ball, theta = {}, {:?}, energy {}; grid {}x{}x{} cells of [0,1.25]^3, Q{}, {}",
         scene.growth.theta.source(),
         scene.material.model,
-        scene.material.energy,
+        scene.material.energy.name(),
         m.cells[0],
         m.cells[1],
         m.cells[2],

@@ -34,6 +34,14 @@ pub enum EnergyConvention {
 }
 
 impl EnergyConvention {
+    /// The scene name: `reference` or `intermediate` (`[material] energy`).
+    pub fn name(self) -> &'static str {
+        match self {
+            EnergyConvention::PerReferenceVolume => "reference",
+            EnergyConvention::PerIntermediateVolume => "intermediate",
+        }
+    }
+
     /// The factor W/ψ: 1 per reference volume, J_g per intermediate volume.
     #[inline]
     pub fn volume_factor(self, growth_jacobian: f64) -> f64 {

@@ -208,6 +208,23 @@ fn settings_the_mesh_or_the_law_cannot_take_are_errors_that_name_them() {
             .contact_penalty(0.0),
     );
     assert!(e.contains("penalty"), "{e}");
+    // Settings that do not apply are errors, not ignored.
+    let e = message(Simulation::builder(grid(), ball(), law(), growth()).contact_penalty(1e3));
+    assert!(e.contains("contact_penalty") && e.contains("no obstacle"), "{e}");
+    let e =
+        message(Simulation::builder(grid(), ball(), law(), growth()).surface_method(DirichletMethod::Penalty, 10.0));
+    assert!(
+        e.contains("surface_method") && e.contains("no surface displacement"),
+        "{e}"
+    );
+    let e = message(Simulation::builder(grid(), ball(), law(), growth()).alpha_method(2.0));
+    assert!(e.contains("alpha_method = 2"), "{e}");
+    let e = message(
+        Simulation::builder(grid(), ball(), law(), growth())
+            .surface_displacement(|_, _| [0.0; 3])
+            .surface_method(DirichletMethod::Penalty, -1.0),
+    );
+    assert!(e.contains("surface_method = -1"), "{e}");
     let far = Sphere::new([5.0; 3], 1.0).unwrap();
     let e = message(Simulation::builder(grid(), far, law(), growth()));
     assert!(e.contains("covers no cell"), "{e}");

@@ -61,7 +61,12 @@ pub struct SimulationBuilder<H, L> {
     loads: Vec<Box<dyn SurfaceLoad>>,
     obstacles: Vec<Box<dyn Obstacle>>,
     contact: Contact,
+    /// The contact setting written (a penalty or the augmented Lagrangian), an error
+    /// without an obstacle.
+    contact_setting: Option<&'static str>,
     surface: Option<SurfaceCondition>,
+    /// The embedded condition's method and penalty, an error without a surface displacement.
+    surface_method: Option<(DirichletMethod, f64)>,
     initial_state: Option<GrowthState>,
     options: NewtonOptions,
 }
@@ -88,7 +93,9 @@ where
             loads: Vec::new(),
             obstacles: Vec::new(),
             contact: Contact::default(),
+            contact_setting: None,
             surface: None,
+            surface_method: None,
             initial_state: None,
             options: Solver::default().newton_options(),
         }
@@ -176,6 +183,7 @@ where
     /// The dimensionless contact penalty β̂ > 0: β = β̂ μ / h (docs/contact.md). Default 100.
     pub fn contact_penalty(mut self, beta_hat: f64) -> Self {
         self.contact.penalty = beta_hat;
+        self.contact_setting = Some("contact_penalty");
         self
     }
 
@@ -186,6 +194,7 @@ where
         self.contact.method = ContactMethod::AugmentedLagrangian;
         self.contact.tolerance = tolerance;
         self.contact.max_updates = max_updates;
+        self.contact_setting = Some("augmented_lagrangian");
         self
     }
 
@@ -201,13 +210,10 @@ where
         self
     }
 
-    /// The method and dimensionless penalty β̂ of the embedded displacement (after
-    /// [`SimulationBuilder::surface_displacement`]; ignored without one).
+    /// The method and dimensionless penalty β̂ of the embedded displacement (with
+    /// [`SimulationBuilder::surface_displacement`]; without one, an error at build).
     pub fn surface_method(mut self, method: DirichletMethod, penalty: f64) -> Self {
-        if let Some(s) = self.surface.as_mut() {
-            s.method = method;
-            s.penalty = penalty;
-        }
+        self.surface_method = Some((method, penalty));
         self
     }
 
@@ -234,7 +240,45 @@ where
     ///
     /// Errors name what is wrong: a degree or grid face the mesh does not have, a body that
     /// leaves no active cell, a law with no stiffness at rest, a parameter out of range.
-    pub fn build(self) -> Result<Simulation<H, L>, SimulationError> {
+    pub fn build(mut self) -> Result<Simulation<H, L>, SimulationError> {
+        if let (Some(name), true) = (self.contact_setting, self.obstacles.is_empty()) {
+            return Err(SimulationError::Setting {
+                name,
+                value: format!("{:?}", self.contact.method),
+                reason: "there is no obstacle to contact (add one with .obstacle)",
+            });
+        }
+        if let Some((method, penalty)) = self.surface_method {
+            let Some(surface) = self.surface.as_mut() else {
+                return Err(SimulationError::Setting {
+                    name: "surface_method",
+                    value: format!("{method:?}, {penalty}"),
+                    reason: "there is no surface displacement to impose (add one with .surface_displacement)",
+                });
+            };
+            surface.method = method;
+            surface.penalty = penalty;
+        }
+        if let Stabilization::Alpha { alpha } = self.stabilization {
+            if !(alpha > 0.0 && alpha <= 1.0) {
+                return Err(SimulationError::Setting {
+                    name: "alpha_method",
+                    value: alpha.to_string(),
+                    reason: "α must lie in (0, 1]",
+                });
+            }
+        }
+        if let Some(s) = self
+            .surface
+            .as_ref()
+            .filter(|s| !(s.penalty > 0.0 && s.penalty.is_finite()))
+        {
+            return Err(SimulationError::Setting {
+                name: "surface_method",
+                value: s.penalty.to_string(),
+                reason: "the penalty β̂ must be a positive number",
+            });
+        }
         if !(1..=3).contains(&self.degree) {
             return Err(SimulationError::Setting {
                 name: "degree",
