@@ -236,11 +236,10 @@ where
         self
     }
 
-    /// Builds the space, the cut-cell rules, the dofs, the material and the terms.
-    ///
-    /// Errors name what is wrong: a degree or grid face the mesh does not have, a body that
-    /// leaves no active cell, a law with no stiffness at rest, a parameter out of range.
-    pub fn build(mut self) -> Result<Simulation<H, L>, SimulationError> {
+    /// The settings that are errors before anything is built: contact settings without an
+    /// obstacle, a surface method without a surface displacement, α or β̂ out of range, a
+    /// degree other than 1–3. Applies the surface method to the surface condition.
+    fn check_settings(&mut self) -> Result<(), SimulationError> {
         if let (Some(name), true) = (self.contact_setting, self.obstacles.is_empty()) {
             return Err(SimulationError::Setting {
                 name,
@@ -286,6 +285,15 @@ where
                 reason: "the displacement is Q1, Q2 or Q3 (the degrees the solver is verified for)",
             });
         }
+        Ok(())
+    }
+
+    /// Builds the space, the cut-cell rules, the dofs, the material and the terms.
+    ///
+    /// Errors name what is wrong: a degree or grid face the mesh does not have, a body that
+    /// leaves no active cell, a law with no stiffness at rest, a parameter out of range.
+    pub fn build(mut self) -> Result<Simulation<H, L>, SimulationError> {
+        self.check_settings()?;
         let space = LagrangeSpace::new(self.grid.clone(), self.degree)?;
         let body = match self.exact_degree {
             None => BodyLevelSet::Discrete(Box::new(DiscreteLevelSet::interpolate(space.clone(), &self.body))),
