@@ -229,3 +229,11 @@ fn settings_the_mesh_or_the_law_cannot_take_are_errors_that_name_them() {
     let e = message(Simulation::builder(grid(), far, law(), growth()));
     assert!(e.contains("covers no cell"), "{e}");
 }
+
+/// A simulation can be stored, returned and moved to another thread (it owns its pieces).
+#[test]
+fn a_simulation_is_send_and_sync() {
+    fn owned<T: Send + Sync + 'static>() {}
+    owned::<Simulation<NeoHookean, PrescribedGrowth>>();
+    owned::<Simulation<Box<dyn Hyperelastic>, PrescribedGrowth>>();
+}

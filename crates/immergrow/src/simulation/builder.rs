@@ -58,7 +58,7 @@ pub struct SimulationBuilder<H, L> {
     stabilization: Stabilization,
     symmetry: Vec<String>,
     fixed: Vec<String>,
-    loads: Vec<Box<dyn SurfaceLoad>>,
+    loads: Vec<Box<dyn SurfaceLoad + Send>>,
     obstacles: Vec<Box<dyn Obstacle>>,
     contact: Contact,
     /// The contact setting written (a penalty or the augmented Lagrangian), an error
@@ -169,7 +169,7 @@ where
 
     /// A traction on the embedded surface (a pressure, a spring, a load of one's own); the
     /// surface rules are then built.
-    pub fn surface_load(mut self, load: impl SurfaceLoad + 'static) -> Self {
+    pub fn surface_load(mut self, load: impl SurfaceLoad + Send + 'static) -> Self {
         self.loads.push(Box::new(load));
         self
     }

@@ -85,7 +85,7 @@ pub struct Simulation<H, L> {
     dilatation: Dilatation,
     ghost: Option<GhostPenalty>,
     alpha: Option<f64>,
-    loads: Vec<Box<dyn SurfaceLoad>>,
+    loads: Vec<Box<dyn SurfaceLoad + Send>>,
     contact: Option<ContactTerm>,
     /// The augmented Lagrangian's penetration tolerance and updates per step.
     uzawa: Option<(f64, usize)>,
