@@ -62,6 +62,7 @@ pub mod contact;
 pub mod dilatation;
 pub mod dofs;
 pub mod error;
+pub mod history;
 /// The linear solvers ([`immergrow_linalg::linear`]).
 pub use immergrow_linalg::linear;
 pub mod mapping;
@@ -80,6 +81,7 @@ pub use contact::{ContactPointState, ContactReport, ContactTerm, UzawaLoop};
 pub use dilatation::Dilatation;
 pub use dofs::DofMap;
 pub use error::SolverError;
+pub use history::GrowthHistory;
 pub use immergrow_linalg::{Communicator, LinalgError};
 pub use linear::{
     solve_direct, AutoSolver, CgSolver, CholeskySolver, FactorPrecision, Factorisation, LinearSolution, LinearSolver,

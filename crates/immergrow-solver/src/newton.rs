@@ -730,20 +730,24 @@ fn check_start<S: NonlinearSystem + ?Sized>(
     Ok(())
 }
 
-/// The augmented-Lagrangian loop of a converged step at `(t_next, dt)` from the state `u`:
-/// while `update` changes the multipliers, Newton again from `trial`; the repeated solves'
-/// residuals go to `record.augmentations`. A failed repeat keeps the last converged `trial`.
+/// A converged step at `(t_next, dt)` from the state `u` made final: the augmented-Lagrangian
+/// loop when there is an `update` (while it changes the multipliers, Newton again from
+/// `trial`; the repeated solves' residuals go to `record.augmentations`; a failed repeat
+/// keeps the last converged `trial`), then [`NonlinearSystem::commit_step`] at `trial`.
 #[allow(clippy::too_many_arguments)]
-fn augment_step<S: NonlinearSystem + ?Sized>(
+fn complete_step<S: NonlinearSystem + ?Sized>(
     problem: &S,
     linear: &mut dyn LinearSolver,
     options: &NewtonOptions,
-    update: &mut Augmentation<'_>,
+    update: Option<&mut Augmentation<'_>>,
     trial: &mut Vec<f64>,
     u: &[f64],
     (t_next, dt): (f64, f64),
     record: &mut StepRecord,
 ) -> Result<(), SolverError> {
+    let Some(update) = update else {
+        return problem.commit_step(trial, t_next, dt);
+    };
     while update(trial)? {
         let mut again = trial.clone();
         match newton_step(problem, linear, &mut again, u, t_next, dt, options)? {
@@ -764,7 +768,7 @@ fn augment_step<S: NonlinearSystem + ?Sized>(
             }
         }
     }
-    Ok(())
+    problem.commit_step(trial, t_next, dt)
 }
 
 /// A multiplier update between Newton solves: called with the converged u of a step, it
@@ -872,18 +876,17 @@ fn load_stepping<S: NonlinearSystem + ?Sized>(
         }
         match outcome {
             Attempt::Converged(mut record) => {
-                if let Some(update) = augment.as_mut() {
-                    augment_step(
-                        problem,
-                        linear,
-                        options,
-                        update,
-                        &mut trial,
-                        &u,
-                        (t_next, dt),
-                        &mut record,
-                    )?;
-                }
+                let augment = augment.as_mut();
+                complete_step(
+                    problem,
+                    linear,
+                    options,
+                    augment,
+                    &mut trial,
+                    &u,
+                    (t_next, dt),
+                    &mut record,
+                )?;
                 if let Some((assembly, solve)) = predictor.as_mut().and_then(|p| p.seconds.take()) {
                     record.assembly_seconds += assembly;
                     record.solve_seconds += solve;

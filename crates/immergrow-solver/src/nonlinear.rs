@@ -80,6 +80,15 @@ pub trait NonlinearSystem: Sync {
     /// Called once before a run from the start, to warn (log) of what the set-up leaves
     /// free. Default: nothing.
     fn warn_before_run(&self) {}
+
+    /// Called by Newton when the step ending at load `t` (increment `dt`) has converged at
+    /// `u`, before its observer: the point to make state that evolves with the steps (the
+    /// growth history) permanent. A step that fails commits nothing, so a cut-back starts
+    /// again from the last committed state. Default: nothing.
+    fn commit_step(&self, u: &[f64], t: f64, dt: f64) -> Result<(), SolverError> {
+        let _ = (u, t, dt);
+        Ok(())
+    }
 }
 
 /// The finite element problem as a nonlinear system: its assembly, pattern, constraints,
@@ -111,12 +120,22 @@ impl<H: Hyperelastic + Sync, L: GrowthLaw + Sync> NonlinearSystem for Problem<'_
         self.has_contact_load()
     }
 
+    /// The growth predictor; none with a growth history (an evolving law has no prescribed
+    /// stress-free state to predict from).
     fn first_step_prediction(
         &self,
         t: f64,
         linear: &mut dyn LinearSolver,
     ) -> Result<Option<GrowthPrediction>, SolverError> {
+        if self.growth_history().is_some() {
+            return Ok(None);
+        }
         self.growth_predictor(t, linear)
+    }
+
+    /// Commits the growth history at the converged state ([`Problem::commit_growth`]).
+    fn commit_step(&self, u: &[f64], t: f64, dt: f64) -> Result<(), SolverError> {
+        self.commit_growth(u, t, dt)
     }
 
     /// [`AutoSolver::recommended`] (factor reuse, an f32 factor refined by CG: a scene's

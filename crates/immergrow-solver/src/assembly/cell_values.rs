@@ -77,6 +77,9 @@ pub(super) struct PointRule<'r> {
     scale: Option<f64>,
     /// The normals of a surface rule.
     normals: Option<&'r [f64]>,
+    /// Whether point q of the rule is the cell's history point q (its volume rule, not the
+    /// fictitious part or a surface).
+    history: bool,
 }
 
 impl<'r> PointRule<'r> {
@@ -93,6 +96,7 @@ impl<'r> PointRule<'r> {
             weights: rule.weights,
             scale: Some(factor.map_or(rule.scale, |f| f * rule.scale)),
             normals: None,
+            history: factor.is_none(),
         }
     }
 
@@ -103,6 +107,15 @@ impl<'r> PointRule<'r> {
             weights: rule.weights,
             scale: None,
             normals: Some(rule.normals),
+            history: false,
+        }
+    }
+
+    /// Where point `q` takes its growth state from (see [`crate::history`]).
+    pub(super) fn state_point(&self, q: usize) -> crate::history::StatePoint {
+        match self.history {
+            true => crate::history::StatePoint::Volume(q),
+            false => crate::history::StatePoint::Cell,
         }
     }
 

@@ -53,7 +53,7 @@ impl<H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'_, H, L> {
         Ok(self.assemble(u, t, dt, false)?.residual)
     }
 
-    fn assemble_local(&self, u: &[f64], eval: Evaluation) -> Result<LocalAssembly, SolverError> {
+    pub(super) fn assemble_local(&self, u: &[f64], eval: Evaluation) -> Result<LocalAssembly, SolverError> {
         let n = self.dofs.n_dofs();
         if u.len() != n {
             return Err(SolverError::LengthMismatch {

@@ -77,7 +77,7 @@ impl<H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'_, H, L> {
         for q in 0..rule.len() {
             let p = values.reinit_at(rule, q);
             let acc = p.accumulated()?;
-            let resp = self.material_at(cell, &p.f, p.x, acc.as_ref(), eval.t, eval.dt)?;
+            let resp = self.material_at(cell, &p.f, p.x, acc.as_ref(), rule.state_point(q), eval.t, eval.dt)?;
             add_volume_point(
                 p.w,
                 &p.shape.grads,

@@ -70,6 +70,7 @@ pub use postprocess::{CellFields, ProbeValues};
 pub use predictor::GrowthPrediction;
 
 use crate::dilatation::Dilatation;
+use crate::history::GrowthHistory;
 use crate::mapping::ReferenceMap;
 use crate::partition::Communicator;
 use crate::pattern::SparsityPattern;
@@ -181,8 +182,14 @@ pub struct Problem<'a, H, L> {
     /// Global index of the first surface point of each active cell (prefix sums; one more
     /// entry than active cells), empty without surface rules.
     surface_offsets: Vec<usize>,
-    /// The growth state every point starts each evaluation from (no history is stored).
+    /// The growth state every point starts from before any history (the law's own when
+    /// `None`).
     initial_state: Option<GrowthState>,
+    /// The committed growth states of an evolving law ([`crate::history`]); `None`: every
+    /// evaluation starts from the initial state (prescribed growth).
+    history: Option<&'a GrowthHistory>,
+    /// T: the growth law sees the time T·t for the load parameter t (1: t itself).
+    time_scale: f64,
     /// Pointwise or projected J (see [`crate::dilatation`]).
     dilatation: Dilatation,
     pattern: SparsityPattern,
@@ -263,6 +270,8 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
             reference: None,
             surface_offsets,
             initial_state: None,
+            history: None,
+            time_scale: 1.0,
             dilatation: Dilatation::Pointwise,
             pattern,
             own_cells: None,
@@ -426,6 +435,55 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
     /// within a cell may or may not be.
     pub fn extra_couplings(&self) -> &[(usize, usize)] {
         &self.couplings
+    }
+
+    /// Stores the growth state of every volume point in `history` between steps, for a
+    /// growth law with an evolution equation (docs/model.md (M15)): each evaluation starts
+    /// from the committed states, and [`NonlinearSystem::commit_step`](crate::NonlinearSystem::commit_step)
+    /// commits the converged ones. Without it, every evaluation starts from the initial state,
+    /// which is right for prescribed growth only. The growth predictor is not used with a
+    /// history (its stress-free grown state is that of prescribed growth).
+    ///
+    /// Errors if `history` was built for other active cells or volume rules.
+    pub fn with_growth_history(mut self, history: &'a GrowthHistory) -> Result<Self, SolverError> {
+        history.check_layout(self.rules, self.dofs)?;
+        self.history = Some(history);
+        Ok(self)
+    }
+
+    /// The growth law's time for the load parameter t ∈ [0, 1]: T·t, and T·dt for a step dt
+    /// (T > 0, in the law's time unit): a run over the physical time (0, T]. Default 1.
+    pub fn with_time_scale(mut self, end_time: f64) -> Result<Self, SolverError> {
+        if !(end_time.is_finite() && end_time > 0.0) {
+            return Err(SolverError::InvalidParameter {
+                name: "end_time",
+                reason: format!("must be a positive number, got {end_time}"),
+            });
+        }
+        self.time_scale = end_time;
+        Ok(self)
+    }
+
+    /// The growth history, if the problem has one.
+    pub fn growth_history(&self) -> Option<&'a GrowthHistory> {
+        self.history
+    }
+
+    /// Commits the growth states at the converged `u` of the step ending at load `t` with
+    /// increment `dt`: one residual evaluation, which records every point's trial state, then
+    /// the commit. Nothing without a history.
+    pub fn commit_growth(&self, u: &[f64], t: f64, dt: f64) -> Result<(), SolverError> {
+        let Some(history) = self.history else { return Ok(()) };
+        self.assemble_local(
+            u,
+            Evaluation {
+                t,
+                dt,
+                with_tangent: false,
+            },
+        )?;
+        history.commit();
+        Ok(())
     }
 
     /// The growth state from which every point's growth law starts, the same at every point,

@@ -7,6 +7,7 @@ use super::elasticity::ElementArrays;
 use super::projected::{non_positive_jacobian, CellCouplings, ProjectedCell};
 use super::{DirichletMethod, EmbeddedDirichlet, Evaluation, Problem};
 use crate::dilatation::{projected_gradient, PointTerms, Vector9};
+use crate::history::StatePoint;
 use crate::mapping::Accumulated;
 use crate::SolverError;
 use immergrow_material::{GrowthLaw, Hyperelastic, Tensor4};
@@ -138,7 +139,7 @@ impl<H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'_, H, L> {
         h_min: f64,
     ) -> Result<DirichletPenalty, SolverError> {
         let a0 = self
-            .material_at(cell, &Matrix3::identity(), x, acc, 0.0, 0.0)?
+            .material_at(cell, &Matrix3::identity(), x, acc, StatePoint::Cell, 0.0, 0.0)?
             .first_elasticity;
         Ok(DirichletPenalty {
             beta: condition.penalty * normal_stiffness(&a0) / h_min,
@@ -161,7 +162,7 @@ impl<H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'_, H, L> {
     ) -> Result<SurfaceFlux, SolverError> {
         let cell = bulk.cell;
         let Some(pc) = bulk.projected else {
-            let resp = self.material_at(cell, f, x, acc, eval.t, eval.dt)?;
+            let resp = self.material_at(cell, f, x, acc, StatePoint::Cell, eval.t, eval.dt)?;
             return Ok(SurfaceFlux {
                 stress: resp.first_piola_kirchhoff,
                 tangent: resp.first_elasticity,
@@ -176,7 +177,15 @@ impl<H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'_, H, L> {
         if j_bar.is_nan() || j_bar <= 0.0 {
             return Err(non_positive_jacobian(cell, "J_bar", j_bar));
         }
-        let resp = self.material_at(cell, &projected_gradient(f, j, j_bar), x, acc, eval.t, eval.dt)?;
+        let resp = self.material_at(
+            cell,
+            &projected_gradient(f, j, j_bar),
+            x,
+            acc,
+            StatePoint::Cell,
+            eval.t,
+            eval.dt,
+        )?;
         let terms = PointTerms::new(
             f,
             j_bar,

@@ -4,6 +4,7 @@
 use super::cell_values::{PointRule, QuadraturePoint};
 use super::{Evaluation, Problem};
 use crate::dilatation::{projected_gradient, Dilatation, PointTerms};
+use crate::history::StatePoint;
 use crate::SolverError;
 use immergrow_material::{GrowthLaw, Hyperelastic, MaterialPointResponse};
 use nalgebra::Matrix3;
@@ -147,7 +148,7 @@ impl<H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'_, H, L> {
             let (resp, stress) = match &projected {
                 Some(pc) => (pc.points[q].response, pc.effective_stress(q)),
                 None => {
-                    let resp = self.material_at(cell, &p.f, p.x, acc.as_ref(), t, 0.0)?;
+                    let resp = self.material_at(cell, &p.f, p.x, acc.as_ref(), StatePoint::Volume(q), t, 0.0)?;
                     let stress = resp.first_piola_kirchhoff;
                     (resp, stress)
                 }
@@ -196,7 +197,7 @@ impl<H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'_, H, L> {
         let acc = p.accumulated()?;
         let (resp, stress) = match self.dilatation {
             Dilatation::Pointwise => {
-                let resp = self.material_at(cell, &f, x, acc.as_ref(), t, 0.0)?;
+                let resp = self.material_at(cell, &f, x, acc.as_ref(), StatePoint::Cell, t, 0.0)?;
                 let stress = resp.first_piola_kirchhoff;
                 (resp, stress)
             }
@@ -209,7 +210,15 @@ impl<H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'_, H, L> {
                 let pc = self.projected_cell(&mut values, eval)?;
                 let n = pc.basis.values(x);
                 let (j, j_bar) = (f.determinant(), n.dot(&pc.dilatation));
-                let resp = self.material_at(cell, &projected_gradient(&f, j, j_bar), x, acc.as_ref(), t, 0.0)?;
+                let resp = self.material_at(
+                    cell,
+                    &projected_gradient(&f, j, j_bar),
+                    x,
+                    acc.as_ref(),
+                    StatePoint::Cell,
+                    t,
+                    0.0,
+                )?;
                 let terms = PointTerms::new(&f, j_bar, &resp.first_piola_kirchhoff, None);
                 let stress = terms.effective_stress(pc.pressure_at(&n));
                 (resp, stress)

@@ -31,6 +31,7 @@ use super::elasticity::{add_volume_point, ElementArrays, VolumeOut};
 use super::projected::PointKinematics;
 use super::{EmbeddedDirichlet, Evaluation, Problem};
 use crate::dilatation::{Dilatation, Vector9};
+use crate::history::StatePoint;
 use crate::linear::LinearSolver;
 use crate::SolverError;
 use immergrow_material::{GrowthLaw, Hyperelastic};
@@ -174,7 +175,7 @@ impl<H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'_, H, L> {
     /// F_g at the position `x` of `cell` and load parameter `t`.
     fn growth_at(&self, cell: usize, x: [f64; 3], t: f64) -> Result<Matrix3<f64>, SolverError> {
         Ok(self
-            .material_at(cell, &Matrix3::identity(), x, None, t, t)?
+            .material_at(cell, &Matrix3::identity(), x, None, StatePoint::Cell, t, t)?
             .state
             .growth_tensor
             .tensor())
@@ -194,7 +195,7 @@ impl<H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'_, H, L> {
         for q in 0..rule.len() {
             let p = values.reinit_at(rule, q);
             let growth = self.growth_at(cell, p.x, t)?;
-            let grown = self.material_at(cell, &growth, p.x, None, t, t)?;
+            let grown = self.material_at(cell, &growth, p.x, None, StatePoint::Cell, t, t)?;
             let a = &grown.first_elasticity;
             let target = growth - identity;
             let mut stress = Matrix3::zeros();

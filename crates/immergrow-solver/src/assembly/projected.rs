@@ -6,6 +6,7 @@ use super::cell_values::{CellValues, PointRule};
 use super::elasticity::{add_volume_point, VolumeOut};
 use super::{Evaluation, Problem};
 use crate::dilatation::{projected_gradient, ModeMatrix, ModeVector, PointTerms, ProjectionBasis, Vector9, MODES};
+use crate::history::StatePoint;
 use crate::mapping::Accumulated;
 use crate::SolverError;
 use immergrow_material::{GrowthLaw, Hyperelastic, MaterialPointResponse};
@@ -246,14 +247,22 @@ impl<H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'_, H, L> {
         let coefficients = inverse_mass * moment;
         let mut points = Vec::with_capacity(first.len());
         let mut pressure_moment = ModeVector::zeros();
-        for p in first {
+        for (q, p) in first.into_iter().enumerate() {
             let n = basis.values(p.x);
             let j_bar = n.dot(&coefficients);
             if j_bar.is_nan() || j_bar <= 0.0 {
                 return Err(non_positive_jacobian(cell, "J_bar", j_bar));
             }
             let f_bar = projected_gradient(&p.f, p.jacobian, j_bar);
-            let response = self.material_at(cell, &f_bar, p.x, p.accumulated.as_ref(), eval.t, eval.dt)?;
+            let response = self.material_at(
+                cell,
+                &f_bar,
+                p.x,
+                p.accumulated.as_ref(),
+                StatePoint::Volume(q),
+                eval.t,
+                eval.dt,
+            )?;
             let terms = PointTerms::new(
                 &p.f,
                 j_bar,

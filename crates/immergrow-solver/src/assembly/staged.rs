@@ -3,9 +3,10 @@
 
 use super::cell_values::ShapeValues;
 use super::Problem;
+use crate::history::StatePoint;
 use crate::mapping::Accumulated;
 use crate::SolverError;
-use immergrow_material::{GrowthLaw, Hyperelastic, MaterialPointResponse, Tensor4};
+use immergrow_material::{GrowthLaw, GrowthState, Hyperelastic, MaterialPointResponse, Tensor4};
 use nalgebra::Matrix3;
 
 impl<H, L> Problem<'_, H, L> {
@@ -41,30 +42,56 @@ pub(super) fn accumulated(cell: usize, x0: &[[f64; 3]], shape: &ShapeValues) -> 
 impl<H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'_, H, L> {
     /// The material's response at deformation gradient `f` and position `x` of `cell`; with
     /// the accumulated map `acc`, at F F_acc and X₀, pulled back to the current reference
-    /// configuration (see [`Problem::with_reference_map`]).
+    /// configuration (see [`Problem::with_reference_map`]). The growth state starts from the
+    /// history at `at` when the problem has one (its trial state is recorded there), from the
+    /// point's initial state otherwise; the growth law sees the time T·t and T·dt with T the
+    /// problem's time scale.
+    #[allow(clippy::too_many_arguments)]
     pub(super) fn material_at(
         &self,
         cell: usize,
         f: &Matrix3<f64>,
         x: [f64; 3],
         acc: Option<&Accumulated>,
+        at: StatePoint,
         t: f64,
         dt: f64,
     ) -> Result<MaterialPointResponse, SolverError> {
         let material_error = |source| SolverError::Material { cell, source };
+        let (t, dt) = (self.time_scale * t, self.time_scale * dt);
+        let state_at = |x0: [f64; 3]| -> Result<GrowthState, SolverError> {
+            let initial = self.initial_state_at(x0).map_err(material_error)?;
+            match self.history.and_then(|h| h.committed_at(cell, at)) {
+                Some(variables) => Ok(GrowthState::new(
+                    initial
+                        .growth_tensor
+                        .with_variables(&variables)
+                        .map_err(material_error)?,
+                )),
+                None => Ok(initial),
+            }
+        };
+        let record = |resp: &MaterialPointResponse| {
+            if let (Some(h), StatePoint::Volume(q)) = (self.history, at) {
+                h.record_trial(cell, q, resp.state.growth_tensor.variables());
+            }
+        };
         let Some(acc) = acc else {
-            let state = self.initial_state_at(x).map_err(material_error)?;
-            return self
+            let state = state_at(x)?;
+            let resp = self
                 .material
                 .material_point(f, &state, x, t, dt)
-                .map_err(material_error);
+                .map_err(material_error)?;
+            record(&resp);
+            return Ok(resp);
         };
         let fa = &acc.deformation_gradient;
-        let state = self.initial_state_at(acc.original).map_err(material_error)?;
+        let state = state_at(acc.original)?;
         let mut resp = self
             .material
             .material_point(&(f * fa), &state, acc.original, t, dt)
             .map_err(material_error)?;
+        record(&resp);
         // Pull back to the current reference configuration (see `with_reference_map`).
         let mut b = Tensor4::zeros();
         for i in 0..3 {
