@@ -11,12 +11,12 @@ use immergrow_solver::{Communicator, SlabPartition, SolverError};
 /// A distributed run supports neither staged growth nor contact yet.
 pub(super) fn check_supported(scene: &Scene, comm: Option<&dyn Communicator>) -> Result<(), RunError> {
     if let Some(c) = comm {
-        if scene.stages.count > 1 || scene.contact.is_some() {
+        if scene.stages.count > 1 || scene.contact.is_some() || scene.growth.law.is_evolving() {
             return Err(RunError::Unsupported {
                 key: "solver.linear",
                 reason: format!(
-                    "a distributed run ({} processes) supports neither staged growth nor contact yet; \
-                     run them in one process",
+                    "a distributed run ({} processes) supports neither staged growth, contact nor an evolving \
+                     growth law yet; run them in one process",
                     c.size()
                 ),
             });

@@ -10,7 +10,7 @@ use crate::benchmarks::growing_sphere::{GrowingSphere, Growth as RadialGrowth, R
 use crate::output::write_quadrature_points;
 use crate::scene::{GrowthKind, MaterialModel, Scene, Shape};
 use immergrow_geometry::LevelSet;
-use immergrow_material::{Hyperelastic, PrescribedGrowth};
+use immergrow_material::{GrowthLaw, Hyperelastic};
 use immergrow_solver::Problem;
 
 impl Run<'_> {
@@ -19,7 +19,7 @@ impl Run<'_> {
         &mut self,
         context: &RunContext,
         setup: &StageSetup<H>,
-        problem: &Problem<'_, H, PrescribedGrowth>,
+        problem: &Problem<'_, H, Box<dyn GrowthLaw>>,
         carried: &Carried,
         solved: &Solved,
     ) -> Result<(), RunError> {
@@ -65,7 +65,7 @@ impl Run<'_> {
 fn probes<H: Hyperelastic + Sync + Send + Clone + 'static>(
     scene: &Scene,
     context: &RunContext,
-    problem: &Problem<'_, H, PrescribedGrowth>,
+    problem: &Problem<'_, H, Box<dyn GrowthLaw>>,
     carried: &Carried,
     u: &[f64],
     reference: Option<&RadialSolution>,
@@ -124,6 +124,9 @@ fn probes<H: Hyperelastic + Sync + Send + Clone + 'static>(
 /// condition or fixed face, and on every axis either a symmetry plane at 0 or the whole ball.
 fn sphere_reference(scene: &Scene) -> Option<RadialSolution> {
     use crate::scene::expr::Var;
+    if scene.growth.law.is_evolving() {
+        return None;
+    }
     let Shape::Sphere { center, radius } = scene.geometry.shape else {
         return None;
     };

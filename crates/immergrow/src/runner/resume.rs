@@ -58,6 +58,8 @@ pub(super) struct ResumedStage {
     pub u: Vec<f64>,
     pub position: LoadPosition,
     pub multipliers: Vec<f64>,
+    /// The committed growth history of an evolving law (empty for prescribed growth).
+    pub history: Vec<f64>,
 }
 
 /// Restores the body, the map and the probes of a checkpoint's stage, and the state of its
@@ -115,6 +117,10 @@ fn restore(
         u,
         position,
         multipliers: array("multipliers")?.to_vec(),
+        history: checkpoint
+            .array("growth_history")
+            .map(<[f64]>::to_vec)
+            .unwrap_or_default(),
     })
 }
 
@@ -125,6 +131,8 @@ pub(super) struct CheckpointState<'c> {
     pub u: &'c [f64],
     pub position: &'c LoadPosition,
     pub multipliers: Vec<f64>,
+    /// The committed growth history (empty for prescribed growth).
+    pub history: Vec<f64>,
     pub carried: &'c Carried,
 }
 
@@ -149,6 +157,9 @@ pub(super) fn write_checkpoint(
     ];
     if let Some((previous, _)) = &state.position.previous {
         arrays.push(("previous_displacement".into(), previous.clone()));
+    }
+    if !state.history.is_empty() {
+        arrays.push(("growth_history".into(), state.history));
     }
     if state.stage > 1 {
         let BodyLevelSet::Discrete(discrete) = &state.carried.body else {

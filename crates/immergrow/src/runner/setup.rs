@@ -7,7 +7,7 @@ use super::RunError;
 use crate::scene::{BodyLevelSet, GrowthKind, Scene, Stabilization};
 use immergrow_contact::ContactLaw;
 use immergrow_geometry::{CellRules, QuadratureFallbacks};
-use immergrow_material::{GrowthMaterial, GrowthState, GrowthTensor, Hyperelastic, PrescribedGrowth};
+use immergrow_material::{GrowthLaw, GrowthMaterial, GrowthState, GrowthTensor, Hyperelastic};
 use immergrow_mesh::LagrangeSpace;
 use immergrow_quadrature::CutQuadrature;
 use immergrow_solver::mapping::ReferenceMap;
@@ -72,6 +72,9 @@ impl Carried {
     }
 }
 
+/// A stage's problem: the scene's growth law chosen at run time.
+pub(super) type StageProblem<'s, H> = Problem<'s, H, Box<dyn GrowthLaw>>;
+
 /// g(X, t) of `[boundary.surface]`.
 type SurfaceDisplacement = Box<dyn Fn([f64; 3], f64) -> [f64; 3] + Sync>;
 
@@ -87,7 +90,9 @@ pub(super) struct StageSetup<H> {
     /// This process's slab (a distributed run).
     pub partition: Option<SlabPartition>,
     pub dofs: DofMap,
-    pub material: GrowthMaterial<H, PrescribedGrowth>,
+    pub material: GrowthMaterial<H, Box<dyn GrowthLaw>>,
+    /// The growth history of an evolving law (none for prescribed growth).
+    pub history: Option<immergrow_solver::GrowthHistory>,
     pub ghost: Option<GhostPenalty>,
     displacement: Option<SurfaceDisplacement>,
     pub contact: Option<ContactTerm>,
@@ -122,12 +127,11 @@ impl<H: Hyperelastic + Sync + Send + Clone + 'static> StageSetup<H> {
         // ((k − 1)/N to k/N, or the scene's targets).
         let t0 = scene.stages.end_of(stage - 1);
         let span = scene.stages.end_of(stage) - t0;
-        let growth = scene.growth.clone();
-        let material = GrowthMaterial::new(
-            elastic,
-            PrescribedGrowth::new(move |x, t| growth.theta_at(x, t0 + span * t)),
-            scene.material.energy,
-        );
+        let material = GrowthMaterial::new(elastic, scene.growth_law(t0, span)?, scene.material.energy);
+        let history = match scene.growth.law.is_evolving() {
+            true => Some(immergrow_solver::GrowthHistory::new(&rules, &dofs, 1)?),
+            false => None,
+        };
         let ghost = match scene.stabilization {
             Stabilization::GhostPenalty { gamma } => {
                 let penalty = GhostPenalty::new(space, &dofs, &rules, gamma, scene.material.model.mu())?;
@@ -151,6 +155,7 @@ impl<H: Hyperelastic + Sync + Send + Clone + 'static> StageSetup<H> {
             partition,
             dofs,
             material,
+            history,
             ghost,
             displacement,
             contact: contact_term(scene, context.h_min)?,
@@ -167,7 +172,7 @@ impl<H: Hyperelastic + Sync + Send + Clone + 'static> StageSetup<H> {
         context: &'s RunContext,
         map: &'s ReferenceMap,
         comm: Option<&'s dyn Communicator>,
-    ) -> Result<(Problem<'s, H, PrescribedGrowth>, String), RunError> {
+    ) -> Result<(StageProblem<'s, H>, String), RunError> {
         let space = &context.space;
         let mut problem = match (&self.partition, comm) {
             (Some(p), Some(c)) => Problem::new_partitioned(space, &self.rules, &self.dofs, &self.material, p, c)?,
@@ -177,7 +182,13 @@ impl<H: Hyperelastic + Sync + Send + Clone + 'static> StageSetup<H> {
         if self.stage > 1 {
             problem = problem.with_reference_map(map)?;
         }
-        if let GrowthKind::Fibre { fibre } = scene.growth.kind {
+        if let Some(history) = self.history.as_ref() {
+            // The evolving law's states, over the time (0, T] of `[time]` (T = 1 without it).
+            problem = problem
+                .with_growth_history(history)?
+                .with_time_scale(scene.time.map_or(1.0, |t| t.end))?;
+        }
+        if let (GrowthKind::Fibre { fibre }, false) = (scene.growth.kind, scene.growth.law.is_evolving()) {
             // F_g = I + (ϑ − 1) d₀ ⊗ d₀ with the scene's (uniform) fibre d₀.
             let tensor = GrowthTensor::transversely_isotropic(1.0, Vector3::from(fibre))
                 .map_err(|e| RunError::setting("growth.fibre", e))?;

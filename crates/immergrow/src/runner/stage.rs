@@ -3,18 +3,15 @@
 //! and the checkpoint ([`StepWriter`]).
 
 use super::resume::{write_checkpoint, CheckpointState, ResumedStage};
-use super::setup::{Carried, RunContext, StageSetup};
+use super::setup::{Carried, RunContext, StageProblem, StageSetup};
 use super::summary::{step_summary, write_summary, CellCounts, StageSummary, StageTimings, Summary, Volumes};
 use super::{distributed, timing, Run, RunError, RunEvent};
 use crate::output::{StepLoad, VtkSeries};
 use crate::scene::{ContactMethod, Scene};
-use immergrow_material::{Hyperelastic, PrescribedGrowth};
-use immergrow_solver::{Communicator, ContactTerm, LinearSolver, LoadPosition, Newton, Problem, StepRecord};
+use immergrow_material::Hyperelastic;
+use immergrow_solver::{Communicator, ContactTerm, LinearSolver, LoadPosition, Newton, StepRecord};
 use std::path::Path;
 use std::time::Instant;
-
-/// The stage's problem, as the stage's set-up builds it.
-type StageProblem<'s, H> = Problem<'s, H, PrescribedGrowth>;
 
 /// The state a stage's load stepping starts from.
 pub(super) struct StageStart {
@@ -54,6 +51,12 @@ pub(super) fn start_of_stage<H: Hyperelastic + Sync + Send + Clone + 'static>(
             });
         }
         c.set_multipliers(r.multipliers);
+    }
+    if let Some(history) = setup.history.as_ref() {
+        history.restore(&r.history).map_err(|e| RunError::Unsupported {
+            key: "checkpoint",
+            reason: format!("the stored growth history does not fit the stage: {e}"),
+        })?;
     }
     if r.u.len() != setup.dofs.n_dofs() {
         return Err(RunError::Unsupported {
@@ -260,6 +263,8 @@ impl<H: Hyperelastic + Sync + Send + Clone + 'static> StepWriter<'_, '_, H> {
         let mut step = step_summary(record, report.as_ref());
         step.t = t_global;
         step.stage = self.setup.stage;
+        step.theta = self.setup.history.as_ref().map(|h| h.theta_range(1.0));
+        step.time = self.scene.time.map(|time| time.end * t_global);
         self.summary.steps.push(step);
         let (written, seconds) = timing::timed(|| {
             let load = StepLoad {
@@ -320,6 +325,7 @@ impl<H: Hyperelastic + Sync + Send + Clone + 'static> StepWriter<'_, '_, H> {
             u,
             position: reached,
             multipliers: contact.map(|c| c.multipliers()).unwrap_or_default(),
+            history: self.setup.history.as_ref().map(|h| h.committed()).unwrap_or_default(),
             carried: self.carried,
         };
         write_checkpoint(self.out_dir, state, self.summary, self.output)

@@ -176,6 +176,13 @@ pub struct StepSummary {
     /// Contact at the end of the step, when the scene has `[contact]`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub contact: Option<ContactStepSummary>,
+    /// min, mean and max of ϑ over the quadrature points at the end of the step, with an
+    /// evolving growth law (absent for prescribed growth).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub theta: Option<[f64; 3]>,
+    /// The physical time T·t reached, with `[time]` (absent without it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub time: Option<f64>,
 }
 
 /// Contact at the end of a load step.
@@ -276,6 +283,8 @@ pub(super) fn step_summary(record: &StepRecord, contact: Option<&ContactReport>)
         step_lengths: record.step_lengths.clone(),
         assembly_seconds: record.assembly_seconds,
         solve_seconds: record.solve_seconds,
+        theta: None,
+        time: None,
     }
 }
 

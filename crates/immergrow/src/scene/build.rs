@@ -3,12 +3,15 @@
 
 use super::error::SceneErrorKind;
 use super::locate::{child, element, SceneProblem};
-use super::{LevelSetMethod, Quadrature, Scene, SceneError, Shape};
+use super::{GrowthKind, GrowthLawKind, LevelSetMethod, Quadrature, Scene, SceneError, Shape};
 use immergrow_contact::{LevelSetObstacle, Obstacle, PlaneObstacle, SphereObstacle};
 use immergrow_geometry::image::{read_nifti, VoxelImage};
 use immergrow_geometry::{
     classify_cells, classify_cells_in, AxisBox, CellKind, CellRules, Cylinder, Difference, DiscreteLevelSet,
     DynLevelSet, Ellipsoid, GeometryError, HalfSpace, Intersection, LevelSet, RuleOptions, Sphere, Torus, Union,
+};
+use immergrow_material::{
+    GrowthLaw, GrowthRate, GrowthState, GrowthTensor, PrescribedGrowth, StrainDrivenFibreGrowth, StressDrivenGrowth,
 };
 use immergrow_mesh::{BoxFace, Grid, LagrangeSpace};
 use immergrow_quadrature::bernstein::Bernstein;
@@ -464,6 +467,72 @@ impl Scene {
     pub(crate) fn classify(&self, body: &BodyLevelSet) -> Result<Vec<CellKind>, SceneProblem> {
         classify_cells(&self.grid_problem()?, body, self.geometry_degree())
             .map_err(|e| SceneProblem::invalid("geometry", e.to_string()))
+    }
+}
+
+/// An evolving law whose points start from ϑ₀(X) of `[growth] theta0`, isotropic or along the
+/// scene's fibre.
+#[derive(Debug)]
+struct StartingAt<L> {
+    law: L,
+    theta0: crate::scene::Expr,
+    fibre: Option<[f64; 3]>,
+}
+
+impl<L: GrowthLaw> GrowthLaw for StartingAt<L> {
+    fn update(
+        &self,
+        elastic: &dyn immergrow_material::Hyperelastic,
+        c: &nalgebra::Matrix3<f64>,
+        state_n: &GrowthState,
+        x: [f64; 3],
+        t: f64,
+        dt: f64,
+    ) -> Result<immergrow_material::GrowthUpdate, immergrow_material::MaterialError> {
+        self.law.update(elastic, c, state_n, x, t, dt)
+    }
+
+    fn initial_state(&self, x: [f64; 3]) -> Result<GrowthState, immergrow_material::MaterialError> {
+        let theta = self.theta0.eval(x, 0.0);
+        let tensor = match self.fibre {
+            Some(d) => GrowthTensor::transversely_isotropic(theta, nalgebra::Vector3::from(d))?,
+            None => GrowthTensor::isotropic(theta)?,
+        };
+        Ok(GrowthState::new(tensor))
+    }
+}
+
+impl Scene {
+    /// The growth law of `[growth]` for a stage that runs the whole growth's load parameter
+    /// from `t0` over `span` (t0 = 0, span = 1 in one stage): prescribed ϑ(X, t0 + span t),
+    /// or the evolving law with its rate, threshold and ϑ₀.
+    pub fn growth_law(&self, t0: f64, span: f64) -> Result<Box<dyn GrowthLaw>, SceneError> {
+        let growth = self.growth.clone();
+        let Some(e) = &self.growth.evolution else {
+            return Ok(Box::new(PrescribedGrowth::new(move |x, t| {
+                growth.theta_at(x, t0 + span * t)
+            })));
+        };
+        let bad = |key: &str, err: immergrow_material::MaterialError| {
+            self.error(SceneProblem::invalid(format!("growth.{key}"), err.to_string()))
+        };
+        let rate = GrowthRate::new(e.k0, e.theta_max, e.gamma).map_err(|err| bad("k0", err))?;
+        let fibre = match self.growth.kind {
+            GrowthKind::Fibre { fibre } => Some(fibre),
+            GrowthKind::Isotropic => None,
+        };
+        let theta0 = e.theta0.clone();
+        Ok(match self.growth.law {
+            GrowthLawKind::StressDriven => {
+                let law = StressDrivenGrowth::new(rate, e.p_crit.unwrap_or(0.0)).map_err(|err| bad("p_crit", err))?;
+                Box::new(StartingAt { law, theta0, fibre })
+            }
+            _ => {
+                let law = StrainDrivenFibreGrowth::new(rate, e.lambda_crit.unwrap_or(1.0))
+                    .map_err(|err| bad("lambda_crit", err))?;
+                Box::new(StartingAt { law, theta0, fibre })
+            }
+        })
     }
 }
 

@@ -18,8 +18,9 @@ use super::section::quadrature::RawQuadrature;
 use super::section::solver::RawSolver;
 use super::section::stabilization::RawStabilization;
 use super::section::stages::RawStages;
+use super::section::time::RawTime;
 use super::section::{
-    boundary, contact, geometry, growth, material, mesh, output, quadrature, solver, stabilization, stages,
+    boundary, contact, geometry, growth, material, mesh, output, quadrature, solver, stabilization, stages, time,
 };
 use super::{Quadrature, Scene};
 use serde::Deserialize;
@@ -45,6 +46,7 @@ pub(crate) struct RawScene {
     pub output: Option<RawOutput>,
     pub contact: Option<RawContact>,
     pub stages: Option<RawStages>,
+    pub time: Option<RawTime>,
 }
 
 /// Parses `text` into the raw scene and the positions of its keys.
@@ -124,6 +126,13 @@ pub(crate) fn scene(raw: &RawScene) -> Result<Scene, SceneProblem> {
     let mesh = mesh::convert(raw.mesh.as_ref());
     let surface = raw.boundary.as_ref().is_some_and(|b| b.surface.is_some()) || raw.contact.is_some();
     let default_order = Quadrature::default_order(mesh.degree, surface);
+    let load_steps_written = raw.solver.as_ref().is_some_and(|s| s.load_steps.is_some());
+    let time = time::convert(raw.time.as_ref(), load_steps_written)?;
+    let mut solver = solver::convert(raw.solver.as_ref(), raw.boundary.as_ref())?;
+    if let Some(t) = time {
+        // The time steps are the load steps of Newton's stepping.
+        solver.load_steps = t.steps;
+    }
     Ok(Scene {
         mesh,
         geometry: geometry::convert(raw.geometry.as_ref())?,
@@ -132,10 +141,11 @@ pub(crate) fn scene(raw: &RawScene) -> Result<Scene, SceneProblem> {
         growth: growth::convert(raw.growth.as_ref())?,
         boundary: boundary::convert(raw.boundary.as_ref())?,
         stabilization: stabilization::convert(raw.stabilization.as_ref())?,
-        solver: solver::convert(raw.solver.as_ref(), raw.boundary.as_ref())?,
+        solver,
         output: output::convert(raw.output.as_ref()),
         contact: contact::convert(raw.contact.as_ref())?,
         stages: stages::convert(raw.stages.as_ref())?,
+        time,
         origin: Default::default(),
     })
 }

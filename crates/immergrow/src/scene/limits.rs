@@ -24,6 +24,10 @@ pub const MAX_GRID_NODES: usize = 1 << 24;
 /// degree 63 exactly per axis, far beyond every cell polynomial here (degree ≤ 31).
 pub const MAX_ORDER: usize = 32;
 
+/// The most time steps of `[time]`: each writes a summary entry and a checkpoint, and 10⁶
+/// of them take hours on the smallest grid.
+pub const MAX_TIME_STEPS: usize = 1_000_000;
+
 /// The most work validation spends on one phase, in units of about 4 ns (one evaluation of a
 /// primitive shape, one operation of an expression): 2³² ≈ 4.3·10⁹, some 17 s on one core.
 /// The phases are building and classifying the body (nodal: nodes × shapes; average:

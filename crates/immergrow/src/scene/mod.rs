@@ -54,6 +54,7 @@ pub use section::quadrature::Quadrature;
 pub use section::solver::{LinearMethod, PetscPreconditioner, PetscSettings, Solver};
 pub use section::stabilization::Stabilization;
 pub use section::stages::Stages;
+pub use section::time::Time;
 // The library's own settings enums, which the sections hold and scene files name by their
 // snake_case names (the crates' `serde` feature).
 pub use immergrow_contact::ContactMethod;
@@ -94,6 +95,9 @@ pub struct Scene {
     pub contact: Option<Contact>,
     /// `[stages]`: grow, map the grown body back onto the grid, continue. Default one stage.
     pub stages: Stages,
+    /// `[time]`: the physical time of an evolving growth law (its steps are
+    /// `solver.load_steps`). Default none: the load parameter t ∈ (0, 1].
+    pub time: Option<Time>,
     origin: Origin,
 }
 
@@ -116,6 +120,8 @@ impl Serialize for Scene {
             #[serde(skip_serializing_if = "Option::is_none")]
             contact: Option<&'a Contact>,
             stages: &'a Stages,
+            #[serde(skip_serializing_if = "Option::is_none")]
+            time: Option<&'a Time>,
         }
         Written {
             mesh: &self.mesh,
@@ -128,10 +134,12 @@ impl Serialize for Scene {
             solver: WrittenSolver {
                 solver: &self.solver,
                 symmetric: self.has_symmetric_tangent(),
+                timed: self.time.is_some(),
             },
             output: &self.output,
             contact: self.contact.as_ref(),
             stages: &self.stages,
+            time: self.time.as_ref(),
         }
         .serialize(serializer)
     }
@@ -151,6 +159,7 @@ impl PartialEq for Scene {
             && self.output == other.output
             && self.contact == other.contact
             && self.stages == other.stages
+            && self.time == other.time
     }
 }
 

@@ -10,7 +10,7 @@ use super::error::SceneErrorKind;
 use super::limits::MAX_EVALUATIONS;
 use super::locate::{element, SceneProblem, Written};
 use super::section::{
-    boundary, contact, geometry, growth, material, mesh, output, quadrature, solver, stabilization, stages,
+    boundary, contact, geometry, growth, material, mesh, output, quadrature, solver, stabilization, stages, time,
 };
 use super::{LevelSetMethod, Purpose, Scene, Shape};
 use immergrow_geometry::{CellKind, LevelSet};
@@ -30,11 +30,14 @@ pub(crate) fn values(scene: &Scene, purpose: Purpose) -> Result<(), SceneProblem
     growth::validate(scene)?;
     boundary::validate(scene)?;
     stabilization::validate(scene)?;
+    // [time] before [solver]: its steps are the solver's load steps.
+    time::validate(scene)?;
     solver::validate(scene)?;
     output::validate(scene)?;
     contact::validate(scene)?;
     contact_surface_rule(scene)?;
     stages::validate(scene)?;
+    evolving_growth(scene)?;
     stages_without_surface_condition(scene)
 }
 
@@ -49,6 +52,67 @@ fn contact_surface_rule(scene: &Scene) -> Result<(), SceneProblem> {
             format!(
                 "contact is integrated over the body's surface, and the `{}` rule has no surface rule",
                 scene.quadrature.name()
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// An evolving law's ϑ₀ in (0, ϑ_max) at the `n` nodes `nodes` in the body (and the surface
+/// data finite there, as for prescribed growth).
+fn initial_theta_on_body(
+    scene: &Scene,
+    e: &crate::scene::section::growth::Evolution,
+    nodes: impl Iterator<Item = [f64; 3]>,
+    n: u128,
+) -> Result<(), SceneProblem> {
+    if n.saturating_mul(e.theta0.size() as u128) > MAX_EVALUATIONS as u128 {
+        return Err(SceneProblem::invalid(
+            "growth.theta0",
+            format!(
+                "checking theta0 at the {} nodes in the body takes more than the {} (2^32) operations validation \
+                 allows; use fewer cells or a shorter expression",
+                count_words(n),
+                count_words(MAX_EVALUATIONS as u128)
+            ),
+        ));
+    }
+    for x in nodes {
+        let theta0 = e.theta0.eval(x, 0.0);
+        if !(theta0.is_finite() && theta0 > 0.0 && theta0 < e.theta_max) {
+            return Err(SceneProblem::invalid(
+                "growth.theta0",
+                format!(
+                    "theta0 must lie in (0, theta_max = {}) in the body, but at X = {} it is {theta0}",
+                    e.theta_max,
+                    x.written()
+                ),
+            ));
+        }
+        if let Some(surface) = &scene.boundary.surface {
+            for (c, u) in surface.displacement.iter().enumerate() {
+                if !u.eval(x, 1.0).is_finite() {
+                    return Err(SceneProblem::invalid(
+                        element("boundary.surface.displacement", c),
+                        format!("the surface displacement is not finite at X = {}", x.written()),
+                    ));
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+/// What an evolving growth law does not run with yet: staged growth (the history is not
+/// carried across a mapping).
+fn evolving_growth(scene: &Scene) -> Result<(), SceneProblem> {
+    if scene.growth.law.is_evolving() && scene.stages.count > 1 {
+        return Err(SceneProblem::invalid(
+            "stages.count",
+            format!(
+                "growth.law = \"{}\" runs in one stage: its history at the quadrature points is not yet \
+                 carried across a mapping",
+                scene.growth.law.name()
             ),
         ));
     }
@@ -342,6 +406,9 @@ fn fields_on_body(
                 ),
             ));
         }
+    }
+    if let Some(e) = &scene.growth.evolution {
+        return initial_theta_on_body(scene, e, inside(), n);
     }
     for x in inside() {
         for k in 1..=times {

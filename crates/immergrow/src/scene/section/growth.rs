@@ -2,7 +2,7 @@
 //! the conversion and the checks of its values, side by side: a key of `[growth]` is added
 //! here (and in docs/scenes.md).
 
-use crate::scene::convert::{expression, nonzero3, not_applicable, required};
+use crate::scene::convert::{expression, nonzero3, not_applicable, positive, required};
 use crate::scene::expr::Expr;
 use crate::scene::locate::SceneProblem;
 use crate::scene::Scene;
@@ -15,7 +15,55 @@ pub enum GrowthLawKind {
     /// ϑ(X, t) given by the expression `theta`; no evolution equation. Default.
     #[default]
     Prescribed,
+    /// ϑ̇ = k(ϑ) ⟨tr Mₑ − p_crit⟩, Mₑ the elastic Mandel stress (docs/model.md (M13), (M14)):
+    /// growth where the material is less compressed than p_crit (a negative p_crit lets a
+    /// free body grow and stops growth where compression reaches |p_crit|).
+    StressDriven,
+    /// ϑ̇ = k(ϑ) ⟨λₑ − λ_crit⟩, λₑ the elastic stretch along the fibre (kind = "fibre").
+    StrainDriven,
 }
+
+impl GrowthLawKind {
+    /// Whether ϑ evolves by an equation (and is stored at the quadrature points).
+    pub fn is_evolving(self) -> bool {
+        !matches!(self, GrowthLawKind::Prescribed)
+    }
+
+    /// The name written as `law = "..."`.
+    pub fn name(self) -> &'static str {
+        match self {
+            GrowthLawKind::Prescribed => "prescribed",
+            GrowthLawKind::StressDriven => "stress_driven",
+            GrowthLawKind::StrainDriven => "strain_driven",
+        }
+    }
+}
+
+/// The parameters of an evolving law: the rate k(ϑ) = k₀ ((ϑ_max − ϑ)/(ϑ_max − 1))^γ
+/// (docs/model.md (M13)), the threshold of its stimulus and the initial ϑ.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Evolution {
+    /// k₀ > 0, the growth rate at ϑ = 1 per unit stimulus and unit time (1/(stress·time) for
+    /// `stress_driven`, 1/time for `strain_driven`). Required.
+    pub k0: f64,
+    /// ϑ_max > 1, where growth saturates. Required.
+    pub theta_max: f64,
+    /// γ > 0, the exponent of the saturation. Default 2.
+    pub gamma: f64,
+    /// p_crit (stress), finite: the `stress_driven` threshold of tr Mₑ. Required there.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub p_crit: Option<f64>,
+    /// λ_crit > 0: the `strain_driven` threshold of the elastic fibre stretch. Required
+    /// there.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub lambda_crit: Option<f64>,
+    /// ϑ at t = 0, an expression of x, y, z and r (not t), in (0, ϑ_max) on the body.
+    /// Default `"1"`.
+    pub theta0: Expr,
+}
+
+/// The default γ of an evolving law.
+pub const DEFAULT_GAMMA: f64 = 2.0;
 
 /// The growth tensor, selected by the key `kind`.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
@@ -32,17 +80,42 @@ pub enum GrowthKind {
 }
 
 /// `[growth]`: the growth field.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Growth {
     /// The evolution law. Default [`GrowthLawKind::Prescribed`].
     pub law: GrowthLawKind,
     /// The growth tensor.
-    #[serde(flatten)]
     pub kind: GrowthKind,
     /// The growth variable ϑ(X) at the end of loading (dimensionless, > 0), an expression of
-    /// x, y, z, r = |X| and t. Default `"1 + 0.3*r"`. See [`Growth::theta_at`] for how t
-    /// enters.
+    /// x, y, z, r = |X| and t, for prescribed growth. Default `"1 + 0.3*r"`. See
+    /// [`Growth::theta_at`] for how t enters.
     pub theta: Expr,
+    /// The parameters of an evolving law (`None` for prescribed growth).
+    pub evolution: Option<Evolution>,
+}
+
+impl Serialize for Growth {
+    /// Writes `theta` for prescribed growth and the law's parameters for an evolving one
+    /// (the reader rejects the other).
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        #[derive(Serialize)]
+        struct Written<'a> {
+            law: GrowthLawKind,
+            #[serde(flatten)]
+            kind: &'a GrowthKind,
+            #[serde(skip_serializing_if = "Option::is_none")]
+            theta: Option<&'a Expr>,
+            #[serde(flatten, skip_serializing_if = "Option::is_none")]
+            evolution: Option<&'a Evolution>,
+        }
+        Written {
+            law: self.law,
+            kind: &self.kind,
+            theta: self.evolution.is_none().then_some(&self.theta),
+            evolution: self.evolution.as_ref(),
+        }
+        .serialize(serializer)
+    }
 }
 
 impl Default for Growth {
@@ -51,6 +124,7 @@ impl Default for Growth {
             law: GrowthLawKind::Prescribed,
             kind: GrowthKind::Isotropic,
             theta: Expr::parse(DEFAULT_THETA).unwrap_or_else(|_| Expr::constant(1.0)),
+            evolution: None,
         }
     }
 }
@@ -78,6 +152,12 @@ pub(crate) struct RawGrowth {
     pub kind: Option<GrowthKindName>,
     pub theta: Option<String>,
     pub fibre: Option<[f64; 3]>,
+    pub k0: Option<f64>,
+    pub theta_max: Option<f64>,
+    pub gamma: Option<f64>,
+    pub p_crit: Option<f64>,
+    pub lambda_crit: Option<f64>,
+    pub theta0: Option<String>,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
@@ -107,17 +187,105 @@ pub(crate) fn convert(raw: Option<&RawGrowth>) -> Result<Growth, SceneProblem> {
             fibre: required("growth", "fibre", raw.fibre, "kind `fibre`")?,
         },
     };
+    let law = raw.law.unwrap_or_default();
+    let evolution = evolution(raw, law)?;
+    if evolution.is_some() && raw.theta.is_some() {
+        return Err(not_applicable(
+            "growth",
+            "theta",
+            format!(
+                "applies to law = \"prescribed\"; an evolving law starts from `theta0` (law = \"{}\")",
+                law.name()
+            ),
+        ));
+    }
     Ok(Growth {
-        law: raw.law.unwrap_or_default(),
+        law,
         kind,
         theta: expression("growth.theta", raw.theta.as_deref().unwrap_or(DEFAULT_THETA))?,
+        evolution,
     })
 }
 
-/// Checks `[growth]`: the fibre direction (ϑ on the body is checked in `validate.rs`).
-pub(crate) fn validate(scene: &Scene) -> Result<(), SceneProblem> {
-    match scene.growth.kind {
-        GrowthKind::Isotropic => Ok(()),
-        GrowthKind::Fibre { fibre } => nonzero3("growth.fibre", fibre, "the fibre direction"),
+/// The parameters of an evolving law; for prescribed growth, none may be written.
+fn evolution(raw: &RawGrowth, law: GrowthLawKind) -> Result<Option<Evolution>, SceneProblem> {
+    let written = [
+        ("k0", raw.k0.is_some()),
+        ("theta_max", raw.theta_max.is_some()),
+        ("gamma", raw.gamma.is_some()),
+        ("p_crit", raw.p_crit.is_some()),
+        ("lambda_crit", raw.lambda_crit.is_some()),
+        ("theta0", raw.theta0.is_some()),
+    ];
+    let reject = |key: &str, applies: &str| {
+        Err(not_applicable(
+            "growth",
+            key,
+            format!("applies to {applies}, not to law = \"{}\"", law.name()),
+        ))
+    };
+    if !law.is_evolving() {
+        return match written.iter().find(|(_, w)| *w) {
+            Some((key, _)) => reject(key, "an evolving law (law = \"stress_driven\" or \"strain_driven\")"),
+            None => Ok(None),
+        };
     }
+    if law == GrowthLawKind::StressDriven && raw.lambda_crit.is_some() {
+        return reject("lambda_crit", "law = \"strain_driven\"");
+    }
+    if law == GrowthLawKind::StrainDriven && raw.p_crit.is_some() {
+        return reject("p_crit", "law = \"stress_driven\"");
+    }
+    let context = format!("law `{}`", law.name());
+    Ok(Some(Evolution {
+        k0: required("growth", "k0", raw.k0, &context)?,
+        theta_max: required("growth", "theta_max", raw.theta_max, &context)?,
+        gamma: raw.gamma.unwrap_or(DEFAULT_GAMMA),
+        p_crit: match law {
+            GrowthLawKind::StressDriven => Some(required("growth", "p_crit", raw.p_crit, &context)?),
+            _ => None,
+        },
+        lambda_crit: match law {
+            GrowthLawKind::StrainDriven => Some(required("growth", "lambda_crit", raw.lambda_crit, &context)?),
+            _ => None,
+        },
+        theta0: expression("growth.theta0", raw.theta0.as_deref().unwrap_or("1"))?,
+    }))
+}
+
+/// Checks `[growth]`: the fibre direction, an evolving law's parameters (ϑ on the body is
+/// checked in `validate.rs`).
+pub(crate) fn validate(scene: &Scene) -> Result<(), SceneProblem> {
+    if let GrowthKind::Fibre { fibre } = scene.growth.kind {
+        nonzero3("growth.fibre", fibre, "the fibre direction")?;
+    }
+    let Some(e) = &scene.growth.evolution else {
+        return Ok(());
+    };
+    positive("growth.k0", e.k0, "the growth rate k0")?;
+    if !(e.theta_max.is_finite() && e.theta_max > 1.0) {
+        return Err(
+            SceneProblem::invalid("growth.theta_max", "theta_max must be a number above 1").with_value(e.theta_max),
+        );
+    }
+    positive("growth.gamma", e.gamma, "the exponent gamma")?;
+    if let Some(p) = e.p_crit.filter(|p| !p.is_finite()) {
+        return Err(SceneProblem::invalid("growth.p_crit", "p_crit must be a finite stress").with_value(p));
+    }
+    if let Some(l) = e.lambda_crit {
+        positive("growth.lambda_crit", l, "the critical stretch lambda_crit")?;
+    }
+    if scene.growth.law == GrowthLawKind::StrainDriven && scene.growth.kind == GrowthKind::Isotropic {
+        return Err(SceneProblem::invalid(
+            "growth.law",
+            "law = \"strain_driven\" grows along a fibre: it needs kind = \"fibre\" with `fibre`",
+        ));
+    }
+    if e.theta0.uses_t() {
+        return Err(SceneProblem::invalid(
+            "growth.theta0",
+            "theta0 is the state at t = 0: it cannot use t",
+        ));
+    }
+    Ok(())
 }

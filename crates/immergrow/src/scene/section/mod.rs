@@ -22,3 +22,4 @@ pub(crate) mod quadrature;
 pub(crate) mod solver;
 pub(crate) mod stabilization;
 pub(crate) mod stages;
+pub(crate) mod time;

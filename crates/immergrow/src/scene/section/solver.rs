@@ -167,13 +167,16 @@ pub(crate) struct WrittenSolver<'a> {
     pub solver: &'a Solver,
     /// Whether the tangent is symmetric (not with Nitsche's method).
     pub symmetric: bool,
+    /// Whether `[time]` gives the steps (then `load_steps` is not written).
+    pub timed: bool,
 }
 
 impl Serialize for WrittenSolver<'_> {
     fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
         #[derive(Serialize)]
         struct Written<'a> {
-            load_steps: usize,
+            #[serde(skip_serializing_if = "Option::is_none")]
+            load_steps: Option<usize>,
             tolerance: f64,
             max_iterations: usize,
             linear: LinearMethod,
@@ -188,7 +191,7 @@ impl Serialize for WrittenSolver<'_> {
         }
         let s = self.solver;
         Written {
-            load_steps: s.load_steps,
+            load_steps: (!self.timed).then_some(s.load_steps),
             tolerance: s.tolerance,
             max_iterations: s.max_iterations,
             linear: s.linear,
