@@ -237,3 +237,68 @@ fn a_simulation_is_send_and_sync() {
     owned::<Simulation<NeoHookean, PrescribedGrowth>>();
     owned::<Simulation<Box<dyn Hyperelastic>, PrescribedGrowth>>();
 }
+
+#[test]
+fn an_evolving_simulation_is_the_scene_with_its_time() {
+    use immergrow::material::{GrowthRate, StressDrivenGrowth};
+    let text = r#"
+[mesh]
+cells = [4, 4, 4]
+[geometry]
+shape = "sphere"
+radius = 1.0
+[growth]
+law = "stress_driven"
+k0 = 0.5
+theta_max = 2.0
+gamma = 1.0
+p_crit = -1.0
+[boundary]
+symmetry = ["x_min", "y_min", "z_min"]
+[contact]
+[[contact.obstacles]]
+shape = "plane"
+point = [0.0, 0.0, 1.2]
+normal = [0.0, 0.0, -1.0]
+[time]
+end = 2.0
+steps = 4
+[output]
+vtk = false
+probes = [[0.5, 0.0, 0.0], [0.0, 0.1, 0.9]]
+"#;
+    let scene = Scene::from_toml_str(text, "evolving").unwrap();
+    let dir = std::env::temp_dir().join(format!("immergrow-simulation-evolving-{}", std::process::id()));
+    let summary = run(&scene, &dir, &mut |_| {}).unwrap();
+    std::fs::remove_dir_all(&dir).ok();
+    let law = StressDrivenGrowth::new(GrowthRate::new(0.5, 2.0, 1.0).unwrap(), -1.0).unwrap();
+    let simulation = Simulation::builder(
+        scene.grid().unwrap(),
+        scene.level_set().unwrap(),
+        NeoHookean::new(10.0, 1.0).unwrap(),
+        law,
+    )
+    .symmetry(&["x_min", "y_min", "z_min"])
+    .obstacle(PlaneObstacle::new([0.0, 0.0, 1.2], [0.0, 0.0, -1.0]).unwrap())
+    .evolving(2.0)
+    .load_steps(4)
+    .build()
+    .unwrap();
+    let mut thetas = Vec::new();
+    let result = simulation
+        .solve_observed(&mut |_, _, _| {
+            let h = simulation.growth_history().unwrap();
+            thetas.push(h.theta_range(1.0));
+        })
+        .unwrap();
+    let residuals: Vec<&Vec<f64>> = result.steps.iter().map(|s| &s.residuals).collect();
+    let scene_residuals: Vec<&Vec<f64>> = summary.steps.iter().map(|s| &s.residuals).collect();
+    assert_eq!(residuals, scene_residuals);
+    let scene_thetas: Vec<[f64; 3]> = summary.steps.iter().map(|s| s.theta.unwrap()).collect();
+    assert_eq!(thetas, scene_thetas);
+    for probe in &summary.probes {
+        let x = probe.point;
+        let ours = simulation.probe(&result.displacement, x).unwrap().unwrap();
+        assert_eq!(Some(ours.theta), probe.theta, "ϑ at {x:?}");
+    }
+}

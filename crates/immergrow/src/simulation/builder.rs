@@ -11,7 +11,7 @@ use immergrow_material::{EnergyConvention, GrowthLaw, GrowthMaterial, GrowthStat
 use immergrow_mesh::{Grid, LagrangeSpace};
 use immergrow_quadrature::{CutQuadrature, Saye};
 use immergrow_solver::stabilization::GhostPenalty;
-use immergrow_solver::{ContactTerm, Dilatation, DirichletMethod, DofMap, NewtonOptions, SurfaceLoad};
+use immergrow_solver::{ContactTerm, Dilatation, DirichletMethod, DofMap, GrowthHistory, NewtonOptions, SurfaceLoad};
 
 /// The pieces of a [`Simulation`] before it is built. Everything but the grid, the body and
 /// the material has the default of a scene file that does not write it (docs/scenes.md):
@@ -68,6 +68,8 @@ pub struct SimulationBuilder<H, L> {
     /// The embedded condition's method and penalty, an error without a surface displacement.
     surface_method: Option<(DirichletMethod, f64)>,
     initial_state: Option<GrowthState>,
+    /// T of an evolving law (its history is stored); `None`: prescribed growth.
+    evolving: Option<f64>,
     options: NewtonOptions,
 }
 
@@ -97,6 +99,7 @@ where
             surface: None,
             surface_method: None,
             initial_state: None,
+            evolving: None,
             options: Solver::default().newton_options(),
         }
     }
@@ -224,6 +227,15 @@ where
         self
     }
 
+    /// The growth law evolves by an equation (a stress- or strain-driven law): the state of
+    /// every quadrature point is stored between steps ([`immergrow_solver::GrowthHistory`]),
+    /// and the load steps cover the time (0, `end_time`], in the unit of the law's rates (the
+    /// scene's `[time] end`; the steps are [`SimulationBuilder::load_steps`]).
+    pub fn evolving(mut self, end_time: f64) -> Self {
+        self.evolving = Some(end_time);
+        self
+    }
+
     /// Newton's settings (default: the scene's, [`Solver::newton_options`]).
     pub fn newton(mut self, options: NewtonOptions) -> Self {
         self.options = options;
@@ -276,6 +288,13 @@ where
                 name: "surface_method",
                 value: s.penalty.to_string(),
                 reason: "the penalty β̂ must be a positive number",
+            });
+        }
+        if let Some(t) = self.evolving.filter(|t| !(t.is_finite() && *t > 0.0)) {
+            return Err(SimulationError::Setting {
+                name: "evolving",
+                value: t.to_string(),
+                reason: "the end time must be a positive number",
             });
         }
         if !(1..=3).contains(&self.degree) {
@@ -341,6 +360,18 @@ where
             let law = ContactLaw::scaled(self.contact.penalty, moduli.mu, h_min, method)?;
             Some(ContactTerm::new(self.obstacles, law))
         };
+        let history = match self.evolving {
+            Some(_) => {
+                let variables = self
+                    .growth
+                    .initial_state(self.grid.min())?
+                    .growth_tensor
+                    .variables()
+                    .len();
+                Some(GrowthHistory::new(&rules, &dofs, variables)?)
+            }
+            None => None,
+        };
         let uzawa = matches!(self.contact.method, ContactMethod::AugmentedLagrangian)
             .then_some((self.contact.tolerance, self.contact.max_updates));
         Ok(Simulation {
@@ -358,6 +389,8 @@ where
             uzawa,
             surface: self.surface,
             initial_state: self.initial_state,
+            history,
+            time_scale: self.evolving,
             options: self.options,
         })
     }

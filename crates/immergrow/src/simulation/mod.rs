@@ -18,8 +18,8 @@ use immergrow_material::{GrowthLaw, GrowthMaterial, GrowthState, Hyperelastic};
 use immergrow_mesh::{Grid, LagrangeSpace};
 use immergrow_solver::stabilization::GhostPenalty;
 use immergrow_solver::{
-    ContactReport, ContactTerm, Dilatation, DirichletMethod, DofMap, EmbeddedDirichlet, LoadPosition, Newton,
-    NewtonOptions, NewtonResult, ProbeValues, Problem, SolverError, StepObserver, StepRecord, SurfaceLoad,
+    ContactReport, ContactTerm, Dilatation, DirichletMethod, DofMap, EmbeddedDirichlet, GrowthHistory, LoadPosition,
+    Newton, NewtonOptions, NewtonResult, ProbeValues, Problem, SolverError, StepObserver, StepRecord, SurfaceLoad,
 };
 use std::path::Path;
 
@@ -91,6 +91,10 @@ pub struct Simulation<H, L> {
     uzawa: Option<(f64, usize)>,
     surface: Option<SurfaceCondition>,
     initial_state: Option<GrowthState>,
+    /// The growth history of an evolving law.
+    history: Option<GrowthHistory>,
+    /// T of an evolving law's time (0, T].
+    time_scale: Option<f64>,
     options: NewtonOptions,
 }
 
@@ -123,6 +127,12 @@ where
             Problem::new(&self.space, &self.rules, dofs, &self.material)?.with_dilatation(self.dilatation);
         if let Some(state) = &self.initial_state {
             problem = problem.with_initial_growth_state(*state);
+        }
+        if let Some(history) = &self.history {
+            problem = problem.with_growth_history(history)?;
+        }
+        if let Some(end_time) = self.time_scale {
+            problem = problem.with_time_scale(end_time)?;
         }
         if let Some(ghost) = ghost {
             problem = problem.with_constant_form(ghost)?;
@@ -172,6 +182,16 @@ where
     /// `immergrow run` does (docs/output.md): the cells with their fields, the moved
     /// interface, the contact points, and `steps.pvd`. Files written before a failure stay.
     pub fn solve_with_output(&self, dir: &Path) -> Result<NewtonResult, SimulationError> {
+        self.solve_with_output_observed(dir, &mut |_, _, _| {})
+    }
+
+    /// As [`Simulation::solve_with_output`], calling `observer` after each step's files are
+    /// written (as [`Simulation::solve_observed`]).
+    pub fn solve_with_output_observed(
+        &self,
+        dir: &Path,
+        observer: StepObserver<'_>,
+    ) -> Result<NewtonResult, SimulationError> {
         std::fs::create_dir_all(dir).map_err(|source| {
             OutputError::Io(immergrow_io::IoError::Write {
                 path: dir.to_path_buf(),
@@ -182,7 +202,7 @@ where
         let mut series = VtkSeries::new(dir, true);
         let mut failure: Option<SimulationError> = None;
         let mut index = 0;
-        let mut write = |record: &StepRecord, u: &[f64], _: &LoadPosition| {
+        let mut write = |record: &StepRecord, u: &[f64], position: &LoadPosition| {
             if failure.is_some() {
                 return;
             }
@@ -190,6 +210,7 @@ where
             if let Err(e) = self.write_step(&problem, &mut series, record.t, u, index, dir) {
                 failure = Some(e);
             }
+            observer(record, u, position);
         };
         let newton = Newton::new(&problem, self.options).observer(&mut write);
         let result = match (&self.contact, self.uzawa) {
@@ -301,6 +322,11 @@ where
     /// The dilatation element in use (after `auto` was resolved).
     pub fn dilatation(&self) -> Dilatation {
         self.dilatation
+    }
+
+    /// The growth history of an evolving law (`None` for prescribed growth).
+    pub fn growth_history(&self) -> Option<&GrowthHistory> {
+        self.history.as_ref()
     }
 
     /// The contact term (`None` without obstacles).
