@@ -88,6 +88,16 @@ impl GrowthHistory {
         self.variables
     }
 
+    /// The active cells, ascending, whose volume points the history holds.
+    pub fn cells(&self) -> &[usize] {
+        &self.cells
+    }
+
+    /// The index of the first point of the `position`-th active cell.
+    pub(crate) fn first_point(&self, position: usize) -> usize {
+        self.offsets[position]
+    }
+
     /// Bytes held: committed and trial values.
     pub fn memory_bytes(&self) -> usize {
         2 * self.n_points() * self.variables * std::mem::size_of::<f64>()

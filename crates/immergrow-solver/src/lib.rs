@@ -63,6 +63,7 @@ pub mod dilatation;
 pub mod dofs;
 pub mod error;
 pub mod history;
+pub mod history_transfer;
 /// The linear solvers ([`immergrow_linalg::linear`]).
 pub use immergrow_linalg::linear;
 pub mod mapping;
@@ -82,6 +83,7 @@ pub use dilatation::Dilatation;
 pub use dofs::DofMap;
 pub use error::SolverError;
 pub use history::GrowthHistory;
+pub use history_transfer::{GrowthField, TransferReport};
 pub use immergrow_linalg::{Communicator, LinalgError};
 pub use linear::{
     solve_direct, AutoSolver, CgSolver, CholeskySolver, FactorPrecision, Factorisation, LinearSolution, LinearSolver,

@@ -316,3 +316,44 @@ probes = [[0.25, 0.25, 0.25]]
         );
     }
 }
+
+#[test]
+fn the_history_is_carried_across_stages_free_growth_in_1_2_and_4_stages() {
+    let steps = 8;
+    let expected = scalar_sequence(2.0, steps)[steps - 1];
+    for stages in [1, 2, 4] {
+        let extra = if stages > 1 {
+            format!("[stages]\ncount = {stages}\n")
+        } else {
+            String::new()
+        };
+        let dir = out_dir(&format!("stages-{stages}"));
+        let summary = run(&free_ball(steps, &extra), &dir, &mut |_| {}).unwrap();
+        std::fs::remove_dir_all(&dir).ok();
+        assert_eq!(summary.steps.len(), steps);
+        assert_eq!(summary.stages.len(), stages);
+        let [lo, mean, hi] = summary.steps.last().unwrap().theta.unwrap();
+        eprintln!("{stages} stage(s): ϑ in [{lo:.12}, {hi:.12}], scalar {expected:.12}");
+        for value in [lo, mean, hi] {
+            assert!(
+                (value - expected).abs() < 1e-8,
+                "{stages} stages: {value} against {expected}"
+            );
+        }
+        for pair in summary.stages.windows(2) {
+            let t = pair[1].growth_transfer.expect("the history is carried");
+            // The mapping's own volume change: the projected body against the deformed one.
+            let mapping = pair[1].volume.reference / pair[0].volume.deformed;
+            let carried = t.growth_integral_after / t.growth_integral_before;
+            eprintln!(
+                "  into stage {}: {} points carried, {} without a pre-image, ∫J_g dV₀ {:.6} → {:.6} \
+                 (ratio {carried:.10}; the mapping's volume ratio {mapping:.10})",
+                pair[1].stage, t.transferred, t.without_preimage, t.growth_integral_before, t.growth_integral_after
+            );
+            assert_eq!(t.without_preimage, 0);
+            // Constant ϑ is carried exactly (the fit reproduces constants, the map of
+            // homogeneous growth is linear): ∫J_g dV₀ changes only with the body's volume.
+            assert!((carried - mapping).abs() < 1e-8, "{carried} against {mapping}");
+        }
+    }
+}

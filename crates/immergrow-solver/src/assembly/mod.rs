@@ -188,7 +188,8 @@ pub struct Problem<'a, H, L> {
     /// The committed growth states of an evolving law ([`crate::history`]); `None`: every
     /// evaluation starts from the initial state (prescribed growth).
     history: Option<&'a GrowthHistory>,
-    /// T: the growth law sees the time T·t for the load parameter t (1: t itself).
+    /// The growth law sees the time t₀ + T·t for the load parameter t (0 and 1: t itself).
+    time_offset: f64,
     time_scale: f64,
     /// Pointwise or projected J (see [`crate::dilatation`]).
     dilatation: Dilatation,
@@ -271,6 +272,7 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
             surface_offsets,
             initial_state: None,
             history: None,
+            time_offset: 0.0,
             time_scale: 1.0,
             dilatation: Dilatation::Pointwise,
             pattern,
@@ -461,6 +463,21 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
             });
         }
         self.time_scale = end_time;
+        Ok(self)
+    }
+
+    /// The growth law's time for the load parameter t ∈ [0, 1]: `start` + `length`·t, and
+    /// `length`·dt for a step dt: a stage of staged growth covering (start, start + length]
+    /// of the run's time.
+    pub fn with_time_window(mut self, start: f64, length: f64) -> Result<Self, SolverError> {
+        if !start.is_finite() || start < 0.0 {
+            return Err(SolverError::InvalidParameter {
+                name: "start",
+                reason: format!("must be a non-negative number, got {start}"),
+            });
+        }
+        self = self.with_time_scale(length)?;
+        self.time_offset = start;
         Ok(self)
     }
 

@@ -44,8 +44,8 @@ impl<H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'_, H, L> {
     /// the accumulated map `acc`, at F F_acc and X₀, pulled back to the current reference
     /// configuration (see [`Problem::with_reference_map`]). The growth state starts from the
     /// history at `at` when the problem has one (its trial state is recorded there), from the
-    /// point's initial state otherwise; the growth law sees the time T·t and T·dt with T the
-    /// problem's time scale.
+    /// point's initial state otherwise; the growth law sees the time t₀ + T·t and T·dt of the
+    /// problem's time window.
     #[allow(clippy::too_many_arguments)]
     pub(super) fn material_at(
         &self,
@@ -58,7 +58,7 @@ impl<H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'_, H, L> {
         dt: f64,
     ) -> Result<MaterialPointResponse, SolverError> {
         let material_error = |source| SolverError::Material { cell, source };
-        let (t, dt) = (self.time_scale * t, self.time_scale * dt);
+        let (t, dt) = (self.time_offset + self.time_scale * t, self.time_scale * dt);
         let state_at = |x0: [f64; 3]| -> Result<GrowthState, SolverError> {
             let initial = self.initial_state_at(x0).map_err(material_error)?;
             match self.history.and_then(|h| h.committed_at(cell, at)) {

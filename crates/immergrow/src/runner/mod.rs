@@ -41,7 +41,7 @@ use crate::scene::{BodyLevelSet, MaterialModel, Scene};
 use immergrow_io::IoError;
 use immergrow_material::{Hyperelastic, NearlyIncompressibleNeoHookean, NeoHookean};
 use immergrow_solver::{Communicator, SolverError};
-use setup::{Carried, RunContext, StageSetup};
+use setup::{Carried, InheritedGrowth, RunContext, StageSetup};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 use summary::write_summary;
@@ -223,6 +223,25 @@ fn run_from_with(
     }
 }
 
+/// The stage's growth history as the next stage inherits it (none for prescribed growth):
+/// its field, its deformed mesh and its growth integral.
+fn inherit_growth<'c, H>(
+    scene: &Scene,
+    context: &'c RunContext,
+    setup: &StageSetup<H>,
+    u: &[f64],
+    carried: &Carried,
+) -> Result<Option<InheritedGrowth<'c>>, RunError> {
+    let Some(history) = &setup.history else { return Ok(None) };
+    let isotropic = scene.growth.kind == crate::scene::GrowthKind::Isotropic;
+    let map = (setup.stage > 1).then_some(&carried.map);
+    Ok(Some(InheritedGrowth {
+        field: immergrow_solver::GrowthField::from_history(history, &setup.rules)?,
+        deformed: immergrow_solver::mapping::DeformedMesh::new(&context.space, &setup.dofs, u)?,
+        integral: history.growth_integral(&setup.rules, map, isotropic, 1.0)?,
+    }))
+}
+
 /// Where a run starts: afresh, or from a checkpoint of an earlier run of the same scene.
 enum Start {
     Fresh,
@@ -328,20 +347,32 @@ impl<'a> Run<'a> {
             Some(c) => (c.header.stage, Some(self.restore(&c, &context, &mut carried)?)),
         };
         self.summary.timings.setup += self.start.elapsed().as_secs_f64();
+        let mut inherited: Option<InheritedGrowth<'_>> = None;
         for stage in first_stage..=context.stages {
             let stage_start = Instant::now();
-            let setup = StageSetup::build(self.scene, &context, &carried.body, stage, elastic.clone(), self.comm)?;
+            let setup = StageSetup::build(
+                self.scene,
+                &context,
+                &carried.body,
+                stage,
+                elastic.clone(),
+                self.comm,
+                inherited.as_ref(),
+            )?;
+            let growth_transfer = self.growth_transfer(&setup, &carried, inherited.take())?;
             let (problem, stabilization) = setup.problem(self.scene, &context, &carried.map, self.comm)?;
             let mut linear = solvers::linear_solver(self.scene, &context.space, &setup, &problem)?;
             let reference_volume =
                 self.record_setup(&context, &setup, &problem, linear.name(), stabilization, &resumed_stage)?;
             let stage_setup = stage_start.elapsed().as_secs_f64();
             self.summary.timings.setup += stage_setup;
-            let start = stage::start_of_stage(&context, &setup, &problem, resumed_stage.take())?;
-            let solved = self.solve_stage(&context, &setup, &problem, &carried, start, linear.as_mut(), events)?;
+            let start = stage::start_of_stage(&setup, &problem, resumed_stage.take())?;
+            let solved = self.solve_stage(&setup, &problem, &carried, start, linear.as_mut(), events)?;
             let mut stage_summary = self.stage_summary(&setup, &problem, &solved, reference_volume, stage_setup)?;
+            stage_summary.growth_transfer = growth_transfer;
             if stage < context.stages {
                 events(RunEvent::Phase("mapping"));
+                inherited = inherit_growth(self.scene, &context, &setup, &solved.displacement, &carried)?;
                 let mapped = mapping::to_next_stage(self.scene, &context, &setup, &solved.displacement, &carried)?;
                 stage_summary.timings.mapping = mapped.summary.seconds;
                 self.summary.timings.mapping += mapped.summary.seconds;
@@ -362,6 +393,26 @@ impl<'a> Run<'a> {
         }
         self.finish_files()?;
         Ok(grown)
+    }
+
+    /// The summary of the history carried into `setup`'s stage from `inherited`, with the
+    /// growth integral at the stage's start.
+    fn growth_transfer<H>(
+        &self,
+        setup: &StageSetup<H>,
+        carried: &Carried,
+        inherited: Option<InheritedGrowth<'_>>,
+    ) -> Result<Option<summary::GrowthTransferSummary>, RunError> {
+        let (Some(history), Some(report), Some(inherited)) = (&setup.history, setup.growth_transfer, inherited) else {
+            return Ok(None);
+        };
+        let isotropic = self.scene.growth.kind == crate::scene::GrowthKind::Isotropic;
+        Ok(Some(summary::GrowthTransferSummary {
+            transferred: report.transferred,
+            without_preimage: report.without_preimage,
+            growth_integral_before: inherited.integral,
+            growth_integral_after: history.growth_integral(&setup.rules, Some(&carried.map), isotropic, 1.0)?,
+        }))
     }
 
     /// The summary's status and failure, written (rank 0); the run's result.

@@ -10,9 +10,12 @@ use immergrow_geometry::{CellRules, QuadratureFallbacks};
 use immergrow_material::{GrowthLaw, GrowthMaterial, GrowthState, GrowthTensor, Hyperelastic};
 use immergrow_mesh::LagrangeSpace;
 use immergrow_quadrature::CutQuadrature;
-use immergrow_solver::mapping::ReferenceMap;
+use immergrow_solver::mapping::{DeformedMesh, ReferenceMap};
 use immergrow_solver::stabilization::GhostPenalty;
-use immergrow_solver::{Communicator, ContactTerm, DofMap, EmbeddedDirichlet, NewtonOptions, Problem, SlabPartition};
+use immergrow_solver::{
+    Communicator, ContactTerm, DofMap, EmbeddedDirichlet, GrowthField, NewtonOptions, Problem, SlabPartition,
+    TransferReport,
+};
 use nalgebra::Vector3;
 
 /// What every stage of a run shares.
@@ -93,6 +96,10 @@ pub(super) struct StageSetup<H> {
     pub material: GrowthMaterial<H, Box<dyn GrowthLaw>>,
     /// The growth history of an evolving law (none for prescribed growth).
     pub history: Option<immergrow_solver::GrowthHistory>,
+    /// Where the history's states came from when it was carried from the previous stage.
+    pub growth_transfer: Option<TransferReport>,
+    /// Newton's settings of the stage (the run's, with the stage's steps).
+    pub options: NewtonOptions,
     pub ghost: Option<GhostPenalty>,
     displacement: Option<SurfaceDisplacement>,
     pub contact: Option<ContactTerm>,
@@ -101,9 +108,20 @@ pub(super) struct StageSetup<H> {
     pub fallbacks: QuadratureFallbacks,
 }
 
+/// The previous stage's growth history, to be carried onto the new stage's points.
+pub(super) struct InheritedGrowth<'m> {
+    /// Its committed variables as a polynomial per cell.
+    pub field: GrowthField,
+    /// Its mesh moved by its solution, to find the new points' pre-images.
+    pub deformed: DeformedMesh<'m>,
+    /// ∫ J_g dV₀ at its end (original configuration).
+    pub integral: f64,
+}
+
 impl<H: Hyperelastic + Sync + Send + Clone + 'static> StageSetup<H> {
     /// Cell rules of `body`, dofs, the stage's material, stabilisation, surface condition and
-    /// contact of stage `stage`.
+    /// contact of stage `stage`; an evolving law's history carried from `inherited`.
+    #[allow(clippy::too_many_arguments)]
     pub fn build(
         scene: &Scene,
         context: &RunContext,
@@ -111,6 +129,7 @@ impl<H: Hyperelastic + Sync + Send + Clone + 'static> StageSetup<H> {
         stage: usize,
         elastic: H,
         comm: Option<&dyn Communicator>,
+        inherited: Option<&InheritedGrowth<'_>>,
     ) -> Result<Self, RunError> {
         let space = &context.space;
         let (rules, partition) = cell_rules(scene, context, body, comm)?;
@@ -131,6 +150,14 @@ impl<H: Hyperelastic + Sync + Send + Clone + 'static> StageSetup<H> {
         let history = match scene.growth.law.is_evolving() {
             true => Some(immergrow_solver::GrowthHistory::new(&rules, &dofs, 1)?),
             false => None,
+        };
+        let growth_transfer = match (&history, inherited) {
+            (Some(h), Some(i)) => Some(h.transfer_from(&i.field, &i.deformed, &rules, super::MAPPING_REACH_CELLS)?),
+            _ => None,
+        };
+        let options = NewtonOptions {
+            load_steps: scene.stage_steps(stage),
+            ..context.options
         };
         let ghost = match scene.stabilization {
             Stabilization::GhostPenalty { gamma } => {
@@ -156,6 +183,8 @@ impl<H: Hyperelastic + Sync + Send + Clone + 'static> StageSetup<H> {
             dofs,
             material,
             history,
+            growth_transfer,
+            options,
             ghost,
             displacement,
             contact: contact_term(scene, context.h_min)?,
@@ -183,10 +212,12 @@ impl<H: Hyperelastic + Sync + Send + Clone + 'static> StageSetup<H> {
             problem = problem.with_reference_map(map)?;
         }
         if let Some(history) = self.history.as_ref() {
-            // The evolving law's states, over the time (0, T] of `[time]` (T = 1 without it).
+            // The evolving law's states, over the stage's share of the time (0, T] of `[time]`
+            // (T = 1 without it).
+            let end = scene.time.map_or(1.0, |t| t.end);
             problem = problem
                 .with_growth_history(history)?
-                .with_time_scale(scene.time.map_or(1.0, |t| t.end))?;
+                .with_time_window(end * self.t0, end * self.span)?;
         }
         if let (GrowthKind::Fibre { fibre }, false) = (scene.growth.kind, scene.growth.law.is_evolving()) {
             // F_g = I + (ϑ − 1) d₀ ⊗ d₀ with the scene's (uniform) fibre d₀.

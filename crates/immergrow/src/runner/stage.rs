@@ -32,7 +32,6 @@ pub(super) struct Solved {
 /// The start of the stage's load stepping: its beginning, or the checkpoint's step with its
 /// contact multipliers.
 pub(super) fn start_of_stage<H: Hyperelastic + Sync + Send + Clone + 'static>(
-    context: &RunContext,
     setup: &StageSetup<H>,
     problem: &StageProblem<'_, H>,
     resumed: Option<ResumedStage>,
@@ -40,7 +39,7 @@ pub(super) fn start_of_stage<H: Hyperelastic + Sync + Send + Clone + 'static>(
     let Some(r) = resumed else {
         return Ok(StageStart {
             u: vec![0.0; setup.dofs.n_dofs()],
-            position: LoadPosition::start(&context.options),
+            position: LoadPosition::start(&setup.options),
         });
     };
     if let Some(c) = setup.contact.as_ref() {
@@ -117,7 +116,6 @@ impl Run<'_> {
     #[allow(clippy::too_many_arguments)]
     pub(super) fn solve_stage<H: Hyperelastic + Sync + Send + Clone + 'static>(
         &mut self,
-        context: &RunContext,
         setup: &StageSetup<H>,
         problem: &StageProblem<'_, H>,
         carried: &Carried,
@@ -147,7 +145,7 @@ impl Run<'_> {
         };
         let mut observer =
             |record: &StepRecord, u: &[f64], reached: &LoadPosition| writer.converged(record, u, reached);
-        let newton = Newton::new(problem, context.options)
+        let newton = Newton::new(problem, setup.options)
             .resume(start.u, start.position)
             .linear_solver(linear)
             .observer(&mut observer);
@@ -210,6 +208,7 @@ impl Run<'_> {
                 mapping: 0.0,
             },
             mapping: None,
+            growth_transfer: None,
         })
     }
 }

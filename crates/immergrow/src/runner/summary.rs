@@ -129,6 +129,23 @@ pub struct StageSummary {
     /// The mapping to the next stage (absent for the last).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub mapping: Option<MappingSummary>,
+    /// How an evolving law's history came to this stage's points from the previous stage's
+    /// (absent in the first stage and for prescribed growth).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub growth_transfer: Option<GrowthTransferSummary>,
+}
+
+/// An evolving law's history carried across a mapping.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
+pub struct GrowthTransferSummary {
+    /// New points that took their state from a pre-image.
+    pub transferred: usize,
+    /// New points without a pre-image (they start from the initial state).
+    pub without_preimage: usize,
+    /// ∫ J_g dV₀ over the original configuration at the end of the previous stage.
+    pub growth_integral_before: f64,
+    /// The same at the start of this stage, from the carried states.
+    pub growth_integral_after: f64,
 }
 
 /// Seconds of one stage.

@@ -262,6 +262,18 @@ impl Scene {
         validate::body(self, purpose).map_err(|p| self.error(p))
     }
 
+    /// The load (or time) steps of stage `stage` (from 1): with `[time]` the stage's share
+    /// of `time.steps`, otherwise `solver.load_steps` in every stage.
+    pub fn stage_steps(&self, stage: usize) -> usize {
+        match self.time {
+            Some(time) => {
+                let share = self.stages.end_of(stage) - self.stages.end_of(stage.saturating_sub(1));
+                ((time.steps as f64 * share).round() as usize).max(1)
+            }
+            None => self.solver.load_steps,
+        }
+    }
+
     /// Whether the run's tangent is symmetric: it is not with a `[boundary.surface]` imposed
     /// by Nitsche's method (then `linear = "auto"` solves by LU).
     pub fn has_symmetric_tangent(&self) -> bool {

@@ -103,18 +103,23 @@ fn initial_theta_on_body(
     Ok(())
 }
 
-/// What an evolving growth law does not run with yet: staged growth (the history is not
-/// carried across a mapping).
+/// With `[time]` and `[stages]`, every stage's share of the time takes a whole number of the
+/// time steps.
 fn evolving_growth(scene: &Scene) -> Result<(), SceneProblem> {
-    if scene.growth.law.is_evolving() && scene.stages.count > 1 {
-        return Err(SceneProblem::invalid(
-            "stages.count",
-            format!(
-                "growth.law = \"{}\" runs in one stage: its history at the quadrature points is not yet \
-                 carried across a mapping",
-                scene.growth.law.name()
-            ),
-        ));
+    let Some(time) = scene.time else { return Ok(()) };
+    for k in 1..=scene.stages.count {
+        let share = time.steps as f64 * (scene.stages.end_of(k) - scene.stages.end_of(k - 1));
+        if (share - share.round()).abs() > 1e-9 * time.steps as f64 || share.round() < 1.0 {
+            return Err(SceneProblem::invalid(
+                "time.steps",
+                format!(
+                    "stage {k} covers {:.6} of the {} time steps: every stage boundary must fall on a step \
+                     boundary (choose `steps` as a multiple of the stages, or matching `stages.targets`)",
+                    share, time.steps
+                ),
+            )
+            .with_value(time.steps));
+        }
     }
     Ok(())
 }
