@@ -25,6 +25,17 @@ use std::path::Path;
 /// Sub-divisions per cell axis of the interface triangulation written to VTK.
 pub const INTERFACE_SUBDIVISIONS: usize = 3;
 
+/// The growth state of an evolving law at the volume points, for the points file: its
+/// history (in the order of the cells written) and whether growth is isotropic
+/// (J_g = ϑ³; ϑ along a fibre).
+#[derive(Debug, Clone, Copy)]
+pub struct PointGrowth<'h> {
+    /// The committed states.
+    pub history: &'h immergrow_solver::GrowthHistory,
+    /// J_g = ϑ³ when true, ϑ otherwise.
+    pub isotropic: bool,
+}
+
 /// Why a file of the output could not be written.
 #[derive(Debug, thiserror::Error)]
 pub enum OutputError {
@@ -188,12 +199,14 @@ impl VtkSeries<'_> {
 /// with their weights, and the surface points with normals when surface rules exist. In a
 /// distributed run (`piece` = (rank, size)) every process writes its own cells' points as
 /// `quadrature_points_<rank>.vtp` (and `surface_points_<rank>.vtp`); rank 0 lists them all.
+/// With `growth`, the volume points also carry an evolving law's `theta` and `J_g`.
 pub fn write_quadrature_points(
     rules: &CellRules<3>,
     cells: &[usize],
     dir: &Path,
     piece: Option<(usize, usize)>,
     files: &mut Vec<String>,
+    growth: Option<&PointGrowth<'_>>,
 ) -> Result<(), OutputError> {
     let name = |base: &str, rank: usize| match piece {
         Some(_) => format!("{base}_{rank}.vtp"),
@@ -217,9 +230,18 @@ pub fn write_quadrature_points(
             weights.push(rule.scale * w);
         }
     }
+    let n_points = points.len();
     let mut poly = PolyData::new(points)?;
     poly.set_vertices(true);
     poly.add_point_field(Field::scalar("weight", weights))?;
+    if let Some(g) = growth.filter(|g| g.history.cells() == cells && g.history.n_points() == n_points) {
+        let committed = g.history.committed();
+        let v = g.history.variables();
+        let theta: Vec<f64> = (0..n_points).map(|p| committed[p * v]).collect();
+        let jg: Vec<f64> = theta.iter().map(|t| if g.isotropic { t.powi(3) } else { *t }).collect();
+        poly.add_point_field(Field::scalar("theta", theta))?;
+        poly.add_point_field(Field::scalar("J_g", jg))?;
+    }
     poly.write(dir.join(name("quadrature_points", rank)))?;
     list("quadrature_points");
     if rules.has_surface() {

@@ -74,6 +74,14 @@ fn a_free_ball_grows_by_the_scalar_sequence_at_every_quadrature_point() {
         }
         let time = step.time.expect("the physical time with [time]");
         assert!((time - 2.0 * step.t).abs() < 1e-15);
+        assert!((step.time_step.unwrap() - 2.0 / steps as f64).abs() < 1e-15);
+        // The grown volume: ∫ J_g dV₀ = ϑ³ V₀.
+        let grown = step.growth_integral.unwrap();
+        let expected_volume = theta.powi(3) * summary.volume.reference;
+        assert!(
+            (grown - expected_volume).abs() < 1e-9 * expected_volume,
+            "{grown} against {expected_volume}"
+        );
     }
     // Homogeneous growth: u = (ϑ − 1) X at every probe.
     let theta = expected[steps - 1];
@@ -172,7 +180,8 @@ fn evolving_law_keys_are_checked_where_they_are_written() {
         (format!("{law}theta0 = \"2.5\"\n{time}"), "theta0"),
         (format!("{law}theta0 = \"1 + t\"\n{time}"), "theta0"),
         (format!("{law}{time}[solver]\nload_steps = 3\n"), "load_steps"),
-        (format!("{law}{time}[stages]\ncount = 2\n"), "stages.count"),
+        // 4 steps in 3 stages: a stage boundary between steps.
+        (format!("{law}{time}[stages]\ncount = 3\n"), "time.steps"),
         (time.to_string(), "time"),
         (format!("{law}[time]\nend = -1.0\nsteps = 4\n"), "time.end"),
         (format!("{law}[time]\nend = 1.0\nsteps = 0\n"), "time.steps"),

@@ -48,12 +48,17 @@ impl Run<'_> {
         }
         if scene.output.vtk {
             let piece = self.comm.map(|c| (c.rank(), c.size()));
+            let growth = setup.history.as_ref().map(|history| crate::output::PointGrowth {
+                history,
+                isotropic: scene.growth.kind == crate::scene::GrowthKind::Isotropic,
+            });
             write_quadrature_points(
                 &setup.rules,
                 problem.cells(),
                 self.out_dir,
                 piece,
                 &mut self.output.files,
+                growth.as_ref(),
             )?;
         }
         Ok(())

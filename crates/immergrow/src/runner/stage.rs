@@ -264,6 +264,20 @@ impl<H: Hyperelastic + Sync + Send + Clone + 'static> StepWriter<'_, '_, H> {
         step.stage = self.setup.stage;
         step.theta = self.setup.history.as_ref().map(|h| h.theta_range(1.0));
         step.time = self.scene.time.map(|time| time.end * t_global);
+        step.time_step = self
+            .scene
+            .time
+            .map(|time| time.end * self.setup.span * record.increment);
+        if let Some(history) = self.setup.history.as_ref() {
+            let isotropic = self.scene.growth.kind == crate::scene::GrowthKind::Isotropic;
+            let map = (self.setup.stage > 1).then_some(&self.carried.map);
+            match history.growth_integral(&self.setup.rules, map, isotropic, 1.0) {
+                Ok(integral) => step.growth_integral = Some(integral),
+                Err(e) => {
+                    self.error.get_or_insert(e.into());
+                }
+            }
+        }
         self.summary.steps.push(step);
         let (written, seconds) = timing::timed(|| {
             let load = StepLoad {

@@ -200,6 +200,13 @@ pub struct StepSummary {
     /// The physical time T·t reached, with `[time]` (absent without it).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub time: Option<f64>,
+    /// The step's length in that time, with `[time]` (a cut-back halves it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub time_step: Option<f64>,
+    /// ∫ J_g dV₀ over the original configuration at the end of the step (the grown volume),
+    /// with an evolving growth law.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub growth_integral: Option<f64>,
 }
 
 /// Contact at the end of a load step.
@@ -302,6 +309,8 @@ pub(super) fn step_summary(record: &StepRecord, contact: Option<&ContactReport>)
         solve_seconds: record.solve_seconds,
         theta: None,
         time: None,
+        time_step: None,
+        growth_integral: None,
     }
 }
 
