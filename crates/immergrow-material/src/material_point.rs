@@ -26,6 +26,8 @@ pub struct MaterialPointResponse {
     pub state: GrowthState,
     /// Jₑ = det Fₑ = J / J_g, the elastic volume ratio.
     pub elastic_jacobian: f64,
+    /// The local Newton updates of the growth law at this point ([`crate::GrowthUpdate`]).
+    pub local_iterations: usize,
 }
 
 /// A growth material: hyperelastic law ψ(Cₑ) on the elastic part of F = Fₑ F_g, growth law
@@ -111,6 +113,7 @@ impl<H: Hyperelastic, L: GrowthLaw> GrowthMaterial<H, L> {
             first_elasticity: Tensor4::zeros(),
             state: update.state,
             elastic_jacobian: j / growth.jacobian(),
+            local_iterations: update.local_iterations,
         });
         if let Ok(response) = &mut out {
             self.complete(f, update.dtheta_dc, response)?;

@@ -22,7 +22,7 @@
 
 use crate::{DofMap, SolverError};
 use immergrow_geometry::CellRules;
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 use std::sync::RwLock;
 
 /// The committed and trial growth variables of every volume point of the active cells.
@@ -39,6 +39,25 @@ pub struct GrowthHistory {
     committed: RwLock<Vec<f64>>,
     /// ϑ of the latest evaluation at each point (f64 bits).
     trial: Vec<AtomicU64>,
+    /// The most local Newton updates of one point, and the points whose update failed, in
+    /// the evaluations since the last commit.
+    trial_local_max: AtomicUsize,
+    trial_failures: AtomicUsize,
+    /// The same over the last committed step.
+    step_local_max: AtomicUsize,
+    step_failures: AtomicUsize,
+}
+
+/// The local Newton statistics of a converged step: the most updates one point needed, and
+/// the material point evaluations that failed in the step's attempts (a local Newton that did
+/// not converge, an element inverted at a trial state; each makes Newton cut the step).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct LocalNewtonStatistics {
+    /// The largest local iteration count of a point.
+    pub max_iterations: usize,
+    /// Material point evaluations that failed.
+    pub failures: usize,
 }
 
 /// Where a material evaluation takes its growth state from.
@@ -75,6 +94,10 @@ impl GrowthHistory {
             variables,
             committed: RwLock::new(vec![f64::NAN; n]),
             trial: (0..n).map(|_| AtomicU64::new(f64::NAN.to_bits())).collect(),
+            trial_local_max: AtomicUsize::new(0),
+            trial_failures: AtomicUsize::new(0),
+            step_local_max: AtomicUsize::new(0),
+            step_failures: AtomicUsize::new(0),
         })
     }
 
@@ -157,8 +180,9 @@ impl GrowthHistory {
     }
 
     /// Records the trial variables of volume point `q` of `cell` (a later evaluation
-    /// overwrites them).
-    pub(crate) fn record_trial(&self, cell: usize, q: usize, values: &[f64]) {
+    /// overwrites them) and the local Newton updates they took.
+    pub(crate) fn record_trial(&self, cell: usize, q: usize, values: &[f64], local_iterations: usize) {
+        self.trial_local_max.fetch_max(local_iterations, Ordering::Relaxed);
         if let Some(i) = self.index(cell, q) {
             for (slot, value) in self.trial[i..i + self.variables].iter().zip(values) {
                 slot.store(value.to_bits(), Ordering::Relaxed);
@@ -166,9 +190,26 @@ impl GrowthHistory {
         }
     }
 
+    /// Counts a point whose growth update failed.
+    pub(crate) fn record_failure(&self) {
+        self.trial_failures.fetch_add(1, Ordering::Relaxed);
+    }
+
+    /// The local Newton statistics of the last committed step.
+    pub fn step_statistics(&self) -> LocalNewtonStatistics {
+        LocalNewtonStatistics {
+            max_iterations: self.step_local_max.load(Ordering::Relaxed),
+            failures: self.step_failures.load(Ordering::Relaxed),
+        }
+    }
+
     /// Makes the latest trial values the committed ones (after a converged step whose state
-    /// was evaluated last).
+    /// was evaluated last), and the statistics since the last commit the step's.
     pub(crate) fn commit(&self) {
+        self.step_local_max
+            .store(self.trial_local_max.swap(0, Ordering::Relaxed), Ordering::Relaxed);
+        self.step_failures
+            .store(self.trial_failures.swap(0, Ordering::Relaxed), Ordering::Relaxed);
         let mut committed = self.committed.write().unwrap_or_else(|e| e.into_inner());
         for (c, t) in committed.iter_mut().zip(&self.trial) {
             *c = f64::from_bits(t.load(Ordering::Relaxed));

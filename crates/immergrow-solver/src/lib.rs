@@ -82,7 +82,7 @@ pub use contact::{ContactPointState, ContactReport, ContactTerm, UzawaLoop};
 pub use dilatation::Dilatation;
 pub use dofs::DofMap;
 pub use error::SolverError;
-pub use history::GrowthHistory;
+pub use history::{GrowthHistory, LocalNewtonStatistics};
 pub use history_transfer::{GrowthField, TransferReport};
 pub use immergrow_linalg::{Communicator, LinalgError};
 pub use linear::{

@@ -301,6 +301,14 @@ probes = [[0.25, 0.25, 0.25]]
         let [lo, mean, hi] = last.theta.unwrap();
         let u = summary.probes[0].displacement.unwrap();
         let force = last.contact.as_ref().unwrap().force;
+        let local: Vec<usize> = summary
+            .steps
+            .iter()
+            .map(|s| s.local_newton.unwrap().max_iterations)
+            .collect();
+        eprintln!("Q{degree}: largest local Newton iterations per step {local:?}");
+        // The first step grows every point (the stimulus is positive): local Newton works.
+        assert!(local[0] >= 1);
         let iterations: Vec<usize> = summary.steps.iter().map(|s| s.residuals.len() - 1).collect();
         eprintln!(
             "Q{degree}: ϑ in [{lo:.10}, {hi:.10}], stretches {:.10} {:.10}, F_z {:.6e}, Newton {iterations:?}",

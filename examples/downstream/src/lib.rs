@@ -114,6 +114,7 @@ impl GrowthLaw for NutrientGrowth {
         Ok(GrowthUpdate {
             state: GrowthState::new(GrowthTensor::isotropic(self.theta(x, t))?),
             dtheta_dc: None,
+            local_iterations: 0,
         })
     }
 }

@@ -58,6 +58,9 @@ pub struct GrowthUpdate {
     /// variable ϑ = `variables()[0]` when it evolved with C in this step; `None` when ϑ does
     /// not depend on C (prescribed growth, no growth in the step).
     pub dtheta_dc: Option<Matrix3<f64>>,
+    /// The local Newton updates the law made (0 for prescribed growth and for a step without
+    /// growth): the cost and the difficulty of the point's update.
+    pub local_iterations: usize,
 }
 
 /// A growth law: how the growth state of one point moves from t_n to t_{n+1} = `t`.

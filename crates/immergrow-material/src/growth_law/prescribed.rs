@@ -128,6 +128,7 @@ impl GrowthLaw for PrescribedGrowth {
         Ok(GrowthUpdate {
             state: GrowthState::new(growth_tensor),
             dtheta_dc: None,
+            local_iterations: 0,
         })
     }
 

@@ -113,10 +113,12 @@ impl StressDrivenGrowth {
             None => Ok(GrowthUpdate {
                 state: *state_n,
                 dtheta_dc: None,
+                local_iterations: 0,
             }),
             Some((theta, dtheta_dc)) => Ok(GrowthUpdate {
                 state: GrowthState::new(growth_n.with_variables(&[theta])?),
                 dtheta_dc: Some(dtheta_dc),
+                local_iterations: 0,
             }),
         }
     }
@@ -153,6 +155,10 @@ impl GrowthLaw for StressDrivenGrowth {
         _t: f64,
         dt: f64,
     ) -> Result<GrowthUpdate, MaterialError> {
-        self.step(elastic, c, state_n, dt, &mut |_| {})
+        // One residual per iterate: the updates are one fewer.
+        let mut residuals = 0usize;
+        let mut update = self.step(elastic, c, state_n, dt, &mut |_| residuals += 1)?;
+        update.local_iterations = residuals.saturating_sub(1);
+        Ok(update)
     }
 }

@@ -268,6 +268,7 @@ impl<H: Hyperelastic + Sync + Send + Clone + 'static> StepWriter<'_, '_, H> {
             .scene
             .time
             .map(|time| time.end * self.setup.span * record.increment);
+        step.local_newton = self.setup.history.as_ref().map(|h| h.step_statistics());
         if let Some(history) = self.setup.history.as_ref() {
             let isotropic = self.scene.growth.kind == crate::scene::GrowthKind::Isotropic;
             let map = (self.setup.stage > 1).then_some(&self.carried.map);

@@ -207,6 +207,10 @@ pub struct StepSummary {
     /// with an evolving growth law.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub growth_integral: Option<f64>,
+    /// The local Newton of an evolving law in the step: the most updates one point needed,
+    /// and the failed point evaluations of its attempts.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub local_newton: Option<immergrow_solver::LocalNewtonStatistics>,
 }
 
 /// Contact at the end of a load step.
@@ -311,6 +315,7 @@ pub(super) fn step_summary(record: &StepRecord, contact: Option<&ContactReport>)
         time: None,
         time_step: None,
         growth_integral: None,
+        local_newton: None,
     }
 }
 
