@@ -75,6 +75,10 @@ fn a_free_ball_grows_by_the_scalar_sequence_at_every_quadrature_point() {
         let time = step.time.expect("the physical time with [time]");
         assert!((time - 2.0 * step.t).abs() < 1e-15);
         assert!((step.time_step.unwrap() - 2.0 / steps as f64).abs() < 1e-15);
+        // The probes' ϑ, step by step.
+        for probe in step.probes.as_ref().unwrap() {
+            assert!((probe.unwrap().theta - theta).abs() < 1e-10);
+        }
         // The grown volume: ∫ J_g dV₀ = ϑ³ V₀.
         let grown = step.growth_integral.unwrap();
         let expected_volume = theta.powi(3) * summary.volume.reference;
@@ -373,4 +377,28 @@ fn the_history_is_carried_across_stages_free_growth_in_1_2_and_4_stages() {
             assert!((carried - mapping).abs() < 1e-8, "{carried} against {mapping}");
         }
     }
+}
+
+#[test]
+fn evolving_growth_runs_with_the_augmented_lagrangian() {
+    let plane = "[[contact.obstacles]]\nshape = \"plane\"\npoint = [0.0, 0.0, 1.2]\nnormal = [0.0, 0.0, -1.0]";
+    let last_contact = |method: &str| {
+        let extra = format!("[contact]\n{method}\n{plane}");
+        let dir = out_dir(&format!("uzawa-{}", method.len()));
+        let summary = run(&free_ball(3, &extra), &dir, &mut |_| {}).unwrap();
+        std::fs::remove_dir_all(&dir).ok();
+        let last = summary.steps.last().unwrap().clone();
+        (last.contact.unwrap(), last.theta.unwrap())
+    };
+    let (penalty, _) = last_contact("");
+    let (uzawa, theta) = last_contact("method = \"augmented_lagrangian\"\ntolerance = 1e-6\nmax_updates = 5");
+    eprintln!(
+        "penetration: penalty {:.3e}, augmented Lagrangian {:.3e} after {} updates; F_z {:.4e} and {:.4e}; ϑ {theta:?}",
+        penalty.max_penetration, uzawa.max_penetration, uzawa.multiplier_updates, penalty.force[2], uzawa.force[2]
+    );
+    assert!(uzawa.multiplier_updates > 0);
+    // The multipliers remove penetration the penalty leaves (pointwise Uzawa converges
+    // slowly, docs/contact.md, so less rather than below the tolerance).
+    assert!(uzawa.max_penetration < 0.5 * penalty.max_penetration);
+    assert!(theta[2] - theta[0] > 1e-3, "pressed points grow less: ϑ in {theta:?}");
 }

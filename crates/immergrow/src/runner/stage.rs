@@ -4,7 +4,9 @@
 
 use super::resume::{write_checkpoint, CheckpointState, ResumedStage};
 use super::setup::{Carried, RunContext, StageProblem, StageSetup};
-use super::summary::{step_summary, write_summary, CellCounts, StageSummary, StageTimings, Summary, Volumes};
+use super::summary::{
+    step_summary, write_summary, CellCounts, StageSummary, StageTimings, StepProbe, StepSummary, Summary, Volumes,
+};
 use super::{distributed, timing, Run, RunError, RunEvent};
 use crate::output::{StepLoad, VtkSeries};
 use crate::scene::{ContactMethod, Scene};
@@ -262,22 +264,8 @@ impl<H: Hyperelastic + Sync + Send + Clone + 'static> StepWriter<'_, '_, H> {
         let mut step = step_summary(record, report.as_ref());
         step.t = t_global;
         step.stage = self.setup.stage;
-        step.theta = self.setup.history.as_ref().map(|h| h.theta_range(1.0));
-        step.time = self.scene.time.map(|time| time.end * t_global);
-        step.time_step = self
-            .scene
-            .time
-            .map(|time| time.end * self.setup.span * record.increment);
-        step.local_newton = self.setup.history.as_ref().map(|h| h.step_statistics());
-        if let Some(history) = self.setup.history.as_ref() {
-            let isotropic = self.scene.growth.kind == crate::scene::GrowthKind::Isotropic;
-            let map = (self.setup.stage > 1).then_some(&self.carried.map);
-            match history.growth_integral(&self.setup.rules, map, isotropic, 1.0) {
-                Ok(integral) => step.growth_integral = Some(integral),
-                Err(e) => {
-                    self.error.get_or_insert(e.into());
-                }
-            }
+        if let Err(e) = self.evolving_fields(&mut step, record, u) {
+            self.error.get_or_insert(e);
         }
         self.summary.steps.push(step);
         let (written, seconds) = timing::timed(|| {
@@ -292,6 +280,42 @@ impl<H: Hyperelastic + Sync + Send + Clone + 'static> StepWriter<'_, '_, H> {
             self.error.get_or_insert(e);
         }
         self.seconds += seconds;
+    }
+
+    /// What a step of an evolving law adds to its summary entry: ϑ over the points, the
+    /// physical time and step, the local Newton, the grown volume and the probes' ϑ and σ.
+    fn evolving_fields(&self, step: &mut StepSummary, record: &StepRecord, u: &[f64]) -> Result<(), RunError> {
+        step.time = self.scene.time.map(|time| time.end * step.t);
+        step.time_step = self
+            .scene
+            .time
+            .map(|time| time.end * self.setup.span * record.increment);
+        let Some(history) = self.setup.history.as_ref() else {
+            return Ok(());
+        };
+        step.theta = Some(history.theta_range(1.0));
+        step.local_newton = Some(history.step_statistics());
+        let isotropic = self.scene.growth.kind == crate::scene::GrowthKind::Isotropic;
+        let map = (self.setup.stage > 1).then_some(&self.carried.map);
+        step.growth_integral = Some(history.growth_integral(&self.setup.rules, map, isotropic, 1.0)?);
+        let reach = if self.setup.stage > 1 {
+            super::PROBE_REACH_CELLS
+        } else {
+            0.0
+        };
+        let mut probes = Vec::with_capacity(self.carried.probes.len());
+        for x in &self.carried.probes {
+            let value = match x {
+                Some(x) => self.problem.probe_within(u, record.t, *x, reach)?,
+                None => None,
+            };
+            probes.push(value.map(|p| StepProbe {
+                theta: p.theta,
+                cauchy_stress: p.cauchy_stress,
+            }));
+        }
+        step.probes = Some(probes);
+        Ok(())
     }
 
     /// The step's VTK files and the series. In a distributed run the cell fields are a

@@ -211,6 +211,19 @@ pub struct StepSummary {
     /// and the failed point evaluations of its attempts.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub local_newton: Option<immergrow_solver::LocalNewtonStatistics>,
+    /// ϑ and the Cauchy stress at the scene's probes at the end of the step, in their order
+    /// (`null` for a probe outside the body), with an evolving growth law.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub probes: Option<Vec<Option<StepProbe>>>,
+}
+
+/// A probe's growth and stress at the end of a step.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
+pub struct StepProbe {
+    /// ϑ.
+    pub theta: f64,
+    /// The Cauchy stress σ (stress).
+    pub cauchy_stress: [[f64; 3]; 3],
 }
 
 /// Contact at the end of a load step.
@@ -316,6 +329,7 @@ pub(super) fn step_summary(record: &StepRecord, contact: Option<&ContactReport>)
         time_step: None,
         growth_integral: None,
         local_newton: None,
+        probes: None,
     }
 }
 
