@@ -190,3 +190,67 @@ fn only_a_converged_step_is_committed() {
         .with_growth_history(&foreign);
     assert!(refused.is_err());
 }
+
+#[test]
+fn a_local_newton_failure_cuts_the_step_and_the_shorter_steps_are_exact() {
+    use immergrow_material::LocalNewton;
+    // At most 3 local updates: the one step over (0, 2] is too long for the local Newton,
+    // so Newton halves it until the points converge.
+    let setup = eighth_ball(3, 1, 1.25, &SYMMETRY);
+    let law = StressDrivenGrowth::new(GrowthRate::new(K0, THETA_MAX, 2.0).unwrap(), P_CRIT)
+        .unwrap()
+        .with_local_newton(LocalNewton::new(1e-12, 3).unwrap());
+    let material = GrowthMaterial::new(
+        NeoHookean::new(10.0, 1.0).unwrap(),
+        law,
+        EnergyConvention::PerReferenceVolume,
+    );
+    let history = GrowthHistory::new(&setup.rules, &setup.dofs, 1).unwrap();
+    let problem = Problem::new(&setup.space, &setup.rules, &setup.dofs, &material)
+        .unwrap()
+        .with_growth_history(&history)
+        .unwrap()
+        .with_time_scale(2.0)
+        .unwrap();
+    // The increment grows back after easy sub-steps and is cut again: a budget for that.
+    let options = NewtonOptions {
+        load_steps: 1,
+        max_cutbacks: 64,
+        predictor: Predictor::None,
+        ..NewtonOptions::default()
+    };
+    let mut failures = Vec::new();
+    let result = Newton::new(&problem, options)
+        .observer(&mut |_, _, _| failures.push(history.step_statistics()))
+        .run()
+        .unwrap();
+    let dts: Vec<f64> = result.steps.iter().map(|s| 2.0 * s.increment).collect();
+    eprintln!(
+        "{} cut-backs, {} steps of {:.4} to {:.4}, {} failed point updates",
+        result.cutbacks,
+        dts.len(),
+        dts.iter().cloned().fold(f64::INFINITY, f64::min),
+        dts.iter().cloned().fold(0.0, f64::max),
+        failures.iter().map(|s| s.failures).sum::<usize>()
+    );
+    assert!(result.cutbacks > 0);
+    assert!(failures[0].failures > 0, "the failed attempts are counted");
+    assert!(failures.iter().all(|s| s.max_iterations <= 3));
+    // The scalar implicit Euler over the steps actually taken, γ = 2.
+    let rate = |theta: f64| K0 * ((THETA_MAX - theta) / (THETA_MAX - 1.0)).powi(2);
+    let drate = |theta: f64| -2.0 * K0 / (THETA_MAX - 1.0) * ((THETA_MAX - theta) / (THETA_MAX - 1.0));
+    let mut theta = 1.0_f64;
+    for step in &result.steps {
+        let (previous, dt) = (theta, 2.0 * step.increment);
+        for _ in 0..50 {
+            let r = theta - previous - dt * rate(theta) * (-P_CRIT);
+            theta -= r / (1.0 - dt * drate(theta) * (-P_CRIT));
+        }
+    }
+    let worst = history
+        .committed()
+        .iter()
+        .map(|t| (t - theta).abs())
+        .fold(0.0, f64::max);
+    assert!(worst < 1e-10, "{worst:e}");
+}
