@@ -11,7 +11,7 @@
 //!
 //! Assembly evaluates the law from the committed state at every point and writes the
 //! resulting trial state beside it; nothing is committed until the global step converges
-//! ([`GrowthHistory::commit`], called through
+//! ([`Problem::commit_growth`](crate::Problem::commit_growth), called through
 //! [`NonlinearSystem::commit_step`](crate::NonlinearSystem::commit_step) by Newton). A
 //! cut-back therefore restores the committed states by doing nothing. Cells are assembled in
 //! parallel, each point by one thread, so the trial values are the same whatever the thread
