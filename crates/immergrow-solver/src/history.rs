@@ -48,15 +48,16 @@ pub struct GrowthHistory {
     step_failures: AtomicUsize,
 }
 
-/// The local Newton statistics of a converged step: the most updates one point needed, and
-/// the material point evaluations that failed in the step's attempts (a local Newton that did
-/// not converge, an element inverted at a trial state; each makes Newton cut the step).
+/// The local Newton statistics of a converged step: the most updates one point needed at the
+/// converged state, and the evaluations of the step's attempts (Newton iterations and line
+/// search trials) that a material point could not complete: a local Newton that did not
+/// converge, an element inverted at a trial state. Both are independent of the thread count.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct LocalNewtonStatistics {
-    /// The largest local iteration count of a point.
+    /// The largest local iteration count of a point at the converged state.
     pub max_iterations: usize,
-    /// Material point evaluations that failed.
+    /// Evaluations (assemblies) that a material point could not complete.
     pub failures: usize,
 }
 
@@ -167,12 +168,23 @@ impl GrowthHistory {
                 if start == end {
                     return None;
                 }
+                // The mean over the points that have a state (a point without a pre-image
+                // after a transfer has none).
                 let mut mean = vec![0.0; v];
+                let mut count = 0usize;
                 for point in start..end {
-                    for (m, value) in mean.iter_mut().zip(&committed[point * v..point * v + v]) {
-                        *m += value / (end - start) as f64;
+                    let values = &committed[point * v..point * v + v];
+                    if values.iter().all(|x| x.is_finite()) {
+                        count += 1;
+                        for (m, value) in mean.iter_mut().zip(values) {
+                            *m += value;
+                        }
                     }
                 }
+                if count == 0 {
+                    return None;
+                }
+                mean.iter_mut().for_each(|m| *m /= count as f64);
                 mean
             }
         };
@@ -180,7 +192,8 @@ impl GrowthHistory {
     }
 
     /// Records the trial variables of volume point `q` of `cell` (a later evaluation
-    /// overwrites them) and the local Newton updates they took.
+    /// overwrites them) and the local Newton updates they took (what the commit reports is
+    /// the largest count of its own evaluation, at the converged state).
     pub(crate) fn record_trial(&self, cell: usize, q: usize, values: &[f64], local_iterations: usize) {
         self.trial_local_max.fetch_max(local_iterations, Ordering::Relaxed);
         if let Some(i) = self.index(cell, q) {
@@ -190,9 +203,21 @@ impl GrowthHistory {
         }
     }
 
-    /// Counts a point whose growth update failed.
+    /// Counts an evaluation (an assembly) that a material point could not complete.
     pub(crate) fn record_failure(&self) {
         self.trial_failures.fetch_add(1, Ordering::Relaxed);
+    }
+
+    /// Before the commit's own evaluation: its local Newton counts start afresh.
+    pub(crate) fn begin_commit(&self) {
+        self.trial_local_max.store(0, Ordering::Relaxed);
+    }
+
+    /// Every point back at its initial state (a new run from t = 0).
+    pub fn reset(&self) {
+        let mut committed = self.committed.write().unwrap_or_else(|e| e.into_inner());
+        committed.iter_mut().for_each(|v| *v = f64::NAN);
+        self.trial_failures.store(0, Ordering::Relaxed);
     }
 
     /// The local Newton statistics of the last committed step.

@@ -9,7 +9,9 @@
 //! cell's own quadrature: it keeps every cell's integral of ϑ, reproduces a linear field
 //! exactly, and costs a 4 × 4 solve per cell. A new point X (the grown configuration is the
 //! new reference) is then located in the deformed old mesh ([`DeformedMesh::preimage_extended`]),
-//! and the old cell's polynomial is evaluated at its local coordinates there.
+//! and the old cell's polynomial is evaluated at its local coordinates there, clamped to the
+//! range of the cell's point values (a steep fit on a small cut cell, or its continuation
+//! beyond the cell, cannot create a state the law never had).
 
 use crate::history::GrowthHistory;
 use crate::mapping::{DeformedMesh, ReferenceMap};
@@ -31,6 +33,10 @@ pub struct GrowthField {
     variables: usize,
     /// `MODES × variables` coefficients per cell.
     coefficients: Vec<f64>,
+    /// The least and largest value of each variable over the cell's points: the fit is
+    /// clamped to them, so a steep fit on a small cut cell, or its continuation beyond the
+    /// cell, cannot leave the range the law's states had (ϑ ≤ 0, ϑ ≥ ϑ_max).
+    bounds: Vec<[f64; 2]>,
 }
 
 /// What a transfer did: how many new points found a pre-image, and how many did not (they
@@ -55,6 +61,7 @@ impl GrowthField {
         let values = history.committed();
         let v = history.variables();
         let mut coefficients = Vec::with_capacity(history.cells().len() * MODES * v);
+        let mut bounds = Vec::with_capacity(history.cells().len() * v);
         for (position, &cell) in history.cells().iter().enumerate() {
             let rule = rules.volume(cell);
             let first = history.first_point(position);
@@ -62,6 +69,7 @@ impl GrowthField {
             let mut rhs = vec![Vector4::zeros(); v];
             let mut weight = 0.0;
             let mut mean = vec![0.0; v];
+            let mut range = vec![[f64::INFINITY, f64::NEG_INFINITY]; v];
             for q in 0..rule.len() {
                 let xi = [rule.points[3 * q], rule.points[3 * q + 1], rule.points[3 * q + 2]];
                 let w = rule.weights[q];
@@ -77,6 +85,7 @@ impl GrowthField {
                     }
                     *r += n * (w * value);
                     mean[k] += w * value;
+                    range[k] = [range[k][0].min(value), range[k][1].max(value)];
                 }
             }
             let linear = normal.cholesky().filter(|c| {
@@ -93,24 +102,30 @@ impl GrowthField {
                 };
                 coefficients.extend(c.iter());
             }
+            bounds.extend(range);
         }
         Ok(Self {
             cells: history.cells().to_vec(),
             variables: v,
             coefficients,
+            bounds,
         })
     }
 
-    /// The variables at local coordinates `xi` of `cell` (extrapolated linearly outside the
-    /// unit cell); `None` if the cell is not one of the field's.
+    /// The variables at local coordinates `xi` of `cell` (continued linearly outside the
+    /// unit cell), each clamped to the range of the cell's point values; `None` if the cell
+    /// is not one of the field's.
     pub fn at(&self, cell: usize, xi: [f64; 3]) -> Option<Vec<f64>> {
         let position = self.cells.binary_search(&cell).ok()?;
         let n = modes(xi);
-        let block = &self.coefficients[position * MODES * self.variables..(position + 1) * MODES * self.variables];
+        let v = self.variables;
+        let block = &self.coefficients[position * MODES * v..(position + 1) * MODES * v];
+        let bounds = &self.bounds[position * v..(position + 1) * v];
         Some(
             block
                 .chunks_exact(MODES)
-                .map(|c| c.iter().zip(&n).map(|(a, b)| a * b).sum())
+                .zip(bounds)
+                .map(|(c, [lo, hi])| c.iter().zip(&n).map(|(a, b)| a * b).sum::<f64>().clamp(*lo, *hi))
                 .collect(),
         )
     }

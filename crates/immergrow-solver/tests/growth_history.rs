@@ -226,7 +226,7 @@ fn a_local_newton_failure_cuts_the_step_and_the_shorter_steps_are_exact() {
         .unwrap();
     let dts: Vec<f64> = result.steps.iter().map(|s| 2.0 * s.increment).collect();
     eprintln!(
-        "{} cut-backs, {} steps of {:.4} to {:.4}, {} failed point updates",
+        "{} cut-backs, {} steps of {:.4} to {:.4}, {} failed evaluations",
         result.cutbacks,
         dts.len(),
         dts.iter().cloned().fold(f64::INFINITY, f64::min),
@@ -234,8 +234,18 @@ fn a_local_newton_failure_cuts_the_step_and_the_shorter_steps_are_exact() {
         failures.iter().map(|s| s.failures).sum::<usize>()
     );
     assert!(result.cutbacks > 0);
-    assert!(failures[0].failures > 0, "the failed attempts are counted");
-    assert!(failures.iter().all(|s| s.max_iterations <= 3));
+    // Every cut-back follows an evaluation a point could not complete.
+    let failed: usize = failures.iter().map(|s| s.failures).sum();
+    assert!(
+        failed >= result.cutbacks,
+        "{failed} failed evaluations, {} cut-backs",
+        result.cutbacks
+    );
+    // Free growth: every point grows in every step, within the 3 updates allowed.
+    assert!(
+        failures.iter().all(|s| (1..=3).contains(&s.max_iterations)),
+        "{failures:?}"
+    );
     // The scalar implicit Euler over the steps actually taken, γ = 2.
     let rate = |theta: f64| K0 * ((THETA_MAX - theta) / (THETA_MAX - 1.0)).powi(2);
     let drate = |theta: f64| -2.0 * K0 / (THETA_MAX - 1.0) * ((THETA_MAX - theta) / (THETA_MAX - 1.0));

@@ -301,4 +301,8 @@ probes = [[0.5, 0.0, 0.0], [0.0, 0.1, 0.9]]
         let ours = simulation.probe(&result.displacement, x).unwrap().unwrap();
         assert_eq!(Some(ours.theta), probe.theta, "ϑ at {x:?}");
     }
+    // A second solve starts again from t = 0 and the initial state.
+    let again = simulation.solve().unwrap();
+    let again_residuals: Vec<&Vec<f64>> = again.steps.iter().map(|s| &s.residuals).collect();
+    assert_eq!(again_residuals, scene_residuals);
 }

@@ -38,6 +38,9 @@ impl<H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'_, H, L> {
     /// process's part (see [`Problem::new_partitioned`]).
     pub fn assemble(&self, u: &[f64], t: f64, dt: f64, with_tangent: bool) -> Result<Assembled, SolverError> {
         let local = self.assemble_local(u, Evaluation { t, dt, with_tangent });
+        if let (Some(history), Err(SolverError::Material { .. })) = (self.history, &local) {
+            history.record_failure();
+        }
         if self.comm.is_none() {
             return local.map(|a| Assembled {
                 force_scale: norm(&a.magnitudes),

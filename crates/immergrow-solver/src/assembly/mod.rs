@@ -448,6 +448,11 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
     ///
     /// Errors if `history` was built for other active cells or volume rules.
     pub fn with_growth_history(mut self, history: &'a GrowthHistory) -> Result<Self, SolverError> {
+        if self.comm.is_some() {
+            return Err(SolverError::NotDistributed {
+                feature: "a growth history (evolving growth)",
+            });
+        }
         history.check_layout(self.rules, self.dofs)?;
         self.history = Some(history);
         Ok(self)
@@ -491,6 +496,7 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
     /// the commit. Nothing without a history.
     pub fn commit_growth(&self, u: &[f64], t: f64, dt: f64) -> Result<(), SolverError> {
         let Some(history) = self.history else { return Ok(()) };
+        history.begin_commit();
         self.assemble_local(
             u,
             Evaluation {

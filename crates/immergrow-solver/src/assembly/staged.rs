@@ -76,12 +76,6 @@ impl<H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'_, H, L> {
                 h.record_trial(cell, q, resp.state.growth_tensor.variables(), resp.local_iterations);
             }
         };
-        let material_error = |source| {
-            if let Some(h) = self.history {
-                h.record_failure();
-            }
-            material_error(source)
-        };
         let Some(acc) = acc else {
             let state = state_at(x)?;
             let resp = self

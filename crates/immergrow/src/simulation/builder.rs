@@ -362,13 +362,20 @@ where
         };
         let history = match self.evolving {
             Some(_) => {
-                let variables = self
-                    .growth
-                    .initial_state(self.grid.min())?
-                    .growth_tensor
-                    .variables()
-                    .len();
-                Some(GrowthHistory::new(&rules, &dofs, variables)?)
+                // The state the problem starts from: the one set for every point, or the law's
+                // at the centre of the first active cell.
+                let state = match self.initial_state {
+                    Some(state) => state,
+                    None => {
+                        let centre = self.grid.to_physical(dofs.active_cells()[0], [0.5; 3]);
+                        self.growth.initial_state(centre)?
+                    }
+                };
+                Some(GrowthHistory::new(
+                    &rules,
+                    &dofs,
+                    state.growth_tensor.variables().len(),
+                )?)
             }
             None => None,
         };

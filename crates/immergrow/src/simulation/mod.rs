@@ -165,6 +165,7 @@ where
     /// As [`Simulation::solve`], calling `observer` after every converged (sub-)step with its
     /// record, the dof vector and the load position reached.
     pub fn solve_observed(&self, observer: StepObserver<'_>) -> Result<NewtonResult, SimulationError> {
+        self.reset_history();
         let problem = self.problem()?;
         let newton = Newton::new(&problem, self.options).observer(observer);
         let result = match (&self.contact, self.uzawa) {
@@ -198,6 +199,7 @@ where
                 source,
             })
         })?;
+        self.reset_history();
         let problem = self.problem()?;
         let mut series = VtkSeries::new(dir, true);
         let mut failure: Option<SimulationError> = None;
@@ -225,6 +227,13 @@ where
             return Err(e);
         }
         Ok(result?)
+    }
+
+    /// An evolving law's states back at the initial state: every solve runs from t = 0.
+    fn reset_history(&self) {
+        if let Some(history) = &self.history {
+            history.reset();
+        }
     }
 
     fn write_step(
