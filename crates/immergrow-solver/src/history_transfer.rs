@@ -39,6 +39,14 @@ pub struct GrowthField {
     bounds: Vec<[f64; 2]>,
 }
 
+/// The volume points' physical weights and the J_acc of their maps to the original
+/// configuration ([`GrowthHistory::original_volume`]).
+#[derive(Debug, Clone)]
+pub struct OriginalVolume {
+    weights: Vec<f64>,
+    jacobians: Vec<f64>,
+}
+
 /// What a transfer did: how many new points found a pre-image, and how many did not (they
 /// start from the law's initial state).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -172,10 +180,50 @@ impl GrowthHistory {
         Ok(report)
     }
 
-    /// ∫ J_g dV₀ over the original configuration: Σ w J_g(ϑ) / J_acc over the volume points
-    /// of `rules`, with J_g = ϑ³ of isotropic growth (ϑ for a fibre) per `isotropic`, and
-    /// J_acc of `map` (the stage's map to the original configuration; `None` in the first
-    /// stage). Points at their initial state count as ϑ = `initial`.
+    /// The volume points' weights w and their maps' J_acc to the original configuration
+    /// (`map`: the stage's map; `None` in the first stage, J_acc = 1), in the history's
+    /// point order: what [`GrowthHistory::growth_integral_over`] integrates with. They change
+    /// only with the stage, so a stage computes them once.
+    pub fn original_volume(
+        &self,
+        rules: &CellRules<3>,
+        map: Option<&ReferenceMap>,
+    ) -> Result<OriginalVolume, SolverError> {
+        let mut volume = OriginalVolume {
+            weights: Vec::with_capacity(self.n_points()),
+            jacobians: Vec::with_capacity(self.n_points()),
+        };
+        for &cell in self.cells() {
+            let rule = rules.volume(cell);
+            for q in 0..rule.len() {
+                let xi = [rule.points[3 * q], rule.points[3 * q + 1], rule.points[3 * q + 2]];
+                volume.weights.push(rule.scale * rule.weights[q]);
+                volume.jacobians.push(match map {
+                    Some(m) => m.at(cell, xi)?.jacobian,
+                    None => 1.0,
+                });
+            }
+        }
+        Ok(volume)
+    }
+
+    /// ∫ J_g dV₀ over the original configuration: Σ w J_g(ϑ) / J_acc over the volume points,
+    /// with J_g = ϑ³ of isotropic growth (ϑ for a fibre) per `isotropic`, and the weights and
+    /// J_acc of `volume` ([`GrowthHistory::original_volume`]). Points at their initial state
+    /// count as ϑ = `initial`.
+    pub fn growth_integral_over(&self, volume: &OriginalVolume, isotropic: bool, initial: f64) -> f64 {
+        let values = self.committed();
+        let v = self.variables();
+        let mut total = 0.0;
+        for (p, (w, j_acc)) in volume.weights.iter().zip(&volume.jacobians).enumerate() {
+            let theta = Some(values[p * v]).filter(|t| t.is_finite()).unwrap_or(initial);
+            let jg = if isotropic { theta.powi(3) } else { theta };
+            total += w * jg / j_acc;
+        }
+        total
+    }
+
+    /// [`GrowthHistory::growth_integral_over`] with the points' volume computed here.
     pub fn growth_integral(
         &self,
         rules: &CellRules<3>,
@@ -183,25 +231,6 @@ impl GrowthHistory {
         isotropic: bool,
         initial: f64,
     ) -> Result<f64, SolverError> {
-        let values = self.committed();
-        let v = self.variables();
-        let mut total = 0.0;
-        for (position, &cell) in self.cells().iter().enumerate() {
-            let rule = rules.volume(cell);
-            let first = self.first_point(position);
-            for q in 0..rule.len() {
-                let xi = [rule.points[3 * q], rule.points[3 * q + 1], rule.points[3 * q + 2]];
-                let theta = Some(values[(first + q) * v])
-                    .filter(|t| t.is_finite())
-                    .unwrap_or(initial);
-                let jg = if isotropic { theta.powi(3) } else { theta };
-                let j_acc = match map {
-                    Some(m) => m.at(cell, xi)?.jacobian,
-                    None => 1.0,
-                };
-                total += rule.scale * rule.weights[q] * jg / j_acc;
-            }
-        }
-        Ok(total)
+        Ok(self.growth_integral_over(&self.original_volume(rules, map)?, isotropic, initial))
     }
 }

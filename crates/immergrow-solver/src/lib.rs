@@ -83,7 +83,7 @@ pub use dilatation::Dilatation;
 pub use dofs::DofMap;
 pub use error::SolverError;
 pub use history::{GrowthHistory, LocalNewtonStatistics};
-pub use history_transfer::{GrowthField, TransferReport};
+pub use history_transfer::{GrowthField, OriginalVolume, TransferReport};
 pub use immergrow_linalg::{Communicator, LinalgError};
 pub use linear::{
     solve_direct, AutoSolver, CgSolver, CholeskySolver, FactorPrecision, Factorisation, LinearSolution, LinearSolver,

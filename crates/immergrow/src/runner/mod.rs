@@ -232,13 +232,13 @@ fn inherit_growth<'c, H>(
     u: &[f64],
     carried: &Carried,
 ) -> Result<Option<InheritedGrowth<'c>>, RunError> {
-    let Some(history) = &setup.history else { return Ok(None) };
-    let isotropic = scene.growth.kind == crate::scene::GrowthKind::Isotropic;
-    let map = (setup.stage > 1).then_some(&carried.map);
+    let (Some(history), Some(integral)) = (&setup.history, setup.growth_integral(scene, &carried.map)?) else {
+        return Ok(None);
+    };
     Ok(Some(InheritedGrowth {
         field: immergrow_solver::GrowthField::from_history(history, &setup.rules)?,
         deformed: immergrow_solver::mapping::DeformedMesh::new(&context.space, &setup.dofs, u)?,
-        integral: history.growth_integral(&setup.rules, map, isotropic, 1.0)?,
+        integral,
     }))
 }
 
@@ -403,15 +403,17 @@ impl<'a> Run<'a> {
         carried: &Carried,
         inherited: Option<InheritedGrowth<'_>>,
     ) -> Result<Option<summary::GrowthTransferSummary>, RunError> {
-        let (Some(history), Some(report), Some(inherited)) = (&setup.history, setup.growth_transfer, inherited) else {
+        let (Some(report), Some(inherited)) = (setup.growth_transfer, inherited) else {
             return Ok(None);
         };
-        let isotropic = self.scene.growth.kind == crate::scene::GrowthKind::Isotropic;
+        let Some(after) = setup.growth_integral(self.scene, &carried.map)? else {
+            return Ok(None);
+        };
         Ok(Some(summary::GrowthTransferSummary {
             transferred: report.transferred,
             without_preimage: report.without_preimage,
             growth_integral_before: inherited.integral,
-            growth_integral_after: history.growth_integral(&setup.rules, Some(&carried.map), isotropic, 1.0)?,
+            growth_integral_after: after,
         }))
     }
 

@@ -50,7 +50,7 @@ impl Run<'_> {
             let piece = self.comm.map(|c| (c.rank(), c.size()));
             let growth = setup.history.as_ref().map(|history| crate::output::PointGrowth {
                 history,
-                isotropic: scene.growth.kind == crate::scene::GrowthKind::Isotropic,
+                isotropic: scene.growth.is_isotropic(),
             });
             write_quadrature_points(
                 &setup.rules,

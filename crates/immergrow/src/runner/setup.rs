@@ -13,8 +13,8 @@ use immergrow_quadrature::CutQuadrature;
 use immergrow_solver::mapping::{DeformedMesh, ReferenceMap};
 use immergrow_solver::stabilization::GhostPenalty;
 use immergrow_solver::{
-    Communicator, ContactTerm, DofMap, EmbeddedDirichlet, GrowthField, NewtonOptions, Problem, SlabPartition,
-    TransferReport,
+    Communicator, ContactTerm, DofMap, EmbeddedDirichlet, GrowthField, NewtonOptions, OriginalVolume, Problem,
+    SlabPartition, TransferReport,
 };
 use nalgebra::Vector3;
 
@@ -98,6 +98,8 @@ pub(super) struct StageSetup<H> {
     pub history: Option<immergrow_solver::GrowthHistory>,
     /// Where the history's states came from when it was carried from the previous stage.
     pub growth_transfer: Option<TransferReport>,
+    /// The history's points' weights and J_acc, computed at the first growth integral.
+    original_volume: std::sync::OnceLock<OriginalVolume>,
     /// Newton's settings of the stage (the run's, with the stage's steps).
     pub options: NewtonOptions,
     pub ghost: Option<GhostPenalty>,
@@ -184,6 +186,7 @@ impl<H: Hyperelastic + Sync + Send + Clone + 'static> StageSetup<H> {
             material,
             history,
             growth_transfer,
+            original_volume: std::sync::OnceLock::new(),
             options,
             ghost,
             displacement,
@@ -249,6 +252,29 @@ impl<H: Hyperelastic + Sync + Send + Clone + 'static> StageSetup<H> {
             problem = problem.with_surface_load(c)?;
         }
         Ok((problem, stabilization))
+    }
+}
+
+impl<H> StageSetup<H> {
+    /// ∫ J_g dV₀ of the history's committed states (`None` for prescribed growth), with
+    /// `map` the stage's map to the original configuration (used from stage 2 on); the
+    /// points' weights and J_acc are computed once per stage.
+    pub fn growth_integral(&self, scene: &Scene, map: &ReferenceMap) -> Result<Option<f64>, RunError> {
+        let Some(history) = self.history.as_ref() else {
+            return Ok(None);
+        };
+        let volume = match self.original_volume.get() {
+            Some(volume) => volume,
+            None => {
+                let volume = history.original_volume(&self.rules, (self.stage > 1).then_some(map))?;
+                self.original_volume.get_or_init(|| volume)
+            }
+        };
+        Ok(Some(history.growth_integral_over(
+            volume,
+            scene.growth.is_isotropic(),
+            1.0,
+        )))
     }
 }
 

@@ -295,9 +295,7 @@ impl<H: Hyperelastic + Sync + Send + Clone + 'static> StepWriter<'_, '_, H> {
         };
         step.theta = Some(history.theta_range(1.0));
         step.local_newton = Some(history.step_statistics());
-        let isotropic = self.scene.growth.kind == crate::scene::GrowthKind::Isotropic;
-        let map = (self.setup.stage > 1).then_some(&self.carried.map);
-        step.growth_integral = Some(history.growth_integral(&self.setup.rules, map, isotropic, 1.0)?);
+        step.growth_integral = self.setup.growth_integral(self.scene, &self.carried.map)?;
         let reach = if self.setup.stage > 1 {
             super::PROBE_REACH_CELLS
         } else {

@@ -133,6 +133,11 @@ impl Default for Growth {
 pub const DEFAULT_THETA: &str = "1 + 0.3*r";
 
 impl Growth {
+    /// Whether the growth tensor is isotropic, J_g = ϑ³ (along a fibre J_g = ϑ).
+    pub fn is_isotropic(&self) -> bool {
+        self.kind == GrowthKind::Isotropic
+    }
+
     /// ϑ at the reference position `x` and load parameter `t` ∈ [0, 1]. An expression that
     /// does not mention `t` is the final field and is ramped linearly,
     /// ϑ(X, t) = 1 + t (θ(X) − 1) (docs/model.md (M17)); one that mentions `t` is used as written.
