@@ -5,7 +5,8 @@ use thiserror::Error;
 /// Everything that can go wrong in a constitutive evaluation.
 ///
 /// Two families, which a caller tells apart with [`MaterialError::calls_for_smaller_step`]:
-/// - *bad set-up* (a parameter, a direction or a frame out of range): fix the input;
+/// - *bad set-up* (a parameter, a direction or a frame out of range, a coupled field the
+///   problem does not provide): fix the input;
 /// - *bad state* (an inverted element, a non-finite value, a local Newton iteration that did
 ///   not converge): the global Newton solver should cut its load or time step and retry.
 #[derive(Debug, Clone, PartialEq, Error)]
@@ -67,6 +68,20 @@ pub enum MaterialError {
         /// Variables given.
         found: usize,
     },
+    /// A growth law that reads a coupled scalar field (a nutrient concentration, ...) at its
+    /// index in the fields the problem couples to the mechanics, given fewer fields than that
+    /// (none at all through [`GrowthLaw::update`](crate::GrowthLaw::update)).
+    #[error("{law} needs the coupled field '{field}' (index {index}), the problem couples {given} field(s)")]
+    MissingField {
+        /// The growth law.
+        law: &'static str,
+        /// The field it reads (`concentration`, ...).
+        field: &'static str,
+        /// Its index in the coupled fields.
+        index: usize,
+        /// The number of fields given.
+        given: usize,
+    },
     /// The local Newton iteration of the implicit Euler growth update hit its iteration cap.
     #[error(
         "local Newton iteration of the growth update did not converge in {iterations} iterations: \
@@ -85,7 +100,8 @@ pub enum MaterialError {
 impl MaterialError {
     /// True for errors of the *state* (inverted element, non-finite value, local Newton
     /// failure), after which a global Newton solver should cut its step and retry; false for
-    /// errors of the set-up, which no step size can cure.
+    /// errors of the set-up (including [`MaterialError::MissingField`]), which no step size
+    /// can cure.
     pub fn calls_for_smaller_step(&self) -> bool {
         matches!(
             self,
@@ -131,6 +147,22 @@ mod tests {
         let e = require_positive("mu", -2.5).unwrap_err();
         let text = e.to_string();
         assert!(text.contains("mu") && text.contains("-2.5"), "{text}");
+        assert!(!e.calls_for_smaller_step());
+    }
+
+    #[test]
+    fn a_missing_coupled_field_is_a_set_up_error_naming_the_field() {
+        let e = MaterialError::MissingField {
+            law: "nutrient-driven growth",
+            field: "concentration",
+            index: 0,
+            given: 0,
+        };
+        assert_eq!(
+            e.to_string(),
+            "nutrient-driven growth needs the coupled field 'concentration' (index 0), \
+             the problem couples 0 field(s)"
+        );
         assert!(!e.calls_for_smaller_step());
     }
 

@@ -1,4 +1,4 @@
-//! Constitutive models for finite growth of soft tissue (docs/model.md §2–4, (M1)–(M17)): hyperelastic laws
+//! Constitutive models for finite growth of soft tissue (docs/model.md §2–4, (M1)–(M17) and (M62)–(M63)): hyperelastic laws
 //! on the elastic part of the multiplicative split F = Fₑ F_g, growth tensors, growth
 //! evolution laws, and the one function assembly calls per quadrature point.
 //!
@@ -8,9 +8,10 @@
 //! - [`growth_tensor`]: [`GrowthTensor`] F_g (isotropic, fibre, orthotropic), Cₑ, and the
 //!   pull-back of stresses and tangents under an [`EnergyConvention`];
 //! - [`growth_law`]: the [`GrowthLaw`] trait and its per-point [`GrowthState`]; prescribed,
-//!   stress-driven and strain-driven (fibre) laws, implicit Euler with a local Newton and the
-//!   consistent sensitivity ∂ϑ/∂C;
-//! - [`material_point`]: [`GrowthMaterial`], whose [`GrowthMaterial::material_point`] returns
+//!   stress-driven, strain-driven (fibre) and nutrient-driven laws, implicit Euler with a
+//!   local Newton and the consistent sensitivity ∂ϑ/∂C;
+//! - [`material_point`]: [`GrowthMaterial`], whose [`GrowthMaterial::material_point`] (or
+//!   [`GrowthMaterial::material_point_with_fields`], with coupled scalar fields) returns
 //!   P, A = dP/dF (9×9) and the updated state;
 //! - [`tensor`]: 9×9 storage of fourth-order tensors, `T_IJKL` at row 3I+J, column 3K+L;
 //! - [`error`]: the error type [`MaterialError`].
@@ -58,7 +59,7 @@ pub mod tensor;
 
 pub use error::MaterialError;
 pub use growth_law::{
-    FibreField, GrowthLaw, GrowthRate, GrowthState, GrowthUpdate, LocalNewton, PrescribedGrowth,
+    FibreField, GrowthLaw, GrowthRate, GrowthState, GrowthUpdate, LocalNewton, NutrientDrivenGrowth, PrescribedGrowth,
     StrainDrivenFibreGrowth, StressDrivenGrowth,
 };
 pub use growth_tensor::{EnergyConvention, GrowthKind, GrowthTensor};
@@ -87,6 +88,7 @@ mod tests {
         assert_send_sync::<PrescribedGrowth>();
         assert_send_sync::<StressDrivenGrowth>();
         assert_send_sync::<StrainDrivenFibreGrowth>();
+        assert_send_sync::<NutrientDrivenGrowth>();
         assert_send_sync::<GrowthMaterial<NeoHookean, PrescribedGrowth>>();
         assert_send_sync::<MaterialPointResponse>();
         assert_send_sync::<HyperelasticResponse>();

@@ -90,6 +90,10 @@ impl<H: Hyperelastic, L: GrowthLaw> GrowthMaterial<H, L> {
     /// P = f Pₑ F_g⁻ᵀ, A = f Aₑ_iBkD F_g⁻¹_JB F_g⁻¹_LD (f = 1 or J_g), and finally the
     /// growth-evolution term (∂P/∂ϑ) ⊗ (2 F ∂ϑ/∂C) is added. Every failure is an error value,
     /// never a NaN: see [`MaterialError::calls_for_smaller_step`].
+    ///
+    /// This is [`GrowthMaterial::material_point_with_fields`] without coupled fields (a law
+    /// that needs one returns [`MaterialError::MissingField`]).
+    #[inline]
     pub fn material_point(
         &self,
         f: &Matrix3<f64>,
@@ -98,10 +102,27 @@ impl<H: Hyperelastic, L: GrowthLaw> GrowthMaterial<H, L> {
         t: f64,
         dt: f64,
     ) -> Result<MaterialPointResponse, MaterialError> {
+        self.material_point_with_fields(f, state_n, &[], x, t, dt)
+    }
+
+    /// [`GrowthMaterial::material_point`] with the values at the point of the scalar fields
+    /// the problem couples to the mechanics (`fields`, in the order they were coupled, e.g. a
+    /// nutrient concentration), which reach the growth law through
+    /// [`GrowthLaw::update_with_fields`]. The fields are held fixed over the step (staggered
+    /// coupling), so A has no term in them.
+    pub fn material_point_with_fields(
+        &self,
+        f: &Matrix3<f64>,
+        state_n: &GrowthState,
+        fields: &[f64],
+        x: [f64; 3],
+        t: f64,
+        dt: f64,
+    ) -> Result<MaterialPointResponse, MaterialError> {
         let j = check_deformation(f)?;
-        let update = self
-            .growth_law
-            .update(&self.elastic, &(f.transpose() * f), state_n, x, t, dt)?;
+        let update =
+            self.growth_law
+                .update_with_fields(&self.elastic, &(f.transpose() * f), state_n, fields, x, t, dt)?;
         let growth = update.state.growth_tensor;
         // The 9×9 tangent is the bulk of the work and of the memory traffic: it is written
         // once, by the elastic law, straight into the value returned (filling `out` in place
@@ -248,7 +269,67 @@ fn all_finite(values: &[f64]) -> bool {
 
 #[cfg(test)]
 mod tests {
-    use super::all_finite;
+    use super::*;
+    use crate::growth_law::{GrowthRate, NutrientDrivenGrowth, StressDrivenGrowth};
+    use crate::neo_hookean::NeoHookean;
+
+    /// Every float of `point`, as bits.
+    fn bits(point: &MaterialPointResponse) -> Vec<u64> {
+        let growth = point.state.growth_tensor;
+        std::iter::once(&point.energy)
+            .chain(point.first_piola_kirchhoff.iter())
+            .chain(point.first_elasticity.iter())
+            .chain(growth.tensor().iter())
+            .chain(growth.variables())
+            .chain(std::iter::once(&point.elastic_jacobian))
+            .map(|v| v.to_bits())
+            .collect()
+    }
+
+    #[test]
+    fn material_point_is_material_point_with_no_fields_bit_for_bit() {
+        let law = StressDrivenGrowth::new(GrowthRate::new(1.0, 2.0, 2.0).unwrap(), 0.05).unwrap();
+        let f = Matrix3::new(1.2, 0.05, 0.0, 0.0, 1.1, 0.02, 0.01, 0.0, 1.15);
+        for convention in [
+            EnergyConvention::PerReferenceVolume,
+            EnergyConvention::PerIntermediateVolume,
+        ] {
+            let material = GrowthMaterial::new(NeoHookean::new(2.0, 1.0).unwrap(), law, convention);
+            let state = GrowthState::default();
+            let point = material.material_point(&f, &state, [0.1, 0.2, 0.3], 1.0, 0.3).unwrap();
+            let with_fields = material
+                .material_point_with_fields(&f, &state, &[], [0.1, 0.2, 0.3], 1.0, 0.3)
+                .unwrap();
+            assert_eq!(bits(&point), bits(&with_fields));
+            assert_eq!(point.local_iterations, with_fields.local_iterations);
+            // It grew, so the evolution term of A was part of the comparison.
+            assert!(point.state.growth_tensor.variables()[0] > 1.0 && point.local_iterations > 0);
+        }
+    }
+
+    #[test]
+    fn coupled_fields_reach_the_growth_law_which_adds_no_evolution_term() {
+        let law = NutrientDrivenGrowth::new(GrowthRate::new(1.0, 2.0, 2.0).unwrap(), 1.0, 0.2, 0.1).unwrap();
+        let material = GrowthMaterial::new(
+            NeoHookean::new(2.0, 1.0).unwrap(),
+            law,
+            EnergyConvention::PerReferenceVolume,
+        );
+        let f = Matrix3::new(1.2, 0.05, 0.0, 0.0, 1.1, 0.02, 0.01, 0.0, 1.15);
+        let state = GrowthState::default();
+        assert!(matches!(
+            material.material_point(&f, &state, [0.0; 3], 1.0, 0.3),
+            Err(MaterialError::MissingField { given: 0, .. })
+        ));
+        let point = material
+            .material_point_with_fields(&f, &state, &[0.9], [0.0; 3], 1.0, 0.3)
+            .unwrap();
+        assert!(point.state.growth_tensor.variables()[0] > 1.0);
+        // ϑ does not depend on C in the step: A is the tangent at fixed (grown) growth.
+        let fixed = material.fixed_growth_response(&f, &point.state.growth_tensor).unwrap();
+        assert_eq!(point.first_elasticity, fixed.first_elasticity);
+        assert_eq!(point.first_piola_kirchhoff, fixed.first_piola_kirchhoff);
+    }
 
     #[test]
     fn all_finite_rejects_nan_and_infinities_only() {

@@ -12,6 +12,9 @@
 //! - [`contact`]: frictionless penalty / augmented-Lagrangian contact with rigid obstacles
 //!   ([`ContactTerm`]);
 //! - [`stabilization`]: the ghost penalty ([`stabilization::GhostPenalty`]);
+//! - [`scalar`]: scalar fields on the same grid ([`ScalarProblem`], a [`ScalarLaw`] of one's
+//!   own or [`NutrientTransport`]) and their staggered coupling to the mechanics
+//!   ([`Staggered`]);
 //! - [`partition`]: z-slabs of cells per process and sums over processes (distributed runs);
 //! - [`ordering`]: geometric nested dissection of a [`DofMap`]'s node lattice;
 //! - [`linear`]: the [`LinearSolver`] trait: Cholesky (cached symbolic factor), LU, CG, auto
@@ -72,6 +75,7 @@ pub mod nonlinear;
 pub mod ordering;
 pub mod partition;
 pub mod pattern;
+pub mod scalar;
 pub mod stabilization;
 pub mod surface_load;
 
@@ -93,8 +97,12 @@ pub use newton::{
     default_linear_solver, Augmentation, LineSearch, LoadPosition, Newton, NewtonOptions, NewtonResult, Predictor,
     StepObserver, StepRecord,
 };
-pub use nonlinear::NonlinearSystem;
+pub use nonlinear::{CouplingUpdate, NonlinearSystem};
 pub use partition::SlabPartition;
 pub use pattern::SparsityPattern;
+pub use scalar::{
+    CoupledField, FieldStatistics, NutrientSupply, NutrientTransport, ScalarLaw, ScalarProblem, ScalarSolution,
+    Staggered, StaggeredOptions, Uptake,
+};
 pub use stabilization::GhostPenalty;
 pub use surface_load::{SurfaceLoad, SurfacePoint, SurfaceTraction};

@@ -178,6 +178,12 @@ pub struct StepRecord {
     /// Residual sequences of the Newton solves repeated after each multiplier update of an
     /// augmented-Lagrangian step ([`Newton::augmented`]); empty otherwise.
     pub augmentations: Vec<Vec<f64>>,
+    /// The change of the coupled fields at each staggered update of the step
+    /// ([`NonlinearSystem::couple_step`]); empty without coupled fields.
+    pub coupling_changes: Vec<f64>,
+    /// Residual sequences of the Newton solves repeated after a staggered update that changed
+    /// the coupled fields by more than their tolerance; empty otherwise.
+    pub coupled_solves: Vec<Vec<f64>>,
 }
 
 impl StepRecord {
@@ -186,9 +192,11 @@ impl StepRecord {
         self.residuals.len() - 1
     }
 
-    /// Newton iterations of the step including those after multiplier updates.
+    /// Newton iterations of the step including those after multiplier updates and after
+    /// staggered updates of coupled fields.
     pub fn total_iterations(&self) -> usize {
-        self.iterations() + self.augmentations.iter().map(|r| r.len() - 1).sum::<usize>()
+        let repeated = |solves: &[Vec<f64>]| solves.iter().map(|r| r.len() - 1).sum::<usize>();
+        self.iterations() + repeated(&self.augmentations) + repeated(&self.coupled_solves)
     }
 }
 
@@ -254,6 +262,8 @@ impl StepRecord {
             assembly_seconds: 0.0,
             solve_seconds: 0.0,
             augmentations: Vec::new(),
+            coupling_changes: Vec::new(),
+            coupled_solves: Vec::new(),
         }
     }
 }
@@ -730,25 +740,38 @@ fn check_start<S: NonlinearSystem + ?Sized>(
     Ok(())
 }
 
-/// A converged step at `(t_next, dt)` from the state `u` made final: the augmented-Lagrangian
-/// loop when there is an `update` (while it changes the multipliers, Newton again from
-/// `trial`; the repeated solves' residuals go to `record.augmentations`; a failed repeat
-/// keeps the last converged `trial`), then [`NonlinearSystem::commit_step`] at `trial`.
+/// A converged step at `(t_next, dt)` from the state `u` made final: in turn, the
+/// staggered update of coupled fields ([`NonlinearSystem::couple_step`]) and, when there is
+/// an `update`, the augmented-Lagrangian loop; while either changes what the step solves,
+/// Newton again from `trial` (the repeated solves' residuals go to `record.coupled_solves`
+/// and `record.augmentations`; a failed repeat keeps the last converged `trial`); then
+/// [`NonlinearSystem::commit_step`] at `trial`.
 #[allow(clippy::too_many_arguments)]
 fn complete_step<S: NonlinearSystem + ?Sized>(
     problem: &S,
     linear: &mut dyn LinearSolver,
     options: &NewtonOptions,
-    update: Option<&mut Augmentation<'_>>,
+    mut update: Option<&mut Augmentation<'_>>,
     trial: &mut Vec<f64>,
     u: &[f64],
     (t_next, dt): (f64, f64),
     record: &mut StepRecord,
 ) -> Result<(), SolverError> {
-    let Some(update) = update else {
-        return problem.commit_step(trial, t_next, dt);
-    };
-    while update(trial)? {
+    loop {
+        let coupled = problem.couple_step(trial, t_next, dt)?;
+        if let Some(change) = coupled {
+            record.coupling_changes.push(change.change);
+        }
+        let repeat = if coupled.is_some_and(|c| c.again) {
+            Repeat::Coupled
+        } else if let Some(update) = update.as_mut() {
+            match update(trial)? {
+                true => Repeat::Augmented,
+                false => break,
+            }
+        } else {
+            break;
+        };
         let mut again = trial.clone();
         match newton_step(problem, linear, &mut again, u, t_next, dt, options)? {
             Attempt::Converged(r) => {
@@ -756,19 +779,34 @@ fn complete_step<S: NonlinearSystem + ?Sized>(
                 record.solve_seconds += r.solve_seconds;
                 record.factorisations.extend(r.factorisations);
                 record.step_lengths.extend(r.step_lengths);
-                record.augmentations.push(r.residuals);
+                match repeat {
+                    Repeat::Coupled => record.coupled_solves.push(r.residuals),
+                    Repeat::Augmented => record.augmentations.push(r.residuals),
+                }
                 *trial = again;
             }
             Attempt::Failed => {
                 log::warn!(
-                    "t = {t_next:.6}: Newton failed after a multiplier update; \
-                     keeping the last converged state of the step"
+                    "t = {t_next:.6}: Newton failed after {}; keeping the last converged state of the step",
+                    match repeat {
+                        Repeat::Coupled => "a staggered update of the coupled fields",
+                        Repeat::Augmented => "a multiplier update",
+                    }
                 );
                 break;
             }
         }
     }
     problem.commit_step(trial, t_next, dt)
+}
+
+/// Why a converged step is solved again.
+#[derive(Debug, Clone, Copy)]
+enum Repeat {
+    /// A staggered update changed the coupled fields.
+    Coupled,
+    /// A multiplier update.
+    Augmented,
 }
 
 /// A multiplier update between Newton solves: called with the converged u of a step, it
@@ -857,6 +895,7 @@ fn load_stepping<S: NonlinearSystem + ?Sized>(
             t + increment
         };
         let dt = t_next - t;
+        problem.begin_step(&u, t_next, dt)?;
         let (mut trial, predicted) = if just_cut {
             (u.clone(), false)
         } else {

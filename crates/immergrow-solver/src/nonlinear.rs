@@ -89,6 +89,33 @@ pub trait NonlinearSystem: Sync {
         let _ = (u, t, dt);
         Ok(())
     }
+
+    /// Called by Newton before every attempt of the step ending at load `t` (increment
+    /// `dt`) from the converged state `u`: the point to solve fields coupled to the system at
+    /// the configuration u (a staggered scheme). Default: nothing.
+    fn begin_step(&self, u: &[f64], t: f64, dt: f64) -> Result<(), SolverError> {
+        let _ = (u, t, dt);
+        Ok(())
+    }
+
+    /// Called by Newton when the step ending at `t` has converged at `u` (before the
+    /// augmented-Lagrangian update and the commit): updates the coupled fields at u and
+    /// reports their change and whether the step must be solved again with them (the
+    /// staggered iteration), or `None` without coupled fields. Default: `None`.
+    fn couple_step(&self, u: &[f64], t: f64, dt: f64) -> Result<Option<CouplingUpdate>, SolverError> {
+        let _ = (u, t, dt);
+        Ok(None)
+    }
+}
+
+/// What a staggered update of coupled fields did ([`NonlinearSystem::couple_step`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CouplingUpdate {
+    /// The change of the fields, relative (the system's measure; for a nutrient
+    /// max |Δc| / max |c|).
+    pub change: f64,
+    /// Whether the step is to be solved again with the updated fields.
+    pub again: bool,
 }
 
 /// The finite element problem as a nonlinear system: its assembly, pattern, constraints,

@@ -27,6 +27,33 @@ pub fn for_cells(
     cells: &[usize],
     extra: impl IntoIterator<Item = (usize, usize)>,
 ) -> Result<SparsityPattern, SolverError> {
+    Ok(SparsityPattern::from_node_neighbours(node_neighbours(
+        space, dofs, cells, extra,
+    )?)?)
+}
+
+/// The pattern of a scalar field with one unknown per active node of `dofs` (numbered by
+/// node rank): the couplings of its active cells plus the node couplings `extra`.
+pub fn scalar_for_dofs(
+    space: &LagrangeSpace<3>,
+    dofs: &DofMap,
+    extra: impl IntoIterator<Item = (usize, usize)>,
+) -> Result<SparsityPattern, SolverError> {
+    Ok(SparsityPattern::from_scalar_neighbours(node_neighbours(
+        space,
+        dofs,
+        dofs.active_cells(),
+        extra,
+    )?)?)
+}
+
+/// The node ranks each active node couples to through `cells` and `extra`.
+fn node_neighbours(
+    space: &LagrangeSpace<3>,
+    dofs: &DofMap,
+    cells: &[usize],
+    extra: impl IntoIterator<Item = (usize, usize)>,
+) -> Result<Vec<Vec<u32>>, SolverError> {
     let n_nodes = dofs.active_nodes().len();
     let mut neighbours: Vec<Vec<u32>> = vec![Vec::new(); n_nodes];
     let mut nodes = vec![0; space.basis().n_local()];
@@ -56,5 +83,5 @@ pub fn for_cells(
         neighbours[a].push(b as u32);
         neighbours[b].push(a as u32);
     }
-    Ok(SparsityPattern::from_node_neighbours(neighbours)?)
+    Ok(neighbours)
 }

@@ -335,6 +335,35 @@ impl GhostPenalty {
         SparseColMat::try_new_from_triplets(n, n, &triplets).map_err(|e| SolverError::Sparse(format!("{e:?}")))
     }
 
+    /// The penalty of one scalar field on the same faces, `r += G_s c` with G_s the scalar
+    /// patch matrix (γ times the penalty's scale): for a field with one unknown per active
+    /// node, numbered by node rank (`c` and `r` have one entry per active node). The scale is
+    /// the field's own (a diffusivity for a concentration); constraints of the displacement
+    /// do not apply.
+    pub fn add_scalar_residual(&self, c: &[f64], r: &mut [f64]) {
+        let np = self.patch_len;
+        for (face, ranks) in self.faces.iter().zip(self.patch_ranks.chunks_exact(np)) {
+            let m = &self.matrices[face.axis];
+            for (row, &ra) in m.chunks_exact(np).zip(ranks) {
+                r[ra] += row.iter().zip(ranks).map(|(g, &rb)| g * c[rb]).sum::<f64>();
+            }
+        }
+    }
+
+    /// Calls `f(row, col, value)` for every face contribution of the scalar penalty of
+    /// [`GhostPenalty::add_scalar_residual`] (node ranks; duplicates are to be summed).
+    pub fn for_each_scalar_entry(&self, mut f: impl FnMut(usize, usize, f64)) {
+        let np = self.patch_len;
+        for (face, ranks) in self.faces.iter().zip(self.patch_ranks.chunks_exact(np)) {
+            let m = &self.matrices[face.axis];
+            for (row, &ra) in m.chunks_exact(np).zip(ranks) {
+                for (&g, &rb) in row.iter().zip(ranks) {
+                    f(ra, rb, g);
+                }
+            }
+        }
+    }
+
     fn check_len(&self, what: &'static str, len: usize) -> Result<(), SolverError> {
         if len == self.n_dofs() {
             Ok(())

@@ -60,6 +60,21 @@ impl<L: GrowthLaw> GrowthLaw for FibreField<L> {
         self.law.update(elastic, c, state_n, x, t, dt)
     }
 
+    /// The wrapped law's [`GrowthLaw::update_with_fields`], so that a law reading coupled
+    /// fields (a nutrient concentration) still sees them.
+    fn update_with_fields(
+        &self,
+        elastic: &dyn Hyperelastic,
+        c: &Matrix3<f64>,
+        state_n: &GrowthState,
+        fields: &[f64],
+        x: [f64; 3],
+        t: f64,
+        dt: f64,
+    ) -> Result<GrowthUpdate, MaterialError> {
+        self.law.update_with_fields(elastic, c, state_n, fields, x, t, dt)
+    }
+
     fn initial_state(&self, x: [f64; 3]) -> Result<GrowthState, MaterialError> {
         fibre_state((self.fibre)(x))
     }

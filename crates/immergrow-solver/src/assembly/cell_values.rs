@@ -32,11 +32,11 @@ use immergrow_mesh::{Grid, LagrangeBasis};
 use nalgebra::Matrix3;
 
 /// Shape function values and physical gradients at one point of a cell.
-pub(super) struct ShapeValues {
+pub(crate) struct ShapeValues {
     /// N_a, in local node order.
-    pub(super) values: Vec<f64>,
+    pub(crate) values: Vec<f64>,
     /// ∇N_a (1/length).
-    pub(super) grads: Vec<[f64; 3]>,
+    pub(crate) grads: Vec<[f64; 3]>,
 }
 
 impl ShapeValues {
@@ -49,27 +49,27 @@ impl ShapeValues {
 }
 
 /// Point (or vector) `q` of a packed array of 3-vectors.
-pub(super) fn point3(packed: &[f64], q: usize) -> [f64; 3] {
+pub(crate) fn point3(packed: &[f64], q: usize) -> [f64; 3] {
     [packed[3 * q], packed[3 * q + 1], packed[3 * q + 2]]
 }
 
 /// One point of a rule on a cell, before any field is evaluated there.
 #[derive(Debug, Clone, Copy)]
-pub(super) struct QuadraturePoint {
+pub(crate) struct QuadraturePoint {
     /// Local coordinates ξ ∈ [0, 1]³.
-    pub(super) xi: [f64; 3],
+    pub(crate) xi: [f64; 3],
     /// Position X in the (current) reference configuration (length).
-    pub(super) x: [f64; 3],
+    pub(crate) x: [f64; 3],
     /// Weight in physical measure (length³ on volume rules, length² on surface rules).
-    pub(super) w: f64,
+    pub(crate) w: f64,
     /// Unit outward normal N of the body on a surface rule; zero on a volume rule.
-    pub(super) normal: [f64; 3],
+    pub(crate) normal: [f64; 3],
 }
 
 /// The points of one rule of a cell: a volume rule with the factor of its weights, or a
 /// surface rule (physical weights) with its normals.
 #[derive(Debug, Clone, Copy)]
-pub(super) struct PointRule<'r> {
+pub(crate) struct PointRule<'r> {
     points: &'r [f64],
     weights: &'r [f64],
     /// The factor of a volume rule's weights (its scale, times α for the fictitious part);
@@ -84,13 +84,13 @@ pub(super) struct PointRule<'r> {
 
 impl<'r> PointRule<'r> {
     /// A volume rule, weights w = scale·ŵ.
-    pub(super) fn volume(rule: CellVolumeRule<'r>) -> Self {
+    pub(crate) fn volume(rule: CellVolumeRule<'r>) -> Self {
         Self::weighted_volume(rule, None)
     }
 
     /// A volume rule with its weights multiplied by `factor` (w = (factor·scale)·ŵ), as the
     /// α-method weighs the fictitious part.
-    pub(super) fn weighted_volume(rule: CellVolumeRule<'r>, factor: Option<f64>) -> Self {
+    pub(crate) fn weighted_volume(rule: CellVolumeRule<'r>, factor: Option<f64>) -> Self {
         Self {
             points: rule.points,
             weights: rule.weights,
@@ -101,7 +101,7 @@ impl<'r> PointRule<'r> {
     }
 
     /// A surface rule.
-    pub(super) fn surface(rule: CellSurfaceRule<'r>) -> Self {
+    pub(crate) fn surface(rule: CellSurfaceRule<'r>) -> Self {
         Self {
             points: rule.points,
             weights: rule.weights,
@@ -112,7 +112,7 @@ impl<'r> PointRule<'r> {
     }
 
     /// Where point `q` takes its growth state from (see [`crate::history`]).
-    pub(super) fn state_point(&self, q: usize) -> crate::history::StatePoint {
+    pub(crate) fn state_point(&self, q: usize) -> crate::history::StatePoint {
         match self.history {
             true => crate::history::StatePoint::Volume(q),
             false => crate::history::StatePoint::Cell,
@@ -120,12 +120,12 @@ impl<'r> PointRule<'r> {
     }
 
     /// Number of points.
-    pub(super) fn len(&self) -> usize {
+    pub(crate) fn len(&self) -> usize {
         self.weights.len()
     }
 
     /// True when the rule has no point.
-    pub(super) fn is_empty(&self) -> bool {
+    pub(crate) fn is_empty(&self) -> bool {
         self.weights.is_empty()
     }
 
@@ -142,7 +142,7 @@ impl<'r> PointRule<'r> {
 }
 
 /// A cell's nodal fields and the shape values at its current point (see the module docs).
-pub(super) struct CellValues<'a> {
+pub(crate) struct CellValues<'a> {
     grid: &'a Grid<3>,
     basis: &'a LagrangeBasis<3>,
     cell: usize,
@@ -154,13 +154,31 @@ pub(super) struct CellValues<'a> {
 }
 
 impl<'a> CellValues<'a> {
+    /// The values of `cell` of `space` with the nodal displacements `displacements` (empty
+    /// for u = 0) and no accumulated map: for fields other than the displacement (a scalar
+    /// field at the configuration u).
+    pub(crate) fn on_space(
+        space: &'a immergrow_mesh::LagrangeSpace<3>,
+        cell: usize,
+        displacements: Vec<[f64; 3]>,
+    ) -> Self {
+        Self {
+            grid: space.grid(),
+            basis: space.basis(),
+            cell,
+            displacements,
+            originals: None,
+            shape: ShapeValues::new(space.basis().n_local()),
+        }
+    }
+
     /// The cell.
-    pub(super) fn cell(&self) -> usize {
+    pub(crate) fn cell(&self) -> usize {
         self.cell
     }
 
     /// The values at `point` of this cell.
-    pub(super) fn reinit(&mut self, point: QuadraturePoint) -> PointValues<'_> {
+    pub(crate) fn reinit(&mut self, point: QuadraturePoint) -> PointValues<'_> {
         let h = self.grid.cell_size();
         self.basis
             .values_and_gradients(point.xi, &mut self.shape.values, &mut self.shape.grads);
@@ -183,7 +201,7 @@ impl<'a> CellValues<'a> {
     }
 
     /// The values at point `q` of `rule` (a rule of this cell).
-    pub(super) fn reinit_at(&mut self, rule: &PointRule<'_>, q: usize) -> PointValues<'_> {
+    pub(crate) fn reinit_at(&mut self, rule: &PointRule<'_>, q: usize) -> PointValues<'_> {
         let point = rule.point(self.grid, self.cell, q);
         self.reinit(point)
     }
@@ -203,17 +221,17 @@ fn deformation_gradient(displacements: &[[f64; 3]], grads: &[[f64; 3]]) -> Matri
 }
 
 /// The values at one point of a cell (see [`CellValues::reinit`]).
-pub(super) struct PointValues<'v> {
+pub(crate) struct PointValues<'v> {
     /// Position X (length).
-    pub(super) x: [f64; 3],
+    pub(crate) x: [f64; 3],
     /// Physical weight (0 for a single point, as probed).
-    pub(super) w: f64,
+    pub(crate) w: f64,
     /// Unit outward normal of a surface rule; zero on a volume rule.
-    pub(super) normal: [f64; 3],
+    pub(crate) normal: [f64; 3],
     /// N_a and ∇N_a.
-    pub(super) shape: &'v ShapeValues,
+    pub(crate) shape: &'v ShapeValues,
     /// F = I + ∇u.
-    pub(super) f: Matrix3<f64>,
+    pub(crate) f: Matrix3<f64>,
     displacements: &'v [[f64; 3]],
     originals: Option<&'v [[f64; 3]]>,
     cell: usize,
@@ -221,7 +239,7 @@ pub(super) struct PointValues<'v> {
 
 impl PointValues<'_> {
     /// u = Σ_a N_a u_a (length).
-    pub(super) fn displacement(&self) -> [f64; 3] {
+    pub(crate) fn displacement(&self) -> [f64; 3] {
         let mut displacement = [0.0; 3];
         for (ua, na) in self.displacements.iter().zip(&self.shape.values) {
             for k in 0..3 {
@@ -233,7 +251,7 @@ impl PointValues<'_> {
 
     /// X₀ and F_acc of staged growth (`None` without a reference map); fails where the map
     /// to the original configuration is singular.
-    pub(super) fn accumulated(&self) -> Result<Option<Accumulated>, SolverError> {
+    pub(crate) fn accumulated(&self) -> Result<Option<Accumulated>, SolverError> {
         match self.originals {
             Some(x0) => staged::accumulated(self.cell, x0, self.shape).map(Some),
             None => Ok(None),
@@ -244,7 +262,7 @@ impl PointValues<'_> {
 impl<'a, H, L> Problem<'a, H, L> {
     /// The dofs of `cell`: three per node, in local node order. Fails for a node without a
     /// rank (not active).
-    pub(super) fn cell_dofs(&self, cell: usize) -> Result<Vec<usize>, SolverError> {
+    pub(crate) fn cell_dofs(&self, cell: usize) -> Result<Vec<usize>, SolverError> {
         let nodes = self.space.cell_nodes_vec(cell);
         let mut dofs = Vec::with_capacity(3 * nodes.len());
         for &node in &nodes {
@@ -261,7 +279,7 @@ impl<'a, H, L> Problem<'a, H, L> {
 
     /// The values of `cell` with the displacement `u` at its `dofs` (from
     /// [`Problem::cell_dofs`]); `None` for u = 0.
-    pub(super) fn cell_values(&self, cell: usize, dofs: &[usize], u: Option<&[f64]>) -> CellValues<'a> {
+    pub(crate) fn cell_values(&self, cell: usize, dofs: &[usize], u: Option<&[f64]>) -> CellValues<'a> {
         let displacements = u.map_or_else(Vec::new, |u| {
             dofs.chunks_exact(3).map(|d| [u[d[0]], u[d[1]], u[d[2]]]).collect()
         });

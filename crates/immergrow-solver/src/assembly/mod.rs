@@ -55,7 +55,7 @@
 //! symmetric volume blocks are mirrored before the surface terms), which a trait would have
 //! to pass through an untyped context.
 
-mod cell_values;
+pub(crate) mod cell_values;
 mod distributed;
 mod driver;
 mod elasticity;
@@ -83,6 +83,9 @@ use immergrow_mesh::LagrangeSpace;
 
 /// Cells per parallel chunk of element computations.
 pub const CHUNK_CELLS: usize = 2048;
+
+/// Scalar fields a [`Problem`] couples to its growth law at most.
+pub const MAX_COUPLED_FIELDS: usize = 4;
 
 /// A form linear in u with a constant, symmetric matrix G (the ghost penalty).
 pub trait ConstantForm: Sync {
@@ -188,6 +191,10 @@ pub struct Problem<'a, H, L> {
     /// The committed growth states of an evolving law ([`crate::history`]); `None`: every
     /// evaluation starts from the initial state (prescribed growth).
     history: Option<&'a GrowthHistory>,
+    /// Scalar fields the growth law reads at its points
+    /// ([`GrowthLaw::update_with_fields`](immergrow_material::GrowthLaw::update_with_fields)),
+    /// in the order coupled.
+    coupled_fields: Vec<&'a crate::scalar::CoupledField>,
     /// The growth law sees the time t₀ + T·t for the load parameter t (0 and 1: t itself).
     time_offset: f64,
     time_scale: f64,
@@ -272,6 +279,7 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
             surface_offsets,
             initial_state: None,
             history: None,
+            coupled_fields: Vec::new(),
             time_offset: 0.0,
             time_scale: 1.0,
             dilatation: Dilatation::Pointwise,
@@ -455,6 +463,31 @@ impl<'a, H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'a, H, L> {
         }
         history.check_layout(self.rules, self.dofs)?;
         self.history = Some(history);
+        Ok(self)
+    }
+
+    /// Couples a scalar field (one value per active node, by node rank, on this problem's
+    /// space) to the growth law: at every point the law's
+    /// [`update_with_fields`](immergrow_material::GrowthLaw::update_with_fields) gets the
+    /// values of the coupled fields there, this one at index = the number coupled before.
+    ///
+    /// Errors if `field` does not have one value per active node.
+    pub fn with_coupled_field(mut self, field: &'a crate::scalar::CoupledField) -> Result<Self, SolverError> {
+        let expected = self.dofs.active_nodes().len();
+        if field.len() != expected {
+            return Err(SolverError::LengthMismatch {
+                what: "the coupled field",
+                len: field.len(),
+                expected,
+            });
+        }
+        if self.coupled_fields.len() == MAX_COUPLED_FIELDS {
+            return Err(SolverError::InvalidParameter {
+                name: "coupled fields",
+                reason: format!("at most {MAX_COUPLED_FIELDS} fields can be coupled"),
+            });
+        }
+        self.coupled_fields.push(field);
         Ok(self)
     }
 

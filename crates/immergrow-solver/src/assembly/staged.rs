@@ -39,6 +39,24 @@ pub(super) fn accumulated(cell: usize, x0: &[[f64; 3]], shape: &ShapeValues) -> 
     })
 }
 
+impl<H, L> Problem<'_, H, L> {
+    /// The values of the coupled fields at the point `x` of `cell` (in `buffer`; empty
+    /// without coupled fields): Σ_a N_a c_a with the cell's shape functions at x.
+    fn coupled_values_at<'b>(&self, cell: usize, x: [f64; 3], buffer: &'b mut [f64]) -> &'b [f64] {
+        let n = self.coupled_fields.len();
+        if n == 0 {
+            return &buffer[..0];
+        }
+        let grid = self.space.grid();
+        let (lo, hi) = grid.cell_box(cell);
+        let xi: [f64; 3] = std::array::from_fn(|a| (x[a] - lo[a]) / (hi[a] - lo[a]));
+        for (value, field) in buffer.iter_mut().zip(&self.coupled_fields) {
+            *value = field.read(|c| crate::scalar::problem::nodal_value_in(self.space, self.dofs, c, cell, xi));
+        }
+        &buffer[..n]
+    }
+}
+
 impl<H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'_, H, L> {
     /// The material's response at deformation gradient `f` and position `x` of `cell`; with
     /// the accumulated map `acc`, at F F_acc and X₀, pulled back to the current reference
@@ -76,11 +94,13 @@ impl<H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'_, H, L> {
                 h.record_trial(cell, q, resp.state.growth_tensor.variables(), resp.local_iterations);
             }
         };
+        let mut buffer = [0.0; super::MAX_COUPLED_FIELDS];
+        let fields = self.coupled_values_at(cell, x, &mut buffer);
         let Some(acc) = acc else {
             let state = state_at(x)?;
             let resp = self
                 .material
-                .material_point(f, &state, x, t, dt)
+                .material_point_with_fields(f, &state, fields, x, t, dt)
                 .map_err(material_error)?;
             record(&resp);
             return Ok(resp);
@@ -89,7 +109,7 @@ impl<H: Hyperelastic + Sync, L: GrowthLaw + Sync> Problem<'_, H, L> {
         let state = state_at(acc.original)?;
         let mut resp = self
             .material
-            .material_point(&(f * fa), &state, acc.original, t, dt)
+            .material_point_with_fields(&(f * fa), &state, fields, acc.original, t, dt)
             .map_err(material_error)?;
         record(&resp);
         // Pull back to the current reference configuration (see `with_reference_map`).
