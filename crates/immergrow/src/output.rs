@@ -48,6 +48,16 @@ pub enum OutputError {
 }
 
 /// The load parameter of a step twice: as the stage's problem sees it (its material maps it to
+/// Scalar fields beyond the mechanics' for a step's cells file: per global node of the space
+/// (`node`) and per active cell (`cell`), by name.
+#[derive(Debug, Clone, Default)]
+pub struct ExtraFields {
+    /// (name, one value per node of the space).
+    pub node: Vec<(String, Vec<f64>)>,
+    /// (name, one value per active cell).
+    pub cell: Vec<(String, Vec<f64>)>,
+}
+
 /// the whole growth) and of the whole growth (what the output series is indexed by).
 #[derive(Debug, Clone, Copy)]
 pub struct StepLoad {
@@ -101,6 +111,20 @@ impl VtkSeries<'_> {
         load: StepLoad,
         index: usize,
     ) -> Result<(), OutputError> {
+        self.write_step_with(problem, body, u, load, index, &ExtraFields::default())
+    }
+
+    /// As [`VtkSeries::write_step`], with `extra` scalar fields in the cells file (a
+    /// nutrient's c per node, the necrotic cells).
+    pub fn write_step_with<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
+        &mut self,
+        problem: &Problem<'_, H, L>,
+        body: &dyn LevelSet<3>,
+        u: &[f64],
+        load: StepLoad,
+        index: usize,
+        extra: &ExtraFields,
+    ) -> Result<(), OutputError> {
         let space = problem.space;
         let cells = problem.dofs.active_cells();
         let t = load.global;
@@ -130,6 +154,12 @@ impl VtkSeries<'_> {
         mesh.add_cell_field(&Field::scalar("J", column(&|c| c.jacobian)))?;
         mesh.add_cell_field(&Field::scalar("J_g", column(&|c| c.growth_jacobian)))?;
         mesh.add_cell_field(&Field::scalar("J_e", column(&|c| c.elastic_jacobian)))?;
+        for (name, values) in &extra.node {
+            mesh.add_node_field(&Field::scalar(name, values.clone()))?;
+        }
+        for (name, values) in &extra.cell {
+            mesh.add_cell_field(&Field::scalar(name, values.clone()))?;
+        }
         let name = format!("cells_{index:04}.vtu");
         mesh.write(self.dir.join(&name))?;
         self.collection.push_part(t, 0, name.clone())?;

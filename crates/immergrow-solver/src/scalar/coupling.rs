@@ -109,12 +109,16 @@ pub struct Staggered<'p, 'a, S: ?Sized> {
     values: &'p CoupledField,
     feeds_back: bool,
     options: StaggeredOptions,
+    /// The initial guess of every solve (the values `values` held at construction): a fixed
+    /// guess makes the field a function of the configuration alone, so that a run resumed
+    /// from a checkpoint solves it bit for bit as the uninterrupted run did.
+    start: Vec<f64>,
     state: Mutex<StaggeredState>,
 }
 
 impl<'p, 'a, S: NonlinearSystem + ?Sized> Staggered<'p, 'a, S> {
-    /// The scheme; `values` holds the field's current values (the initial guess of the first
-    /// solve).
+    /// The scheme; `values` holds the field's initial values, the initial guess of every
+    /// solve.
     pub fn new(
         mechanics: &'p S,
         field: &'p ScalarProblem<'a>,
@@ -144,6 +148,7 @@ impl<'p, 'a, S: NonlinearSystem + ?Sized> Staggered<'p, 'a, S> {
             values,
             feeds_back,
             options,
+            start: values.values(),
             state: Mutex::new(StaggeredState::default()),
         })
     }
@@ -157,11 +162,12 @@ impl<'p, 'a, S: NonlinearSystem + ?Sized> Staggered<'p, 'a, S> {
         self.state.lock().unwrap_or_else(PoisonError::into_inner)
     }
 
-    /// Solves the field at `u` from its current values; returns max |Δc| / max |c|.
+    /// Solves the field at `u` from the fixed initial guess; returns max |Δc| / max |c| of
+    /// the change from the current values.
     fn solve_at(&self, u: &[f64]) -> Result<f64, SolverError> {
         let start = Instant::now();
         let old = self.values.values();
-        let solution = self.field.solve(Some(u), Some(old.clone()))?;
+        let solution = self.field.solve(Some(u), Some(self.start.clone()))?;
         let scale = solution.values.iter().fold(0.0f64, |m, c| m.max(c.abs()));
         let change = solution
             .values

@@ -19,4 +19,4 @@ pub mod problem;
 pub use coupling::{CoupledField, FieldStatistics, Staggered, StaggeredOptions};
 pub use law::{ScalarLaw, ScalarPoint, SurfaceTerms, VolumeTerms};
 pub use nutrient::{NutrientSupply, NutrientTransport, Uptake};
-pub use problem::{ScalarProblem, ScalarSolution, ScalarSystem};
+pub use problem::{FieldRange, ScalarProblem, ScalarSolution, ScalarSystem};

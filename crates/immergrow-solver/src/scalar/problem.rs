@@ -516,6 +516,91 @@ impl<'a> ScalarProblem<'a> {
     }
 }
 
+/// The range of a field over the body and where it falls below a threshold
+/// ([`ScalarProblem::statistics`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FieldRange {
+    /// The smallest c at the volume points of the body.
+    pub min: f64,
+    /// The largest c there.
+    pub max: f64,
+    /// The current volume ∫ J dV₀ of the points where c < the threshold (length³).
+    pub volume_below: f64,
+}
+
+impl ScalarProblem<'_> {
+    /// The values of c at the volume points of every active cell, with their weights
+    /// (reference measure) and J of `configuration`, in active-cell order: what
+    /// [`ScalarProblem::statistics`] and [`ScalarProblem::cell_means`] sum.
+    fn point_values(&self, c: &[f64], configuration: Option<&[f64]>) -> Vec<Vec<(f64, f64, f64)>> {
+        self.dofs
+            .active_cells()
+            .par_iter()
+            .map(|&cell| {
+                let nodes = self.space.cell_nodes_vec(cell);
+                let ranks: Vec<usize> = nodes.iter().map(|&n| self.dofs.node_rank(n)).collect();
+                let displacements = configuration.map_or_else(Vec::new, |u| {
+                    ranks.iter().map(|&r| [u[3 * r], u[3 * r + 1], u[3 * r + 2]]).collect()
+                });
+                let nodal: Vec<f64> = ranks.iter().map(|&r| c[r]).collect();
+                let mut values = CellValues::on_space(self.space, cell, displacements);
+                let rule = PointRule::volume(self.rules.volume(cell));
+                (0..rule.len())
+                    .map(|q| {
+                        let p = values.reinit_at(&rule, q);
+                        let ch: f64 = nodal.iter().zip(&p.shape.values).map(|(ca, na)| ca * na).sum();
+                        (ch, p.w, p.f.determinant())
+                    })
+                    .collect()
+            })
+            .collect()
+    }
+
+    /// The range of c over the body's volume points and the current volume where
+    /// c < `threshold`, at `configuration`.
+    pub fn statistics(&self, c: &[f64], configuration: Option<&[f64]>, threshold: f64) -> FieldRange {
+        let mut range = FieldRange {
+            min: f64::INFINITY,
+            max: f64::NEG_INFINITY,
+            volume_below: 0.0,
+        };
+        for (value, w, j) in self.point_values(c, configuration).into_iter().flatten() {
+            range.min = range.min.min(value);
+            range.max = range.max.max(value);
+            if value < threshold {
+                range.volume_below += w * j;
+            }
+        }
+        range
+    }
+
+    /// The mean of c over the volume points of every active cell (weighted), in
+    /// active-cell order.
+    pub fn cell_means(&self, c: &[f64]) -> Vec<f64> {
+        self.point_values(c, None)
+            .into_iter()
+            .map(|points| {
+                let (sum, weight) = points.iter().fold((0.0, 0.0), |acc, (v, w, _)| (acc.0 + v * w, acc.1 + w));
+                if weight > 0.0 {
+                    sum / weight
+                } else {
+                    0.0
+                }
+            })
+            .collect()
+    }
+
+    /// c of every global node of the space (0 at nodes without an unknown), for output.
+    pub fn nodal_values(&self, c: &[f64]) -> Vec<f64> {
+        (0..self.space.n_nodes())
+            .map(|node| match self.dofs.node_rank(node) {
+                crate::dofs::INACTIVE => 0.0,
+                rank => c[rank],
+            })
+            .collect()
+    }
+}
+
 /// c at local coordinates `xi` of active `cell` from the nodal values `c` (by node rank).
 pub(crate) fn nodal_value_in(space: &LagrangeSpace<3>, dofs: &DofMap, c: &[f64], cell: usize, xi: [f64; 3]) -> f64 {
     let mut shape = vec![0.0; space.basis().n_local()];

@@ -31,8 +31,8 @@ mod summary;
 mod timing;
 
 pub use summary::{
-    CellCounts, ContactStepSummary, Errors, MappingSummary, ProbeSummary, QuadratureSummary, RunStatus, StageSummary,
-    StageTimings, StepSummary, Summary, Timings, Volumes,
+    CellCounts, ContactStepSummary, Errors, MappingSummary, NutrientStepSummary, ProbeSummary, QuadratureSummary,
+    RunStatus, StageSummary, StageTimings, StepProbe, StepSummary, Summary, Timings, Volumes,
 };
 
 use crate::checkpoint::{self, Checkpoint, CheckpointError, CHECKPOINT_FILE};

@@ -4,7 +4,7 @@
 
 use super::distributed;
 use super::RunError;
-use crate::scene::{BodyLevelSet, GrowthKind, Scene, Stabilization};
+use crate::scene::{BodyLevelSet, GrowthKind, GrowthLawKind, Scene, Stabilization};
 use immergrow_contact::ContactLaw;
 use immergrow_geometry::{CellRules, QuadratureFallbacks};
 use immergrow_material::{GrowthLaw, GrowthMaterial, GrowthState, GrowthTensor, Hyperelastic};
@@ -13,8 +13,8 @@ use immergrow_quadrature::CutQuadrature;
 use immergrow_solver::mapping::{DeformedMesh, ReferenceMap};
 use immergrow_solver::stabilization::GhostPenalty;
 use immergrow_solver::{
-    Communicator, ContactTerm, DofMap, EmbeddedDirichlet, GrowthField, NewtonOptions, OriginalVolume, Problem,
-    SlabPartition, TransferReport,
+    Communicator, ContactTerm, CoupledField, DofMap, EmbeddedDirichlet, GrowthField, NewtonOptions, NutrientTransport,
+    OriginalVolume, Problem, ScalarProblem, SlabPartition, TransferReport,
 };
 use nalgebra::Vector3;
 
@@ -108,6 +108,33 @@ pub(super) struct StageSetup<H> {
     /// Low-order fallbacks of the cut-cell rule, summed
     /// over the processes.
     pub fallbacks: QuadratureFallbacks,
+    /// The nutrient field of `[nutrient]` (none without it).
+    pub nutrient: Option<NutrientSetup>,
+}
+
+/// The nutrient of `[nutrient]` on a stage: its law and its current values (by node rank),
+/// which a nutrient-driven growth law reads.
+pub(super) struct NutrientSetup {
+    pub law: NutrientTransport,
+    pub values: CoupledField,
+}
+
+impl NutrientSetup {
+    /// The law of the scene's `[nutrient]`, starting from its reference concentration at
+    /// every active node of `dofs` (none without the table; an error in a distributed run).
+    fn build(scene: &Scene, dofs: &DofMap, comm: Option<&dyn Communicator>) -> Result<Option<Self>, RunError> {
+        let Some(n) = &scene.nutrient else { return Ok(None) };
+        if comm.is_some() {
+            return Err(RunError::Unsupported {
+                key: "nutrient",
+                reason: "a nutrient field is solved on one process only; run the scene without mpirun".into(),
+            });
+        }
+        let law =
+            NutrientTransport::new(n.diffusivity, n.uptake, n.supply).map_err(|e| RunError::setting("nutrient", e))?;
+        let values = CoupledField::new(vec![n.reference_concentration(); dofs.active_nodes().len()]);
+        Ok(Some(Self { law, values }))
+    }
 }
 
 /// The previous stage's growth history, to be carried onto the new stage's points.
@@ -182,7 +209,6 @@ impl<H: Hyperelastic + Sync + Send + Clone + 'static> StageSetup<H> {
             span,
             rules,
             partition,
-            dofs,
             material,
             history,
             growth_transfer,
@@ -192,6 +218,8 @@ impl<H: Hyperelastic + Sync + Send + Clone + 'static> StageSetup<H> {
             displacement,
             contact: contact_term(scene, context.h_min)?,
             fallbacks,
+            nutrient: NutrientSetup::build(scene, &dofs, comm)?,
+            dofs,
         })
     }
 
@@ -251,7 +279,31 @@ impl<H: Hyperelastic + Sync + Send + Clone + 'static> StageSetup<H> {
         if let Some(c) = self.contact.as_ref() {
             problem = problem.with_surface_load(c)?;
         }
+        if let (Some(n), GrowthLawKind::NutrientDriven) = (self.nutrient.as_ref(), scene.growth.law) {
+            problem = problem.with_coupled_field(&n.values)?;
+        }
         Ok((problem, stabilization))
+    }
+
+    /// The nutrient's field on this stage's body (none without `[nutrient]`): the scene's
+    /// stabilisation (the ghost penalty or the α-method) and its surface condition.
+    pub fn nutrient_problem<'s>(
+        &'s self,
+        scene: &Scene,
+        space: &'s LagrangeSpace<3>,
+    ) -> Result<Option<ScalarProblem<'s>>, RunError> {
+        let (Some(n), Some(section)) = (self.nutrient.as_ref(), scene.nutrient.as_ref()) else {
+            return Ok(None);
+        };
+        let mut field = ScalarProblem::new(space, &self.rules, &self.dofs, &n.law)?
+            .with_dirichlet_method(section.method, section.penalty)
+            .map_err(|e| RunError::setting("nutrient.penalty", e))?;
+        field = match scene.stabilization {
+            Stabilization::GhostPenalty { gamma } => field.with_ghost_penalty(gamma)?,
+            Stabilization::Alpha { alpha } => field.with_fictitious_material(alpha)?,
+            _ => field,
+        };
+        Ok(Some(field))
     }
 }
 

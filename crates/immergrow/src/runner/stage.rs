@@ -4,14 +4,19 @@
 
 use super::resume::{write_checkpoint, CheckpointState, ResumedStage};
 use super::setup::{Carried, RunContext, StageProblem, StageSetup};
+use super::summary::NutrientStepSummary;
 use super::summary::{
     step_summary, write_summary, CellCounts, StageSummary, StageTimings, StepProbe, StepSummary, Summary, Volumes,
 };
 use super::{distributed, timing, Run, RunError, RunEvent};
-use crate::output::{StepLoad, VtkSeries};
-use crate::scene::{ContactMethod, Scene};
+use crate::output::{ExtraFields, StepLoad, VtkSeries};
+use crate::scene::{ContactMethod, GrowthLawKind, Scene};
 use immergrow_material::Hyperelastic;
-use immergrow_solver::{Communicator, ContactTerm, LinearSolver, LoadPosition, Newton, StepRecord};
+use immergrow_solver::newton::StepObserver;
+use immergrow_solver::{
+    Communicator, ContactTerm, LinearSolver, LoadPosition, Newton, NewtonResult, NonlinearSystem, ScalarProblem,
+    SolverError, Staggered, StaggeredOptions, StepRecord,
+};
 use std::path::Path;
 use std::time::Instant;
 
@@ -128,6 +133,21 @@ impl Run<'_> {
         events(RunEvent::Phase("newton"));
         let newton_start = Instant::now();
         let steps_before = self.summary.steps.len();
+        let field = setup.nutrient_problem(self.scene, problem.space)?;
+        let staggered = match (&field, setup.nutrient.as_ref(), self.scene.nutrient.as_ref()) {
+            (Some(field), Some(n), Some(section)) => Some(Staggered::new(
+                problem,
+                field,
+                &n.values,
+                self.scene.growth.law == GrowthLawKind::NutrientDriven,
+                StaggeredOptions {
+                    iterate: section.iterate,
+                    tolerance: section.tolerance,
+                    max_iterations: section.max_iterations,
+                },
+            )?),
+            _ => None,
+        };
         let mut writer = StepWriter {
             scene: self.scene,
             comm: self.comm,
@@ -144,20 +164,14 @@ impl Run<'_> {
             events,
             seconds: 0.0,
             error: None,
+            nutrient: field.as_ref().zip(staggered.as_ref()),
+            nutrient_solves: 0,
         };
         let mut observer =
             |record: &StepRecord, u: &[f64], reached: &LoadPosition| writer.converged(record, u, reached);
-        let newton = Newton::new(problem, setup.options)
-            .resume(start.u, start.position)
-            .linear_solver(linear)
-            .observer(&mut observer);
-        let result = match (setup.contact.as_ref(), self.scene.contact.as_ref()) {
-            (Some(term), Some(c)) if c.method == ContactMethod::AugmentedLagrangian => {
-                let mut uzawa = term.augment(c.tolerance, c.max_updates);
-                let mut update = |u: &[f64]| uzawa.update(problem, u);
-                newton.augmented(&mut update).run()
-            }
-            _ => newton.run(),
+        let result = match &staggered {
+            Some(system) => load_stepping(system, problem, setup, self.scene, start, linear, &mut observer),
+            None => load_stepping(problem, problem, setup, self.scene, start, linear, &mut observer),
         };
         let (output_seconds, mut output_error) = (writer.seconds, writer.error.take());
         let newton_seconds = newton_start.elapsed().as_secs_f64() - output_seconds;
@@ -215,6 +229,35 @@ impl Run<'_> {
     }
 }
 
+/// Newton's load stepping of `system` (the stage's problem, or it with the nutrient in a
+/// staggered scheme) from `start`, with the Uzawa loop of the augmented Lagrangian on
+/// `problem`'s contact.
+fn load_stepping<S: NonlinearSystem + ?Sized, H: Hyperelastic + Sync + Send + Clone + 'static>(
+    system: &S,
+    problem: &StageProblem<'_, H>,
+    setup: &StageSetup<H>,
+    scene: &Scene,
+    start: StageStart,
+    linear: &mut dyn LinearSolver,
+    observer: StepObserver<'_>,
+) -> Result<NewtonResult, SolverError> {
+    let newton = Newton::new(system, setup.options)
+        .resume(start.u, start.position)
+        .linear_solver(linear)
+        .observer(observer);
+    match (setup.contact.as_ref(), scene.contact.as_ref()) {
+        (Some(term), Some(c)) if c.method == ContactMethod::AugmentedLagrangian => {
+            let mut uzawa = term.augment(c.tolerance, c.max_updates);
+            let mut update = |u: &[f64]| uzawa.update(problem, u);
+            newton.augmented(&mut update).run()
+        }
+        _ => newton.run(),
+    }
+}
+
+/// The nutrient's field and its staggered scheme, as the writer reads them.
+type NutrientParts<'w, H> = (&'w ScalarProblem<'w>, &'w Staggered<'w, 'w, StageProblem<'w, H>>);
+
 /// What is written after every converged step: its summary entry, the VTK files, and (rank
 /// 0) `summary.json` and the checkpoint. The first failure is kept in `error` and stops
 /// further writing (in a distributed run every rank still takes part in the collective
@@ -236,6 +279,10 @@ struct StepWriter<'w, 'o, H> {
     /// Seconds spent writing.
     seconds: f64,
     error: Option<RunError>,
+    /// The nutrient (with `[nutrient]`).
+    nutrient: Option<NutrientParts<'w, H>>,
+    /// Nutrient solves reported in earlier steps.
+    nutrient_solves: usize,
 }
 
 impl<H: Hyperelastic + Sync + Send + Clone + 'static> StepWriter<'_, '_, H> {
@@ -267,6 +314,7 @@ impl<H: Hyperelastic + Sync + Send + Clone + 'static> StepWriter<'_, '_, H> {
         if let Err(e) = self.evolving_fields(&mut step, record, u) {
             self.error.get_or_insert(e);
         }
+        step.nutrient = self.nutrient_summary(record, u);
         self.summary.steps.push(step);
         let (written, seconds) = timing::timed(|| {
             let load = StepLoad {
@@ -290,12 +338,22 @@ impl<H: Hyperelastic + Sync + Send + Clone + 'static> StepWriter<'_, '_, H> {
             .scene
             .time
             .map(|time| time.end * self.setup.span * record.increment);
-        let Some(history) = self.setup.history.as_ref() else {
+        if let Some(history) = self.setup.history.as_ref() {
+            step.theta = Some(history.theta_range(1.0));
+            step.local_newton = Some(history.step_statistics());
+            step.growth_integral = self.setup.growth_integral(self.scene, &self.carried.map)?;
+        } else if self.nutrient.is_none() {
             return Ok(());
-        };
-        step.theta = Some(history.theta_range(1.0));
-        step.local_newton = Some(history.step_statistics());
-        step.growth_integral = self.setup.growth_integral(self.scene, &self.carried.map)?;
+        }
+        let concentration = self.nutrient.map(|(field, _)| {
+            let values = self
+                .setup
+                .nutrient
+                .as_ref()
+                .map(|n| n.values.values())
+                .unwrap_or_default();
+            move |x: [f64; 3]| field.value_at(&values, x)
+        });
         let reach = if self.setup.stage > 1 {
             super::PROBE_REACH_CELLS
         } else {
@@ -307,9 +365,14 @@ impl<H: Hyperelastic + Sync + Send + Clone + 'static> StepWriter<'_, '_, H> {
                 Some(x) => self.problem.probe_within(u, record.t, *x, reach)?,
                 None => None,
             };
+            let c = match (&concentration, x) {
+                (Some(at), Some(x)) => at(*x),
+                _ => None,
+            };
             probes.push(value.map(|p| StepProbe {
                 theta: p.theta,
                 cauchy_stress: p.cauchy_stress,
+                concentration: c,
             }));
         }
         step.probes = Some(probes);
@@ -329,8 +392,9 @@ impl<H: Hyperelastic + Sync + Send + Clone + 'static> StepWriter<'_, '_, H> {
             return Ok(());
         }
         let index = self.summary.steps.len();
+        let extra = self.nutrient_fields();
         self.output
-            .write_step(self.problem, &self.carried.body, u, load, index)
+            .write_step_with(self.problem, &self.carried.body, u, load, index, &extra)
             .and_then(|()| match report {
                 Some(r) => self.output.write_contact(r, load.global, index),
                 None => Ok(()),
@@ -340,6 +404,47 @@ impl<H: Hyperelastic + Sync + Send + Clone + 'static> StepWriter<'_, '_, H> {
                 false => Ok(()),
             })
             .map_err(RunError::from)
+    }
+
+    /// The nutrient's range, necrotic volume and cost at the end of the step (none without
+    /// `[nutrient]`).
+    fn nutrient_summary(&mut self, record: &StepRecord, u: &[f64]) -> Option<NutrientStepSummary> {
+        let (field, staggered) = self.nutrient?;
+        let values = self.setup.nutrient.as_ref()?.values.values();
+        let threshold = self.scene.nutrient.as_ref().map_or(0.0, |n| n.necrotic_threshold);
+        let range = field.statistics(&values, Some(u), threshold);
+        let statistics = staggered.statistics();
+        let new = statistics.solves.saturating_sub(self.nutrient_solves);
+        self.nutrient_solves = statistics.solves;
+        let iterations = &statistics.newton_iterations;
+        Some(NutrientStepSummary {
+            min: range.min,
+            max: range.max,
+            necrotic_volume: range.volume_below,
+            staggered_iterations: 1 + record.coupled_solves.len(),
+            coupling_changes: record.coupling_changes.clone(),
+            newton_iterations: iterations[iterations.len() - new..].to_vec(),
+            seconds: statistics.seconds,
+        })
+    }
+
+    /// The nutrient's c per node and the necrotic cells (cell mean of c below the
+    /// threshold: 1, else 0) for the cells file.
+    fn nutrient_fields(&self) -> ExtraFields {
+        let (Some((field, _)), Some(n)) = (self.nutrient, self.setup.nutrient.as_ref()) else {
+            return ExtraFields::default();
+        };
+        let values = n.values.values();
+        let threshold = self.scene.nutrient.as_ref().map_or(0.0, |n| n.necrotic_threshold);
+        let necrotic = field
+            .cell_means(&values)
+            .iter()
+            .map(|&c| if c < threshold { 1.0 } else { 0.0 })
+            .collect();
+        ExtraFields {
+            node: vec![("c".into(), field.nodal_values(&values))],
+            cell: vec![("necrotic".into(), necrotic)],
+        }
     }
 
     /// The step described on disk (rank 0): `summary.json` and what resuming from it needs.

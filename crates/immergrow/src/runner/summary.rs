@@ -215,6 +215,29 @@ pub struct StepSummary {
     /// (`null` for a probe outside the body), with an evolving growth law.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub probes: Option<Vec<Option<StepProbe>>>,
+    /// The nutrient of `[nutrient]` at the end of the step (absent without it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub nutrient: Option<NutrientStepSummary>,
+}
+
+/// The nutrient field at the end of a step and what solving it cost.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct NutrientStepSummary {
+    /// The smallest c at the body's volume points (concentration).
+    pub min: f64,
+    /// The largest c there.
+    pub max: f64,
+    /// The current volume where c < `necrotic_threshold` (length³).
+    pub necrotic_volume: f64,
+    /// Mechanics solves of the step: 1, plus one per staggered update that changed c by
+    /// more than the tolerance.
+    pub staggered_iterations: usize,
+    /// max |Δc| / max |c| of each staggered update of the step.
+    pub coupling_changes: Vec<f64>,
+    /// The nutrient's Newton iterations of each of its solves in the step.
+    pub newton_iterations: Vec<usize>,
+    /// Seconds in the step's nutrient solves.
+    pub seconds: f64,
 }
 
 /// A probe's growth and stress at the end of a step.
@@ -224,6 +247,9 @@ pub struct StepProbe {
     pub theta: f64,
     /// The Cauchy stress σ (stress).
     pub cauchy_stress: [[f64; 3]; 3],
+    /// The nutrient's c, with `[nutrient]`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub concentration: Option<f64>,
 }
 
 /// Contact at the end of a load step.
@@ -330,6 +356,7 @@ pub(super) fn step_summary(record: &StepRecord, contact: Option<&ContactReport>)
         growth_integral: None,
         local_newton: None,
         probes: None,
+        nutrient: None,
     }
 }
 

@@ -11,7 +11,8 @@ use immergrow_geometry::{
     DynLevelSet, Ellipsoid, GeometryError, HalfSpace, Intersection, LevelSet, RuleOptions, Sphere, Torus, Union,
 };
 use immergrow_material::{
-    GrowthLaw, GrowthRate, GrowthState, GrowthTensor, PrescribedGrowth, StrainDrivenFibreGrowth, StressDrivenGrowth,
+    GrowthLaw, GrowthRate, GrowthState, GrowthTensor, NutrientDrivenGrowth, PrescribedGrowth, StrainDrivenFibreGrowth,
+    StressDrivenGrowth,
 };
 use immergrow_mesh::{BoxFace, Grid, LagrangeSpace};
 use immergrow_quadrature::bernstein::Bernstein;
@@ -346,9 +347,10 @@ impl Scene {
             .solver(self.material.model.lambda_over_mu(), self.mesh.degree)
     }
 
-    /// Whether the run needs surface rules: an embedded condition or contact.
+    /// Whether the run needs surface rules: an embedded condition, contact or a nutrient
+    /// (its surface condition).
     pub fn needs_surface(&self) -> bool {
-        self.boundary.surface.is_some() || self.contact.is_some()
+        self.boundary.surface.is_some() || self.contact.is_some() || self.nutrient.is_some()
     }
 
     /// The rigid obstacles of `[contact]` (none without it): a `plane` or `sphere` as the
@@ -492,6 +494,19 @@ impl<L: GrowthLaw> GrowthLaw for StartingAt<L> {
         self.law.update(elastic, c, state_n, x, t, dt)
     }
 
+    fn update_with_fields(
+        &self,
+        elastic: &dyn immergrow_material::Hyperelastic,
+        c: &nalgebra::Matrix3<f64>,
+        state_n: &GrowthState,
+        fields: &[f64],
+        x: [f64; 3],
+        t: f64,
+        dt: f64,
+    ) -> Result<immergrow_material::GrowthUpdate, immergrow_material::MaterialError> {
+        self.law.update_with_fields(elastic, c, state_n, fields, x, t, dt)
+    }
+
     fn initial_state(&self, x: [f64; 3]) -> Result<GrowthState, immergrow_material::MaterialError> {
         let theta = self.theta0.eval(x, 0.0);
         let tensor = match self.fibre {
@@ -525,6 +540,14 @@ impl Scene {
         Ok(match self.growth.law {
             GrowthLawKind::StressDriven => {
                 let law = StressDrivenGrowth::new(rate, e.p_crit.unwrap_or(0.0)).map_err(|err| bad("p_crit", err))?;
+                Box::new(StartingAt { law, theta0, fibre })
+            }
+            GrowthLawKind::NutrientDriven => {
+                let nutrient = self.nutrient.as_ref();
+                let reference = nutrient.map_or(1.0, |n| n.reference_concentration());
+                let necrotic = nutrient.map_or(0.0, |n| n.necrotic_threshold);
+                let law = NutrientDrivenGrowth::new(rate, reference, e.c_crit.unwrap_or(0.0), necrotic)
+                    .map_err(|err| bad("c_crit", err))?;
                 Box::new(StartingAt { law, theta0, fibre })
             }
             _ => {

@@ -13,6 +13,7 @@ use super::section::geometry::RawShape;
 use super::section::growth::RawGrowth;
 use super::section::material::RawMaterial;
 use super::section::mesh::RawMesh;
+use super::section::nutrient::RawNutrient;
 use super::section::output::RawOutput;
 use super::section::quadrature::RawQuadrature;
 use super::section::solver::RawSolver;
@@ -20,7 +21,8 @@ use super::section::stabilization::RawStabilization;
 use super::section::stages::RawStages;
 use super::section::time::RawTime;
 use super::section::{
-    boundary, contact, geometry, growth, material, mesh, output, quadrature, solver, stabilization, stages, time,
+    boundary, contact, geometry, growth, material, mesh, nutrient, output, quadrature, solver, stabilization, stages,
+    time,
 };
 use super::{Quadrature, Scene};
 use serde::Deserialize;
@@ -47,6 +49,7 @@ pub(crate) struct RawScene {
     pub contact: Option<RawContact>,
     pub stages: Option<RawStages>,
     pub time: Option<RawTime>,
+    pub nutrient: Option<RawNutrient>,
 }
 
 /// Parses `text` into the raw scene and the positions of its keys.
@@ -124,7 +127,8 @@ fn toml_error(e: &toml::de::Error, name: &str, locator: &Locator, default_kind: 
 /// selected variant, parses expressions and face names.
 pub(crate) fn scene(raw: &RawScene) -> Result<Scene, SceneProblem> {
     let mesh = mesh::convert(raw.mesh.as_ref());
-    let surface = raw.boundary.as_ref().is_some_and(|b| b.surface.is_some()) || raw.contact.is_some();
+    let surface =
+        raw.boundary.as_ref().is_some_and(|b| b.surface.is_some()) || raw.contact.is_some() || raw.nutrient.is_some();
     let default_order = Quadrature::default_order(mesh.degree, surface);
     let load_steps_written = raw.solver.as_ref().is_some_and(|s| s.load_steps.is_some());
     let time = time::convert(raw.time.as_ref(), load_steps_written)?;
@@ -146,6 +150,7 @@ pub(crate) fn scene(raw: &RawScene) -> Result<Scene, SceneProblem> {
         contact: contact::convert(raw.contact.as_ref())?,
         stages: stages::convert(raw.stages.as_ref())?,
         time,
+        nutrient: nutrient::convert(raw.nutrient.as_ref())?,
         origin: Default::default(),
     })
 }

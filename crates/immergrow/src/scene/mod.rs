@@ -49,6 +49,7 @@ pub use section::geometry::{Geometry, LevelSetMethod, Shape};
 pub use section::growth::{Growth, GrowthKind, GrowthLawKind, DEFAULT_THETA};
 pub use section::material::{Material, MaterialModel};
 pub use section::mesh::{DilatationMethod, Mesh};
+pub use section::nutrient::Nutrient;
 pub use section::output::Output;
 pub use section::quadrature::Quadrature;
 pub use section::solver::{LinearMethod, PetscPreconditioner, PetscSettings, Solver};
@@ -98,6 +99,9 @@ pub struct Scene {
     /// `[time]`: the physical time of an evolving growth law (its steps are
     /// `solver.load_steps`). Default none: the load parameter t ∈ (0, 1].
     pub time: Option<Time>,
+    /// `[nutrient]`: a nutrient field solved at every step. Default none (no field is
+    /// assembled).
+    pub nutrient: Option<Nutrient>,
     origin: Origin,
 }
 
@@ -122,6 +126,8 @@ impl Serialize for Scene {
             stages: &'a Stages,
             #[serde(skip_serializing_if = "Option::is_none")]
             time: Option<&'a Time>,
+            #[serde(skip_serializing_if = "Option::is_none")]
+            nutrient: Option<&'a Nutrient>,
         }
         Written {
             mesh: &self.mesh,
@@ -140,6 +146,7 @@ impl Serialize for Scene {
             contact: self.contact.as_ref(),
             stages: &self.stages,
             time: self.time.as_ref(),
+            nutrient: self.nutrient.as_ref(),
         }
         .serialize(serializer)
     }
@@ -160,6 +167,7 @@ impl PartialEq for Scene {
             && self.contact == other.contact
             && self.stages == other.stages
             && self.time == other.time
+            && self.nutrient == other.nutrient
     }
 }
 

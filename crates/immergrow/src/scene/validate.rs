@@ -10,7 +10,8 @@ use super::error::SceneErrorKind;
 use super::limits::MAX_EVALUATIONS;
 use super::locate::{element, SceneProblem, Written};
 use super::section::{
-    boundary, contact, geometry, growth, material, mesh, output, quadrature, solver, stabilization, stages, time,
+    boundary, contact, geometry, growth, material, mesh, nutrient, output, quadrature, solver, stabilization, stages,
+    time,
 };
 use super::{LevelSetMethod, Purpose, Scene, Shape};
 use immergrow_geometry::{CellKind, LevelSet};
@@ -35,10 +36,39 @@ pub(crate) fn values(scene: &Scene, purpose: Purpose) -> Result<(), SceneProblem
     solver::validate(scene)?;
     output::validate(scene)?;
     contact::validate(scene)?;
+    nutrient::validate(scene)?;
+    nutrient_driven_growth(scene)?;
     contact_surface_rule(scene)?;
     stages::validate(scene)?;
     evolving_growth(scene)?;
     stages_without_surface_condition(scene)
+}
+
+/// `law = "nutrient_driven"` reads `[nutrient]`, whose reference concentration (c∞ or
+/// c_far) must be positive.
+fn nutrient_driven_growth(scene: &Scene) -> Result<(), SceneProblem> {
+    let driven = scene.growth.law == crate::scene::GrowthLawKind::NutrientDriven;
+    match &scene.nutrient {
+        None if driven => Err(SceneProblem::invalid(
+            "growth.law",
+            "law = \"nutrient_driven\" grows where the nutrient of [nutrient] reaches: the scene needs a [nutrient] table",
+        )),
+        None => Ok(()),
+        Some(n) => {
+            if driven && !(n.reference_concentration() > 0.0) {
+                let key = match n.supply {
+                    immergrow_solver::NutrientSupply::SurfaceValue { .. } => "nutrient.surface_value",
+                    immergrow_solver::NutrientSupply::Exchange { .. } => "nutrient.far_value",
+                };
+                return Err(SceneProblem::invalid(
+                    key,
+                    "nutrient-driven growth measures c against this concentration: it must be positive",
+                )
+                .with_value(n.reference_concentration()));
+            }
+            Ok(())
+        }
+    }
 }
 
 /// Contact needs a rule with a surface rule.
@@ -143,7 +173,8 @@ fn surface_rules(scene: &Scene) -> Result<(), SceneProblem> {
     if scene.needs_surface() && !scene.quadrature.has_surface_rule() {
         return Err(SceneProblem::invalid(
             "quadrature.method",
-            "the indicator method has no surface rule, which [boundary.surface] needs; use saye or octree",
+            "the indicator method has no surface rule, which [boundary.surface], [contact] and [nutrient] need; use \
+             saye or octree",
         )
         .with_value(scene.quadrature.name()));
     }

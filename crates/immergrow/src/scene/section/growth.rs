@@ -21,6 +21,9 @@ pub enum GrowthLawKind {
     StressDriven,
     /// ϑ̇ = k(ϑ) ⟨λₑ − λ_crit⟩, λₑ the elastic stretch along the fibre (kind = "fibre").
     StrainDriven,
+    /// ϑ̇ = k(ϑ) ⟨c/c∞ − c_crit⟩ with the concentration c of `[nutrient]` (docs/model.md
+    /// (M62)), no growth where c is below the necrotic threshold.
+    NutrientDriven,
 }
 
 impl GrowthLawKind {
@@ -35,6 +38,7 @@ impl GrowthLawKind {
             GrowthLawKind::Prescribed => "prescribed",
             GrowthLawKind::StressDriven => "stress_driven",
             GrowthLawKind::StrainDriven => "strain_driven",
+            GrowthLawKind::NutrientDriven => "nutrient_driven",
         }
     }
 }
@@ -57,6 +61,9 @@ pub struct Evolution {
     /// there.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub lambda_crit: Option<f64>,
+    /// c_crit ∈ [0, 1): the `nutrient_driven` threshold of c/c∞. Default 0 there.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub c_crit: Option<f64>,
     /// ϑ at t = 0, an expression of x, y, z and r (not t), in (0, ϑ_max) on the body.
     /// Default `"1"`.
     pub theta0: Expr,
@@ -162,6 +169,7 @@ pub(crate) struct RawGrowth {
     pub gamma: Option<f64>,
     pub p_crit: Option<f64>,
     pub lambda_crit: Option<f64>,
+    pub c_crit: Option<f64>,
     pub theta0: Option<String>,
 }
 
@@ -220,6 +228,7 @@ fn evolution(raw: &RawGrowth, law: GrowthLawKind) -> Result<Option<Evolution>, S
         ("gamma", raw.gamma.is_some()),
         ("p_crit", raw.p_crit.is_some()),
         ("lambda_crit", raw.lambda_crit.is_some()),
+        ("c_crit", raw.c_crit.is_some()),
         ("theta0", raw.theta0.is_some()),
     ];
     let reject = |key: &str, applies: &str| {
@@ -231,15 +240,21 @@ fn evolution(raw: &RawGrowth, law: GrowthLawKind) -> Result<Option<Evolution>, S
     };
     if !law.is_evolving() {
         return match written.iter().find(|(_, w)| *w) {
-            Some((key, _)) => reject(key, "an evolving law (law = \"stress_driven\" or \"strain_driven\")"),
+            Some((key, _)) => reject(
+                key,
+                "an evolving law (law = \"stress_driven\", \"strain_driven\" or \"nutrient_driven\")",
+            ),
             None => Ok(None),
         };
     }
-    if law == GrowthLawKind::StressDriven && raw.lambda_crit.is_some() {
+    if law != GrowthLawKind::StressDriven && raw.p_crit.is_some() {
+        return reject("p_crit", "law = \"stress_driven\"");
+    }
+    if law != GrowthLawKind::StrainDriven && raw.lambda_crit.is_some() {
         return reject("lambda_crit", "law = \"strain_driven\"");
     }
-    if law == GrowthLawKind::StrainDriven && raw.p_crit.is_some() {
-        return reject("p_crit", "law = \"stress_driven\"");
+    if law != GrowthLawKind::NutrientDriven && raw.c_crit.is_some() {
+        return reject("c_crit", "law = \"nutrient_driven\"");
     }
     let context = format!("law `{}`", law.name());
     Ok(Some(Evolution {
@@ -252,6 +267,10 @@ fn evolution(raw: &RawGrowth, law: GrowthLawKind) -> Result<Option<Evolution>, S
         },
         lambda_crit: match law {
             GrowthLawKind::StrainDriven => Some(required("growth", "lambda_crit", raw.lambda_crit, &context)?),
+            _ => None,
+        },
+        c_crit: match law {
+            GrowthLawKind::NutrientDriven => Some(raw.c_crit.unwrap_or(0.0)),
             _ => None,
         },
         theta0: expression("growth.theta0", raw.theta0.as_deref().unwrap_or("1"))?,
@@ -279,6 +298,13 @@ pub(crate) fn validate(scene: &Scene) -> Result<(), SceneProblem> {
     }
     if let Some(l) = e.lambda_crit {
         positive("growth.lambda_crit", l, "the critical stretch lambda_crit")?;
+    }
+    if let Some(c) = e.c_crit.filter(|c| !(c.is_finite() && (0.0..1.0).contains(c))) {
+        return Err(SceneProblem::invalid(
+            "growth.c_crit",
+            "c_crit is a fraction of the reference concentration: it must lie in [0, 1)",
+        )
+        .with_value(c));
     }
     if scene.growth.law == GrowthLawKind::StrainDriven && scene.growth.kind == GrowthKind::Isotropic {
         return Err(SceneProblem::invalid(

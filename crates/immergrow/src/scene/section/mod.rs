@@ -17,6 +17,7 @@ pub(crate) mod geometry;
 pub(crate) mod growth;
 pub(crate) mod material;
 pub(crate) mod mesh;
+pub(crate) mod nutrient;
 pub(crate) mod output;
 pub(crate) mod quadrature;
 pub(crate) mod solver;
