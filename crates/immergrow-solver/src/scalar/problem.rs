@@ -45,6 +45,8 @@ pub struct ScalarProblem<'a> {
     ghost: Option<GhostPenalty>,
     /// Positions in the pattern's values and values of the ghost penalty's entries.
     ghost_entries: Vec<(usize, f64)>,
+    /// The node couplings of the ghost penalty beyond the cells' (for the ordering).
+    couplings: Vec<(usize, usize)>,
     pattern: SparsityPattern,
     newton: NewtonOptions,
 }
@@ -105,6 +107,7 @@ impl<'a> ScalarProblem<'a> {
             alpha: None,
             ghost: None,
             ghost_entries: Vec::new(),
+            couplings: Vec::new(),
             pattern,
             newton: NewtonOptions {
                 load_steps: 1,
@@ -142,7 +145,7 @@ impl<'a> ScalarProblem<'a> {
         ghost.for_each_scalar_entry(|a, b, _| extra.push((a, b)));
         extra.sort_unstable();
         extra.dedup();
-        self.pattern = crate::pattern::scalar_for_dofs(self.space, self.dofs, extra)?;
+        self.pattern = crate::pattern::scalar_for_dofs(self.space, self.dofs, extra.iter().copied())?;
         let mut entries = Vec::new();
         let mut missing = None;
         ghost.for_each_scalar_entry(|a, b, g| match self.pattern.position(a, b) {
@@ -160,6 +163,7 @@ impl<'a> ScalarProblem<'a> {
         }
         self.ghost_entries = entries;
         self.ghost = Some(ghost);
+        self.couplings = extra;
         Ok(self)
     }
 
@@ -656,14 +660,14 @@ impl NonlinearSystem for ScalarSystem<'_, '_> {
         Ok(self.problem.pattern.matrix(values)?)
     }
 
-    /// Cholesky in the nested-dissection order of the nodes (a fresh f64 factor per
-    /// system), LU for a non-symmetric law.
+    /// Cholesky in the nested-dissection order of the nodes, separators that cut the ghost
+    /// penalty's couplings too (a fresh f64 factor per system), LU for a non-symmetric law.
     fn default_linear_solver(&self) -> Box<dyn LinearSolver> {
         if !self.problem.law.is_symmetric() {
             return Box::new(LuSolver::default());
         }
         let p = self.problem;
-        let perm: Vec<usize> = crate::ordering::nested_dissection(p.space, p.dofs)
+        let perm: Vec<usize> = crate::ordering::nested_dissection_with(p.space, p.dofs, &p.couplings)
             .chunks_exact(3)
             .map(|d| d[0] / 3)
             .collect();

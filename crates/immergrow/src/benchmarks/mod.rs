@@ -1,4 +1,5 @@
 //! Reference solutions for the benchmarks of the paper (docs/model.md §14, (M59)–(M61)).
+//! The nutrient (oxygen) diffusion–uptake references are in [`nutrient`].
 //!
 //! # The growing ball as a radial boundary-value problem
 //!
@@ -80,6 +81,7 @@
 //! [`PerIntermediateVolume`]: immergrow_material::EnergyConvention::PerIntermediateVolume
 
 pub mod growing_sphere;
+pub mod nutrient;
 pub(crate) mod ode;
 
 pub use growing_sphere::{

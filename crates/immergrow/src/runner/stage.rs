@@ -370,6 +370,7 @@ impl<H: Hyperelastic + Sync + Send + Clone + 'static> StepWriter<'_, '_, H> {
                 _ => None,
             };
             probes.push(value.map(|p| StepProbe {
+                displacement: p.displacement,
                 theta: p.theta,
                 cauchy_stress: p.cauchy_stress,
                 concentration: c,

@@ -211,8 +211,9 @@ pub struct StepSummary {
     /// and the failed point evaluations of its attempts.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub local_newton: Option<immergrow_solver::LocalNewtonStatistics>,
-    /// ϑ and the Cauchy stress at the scene's probes at the end of the step, in their order
-    /// (`null` for a probe outside the body), with an evolving growth law.
+    /// u, ϑ, the Cauchy stress (and c with `[nutrient]`) at the scene's probes at the end of
+    /// the step, in their order (`null` for a probe outside the body), with an evolving
+    /// growth law or `[nutrient]`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub probes: Option<Vec<Option<StepProbe>>>,
     /// The nutrient of `[nutrient]` at the end of the step (absent without it).
@@ -243,6 +244,9 @@ pub struct NutrientStepSummary {
 /// A probe's growth and stress at the end of a step.
 #[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
 pub struct StepProbe {
+    /// The displacement u at the probe (length).
+    #[serde(default)]
+    pub displacement: [f64; 3],
     /// ϑ.
     pub theta: f64,
     /// The Cauchy stress σ (stress).

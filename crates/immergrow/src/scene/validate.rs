@@ -55,7 +55,8 @@ fn nutrient_driven_growth(scene: &Scene) -> Result<(), SceneProblem> {
         )),
         None => Ok(()),
         Some(n) => {
-            if driven && !(n.reference_concentration() > 0.0) {
+            let reference = n.reference_concentration();
+            if driven && (reference.is_nan() || reference <= 0.0) {
                 let key = match n.supply {
                     immergrow_solver::NutrientSupply::SurfaceValue { .. } => "nutrient.surface_value",
                     immergrow_solver::NutrientSupply::Exchange { .. } => "nutrient.far_value",
