@@ -112,7 +112,6 @@ fn history(case: &'static str, summary: &Summary) -> History {
         mechanics_seconds: Vec::new(),
         contact_force_z: Vec::new(),
     };
-    let mut seconds_before = 0.0;
     for step in &summary.steps {
         let probe = step.probes.as_ref().and_then(|p| p[0]);
         let nutrient = step.nutrient.as_ref();
@@ -123,9 +122,7 @@ fn history(case: &'static str, summary: &Summary) -> History {
         h.necrotic_radius
             .push(nutrient.map_or(f64::NAN, |n| (6.0 * n.necrotic_volume / std::f64::consts::PI).cbrt()));
         h.staggered.push(nutrient.map_or(1, |n| n.staggered_iterations));
-        let seconds = nutrient.map_or(0.0, |n| n.seconds);
-        h.nutrient_seconds.push(seconds - seconds_before);
-        seconds_before = seconds;
+        h.nutrient_seconds.push(nutrient.map_or(0.0, |n| n.seconds));
         h.mechanics_seconds.push(step.assembly_seconds + step.solve_seconds);
         h.contact_force_z
             .push(step.contact.as_ref().map_or(0.0, |c| c.force[2]));

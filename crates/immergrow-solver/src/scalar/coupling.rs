@@ -1,4 +1,4 @@
-//! A scalar field coupled to the mechanics by a staggered scheme (docs/model.md (M66)):
+//! A scalar field coupled to the mechanics by a staggered scheme (docs/model.md (M67)):
 //! per step, the field at the configuration of the last converged step, then the
 //! mechanics with the field held fixed, optionally iterated to a tolerance.
 

@@ -71,7 +71,7 @@ pub trait ScalarLaw: Debug + Send + Sync {
     fn surface(&self, point: &ScalarPoint, normal: [f64; 3]) -> Result<SurfaceTerms, SolverError>;
 
     /// The scale of ∂q/∂∇₀c + h² ∂s/∂c at rest (q's units per unit ∇₀c; a diffusivity),
-    /// at cell size `h` (length): the ghost penalty's scale (docs/model.md (M32)), which then
+    /// at cell size `h` (length): the ghost penalty's scale (docs/model.md (M66)), which then
     /// weighs the gradient jumps like the operator weighs ∇c·∇v and, on cells of size h, the
     /// uptake.
     fn stiffness_scale(&self, h: f64) -> f64;

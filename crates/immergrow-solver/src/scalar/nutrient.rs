@@ -1,5 +1,5 @@
 //! Quasi-static nutrient transport on the current configuration, pulled back to the
-//! reference (docs/model.md (M62)–(M65)).
+//! reference (docs/model.md (M64)–(M65)).
 
 use super::law::{ScalarLaw, ScalarPoint, SurfaceTerms, VolumeTerms};
 use crate::SolverError;
@@ -87,7 +87,7 @@ pub enum NutrientSupply {
 }
 
 /// Nutrient transport d Δₓc = r(c) in the current configuration x = X + u(X), written on
-/// the reference configuration: ∇₀·(d J C⁻¹ ∇₀c) = J r(c) (docs/model.md (M62)), with
+/// the reference configuration: ∇₀·(d J C⁻¹ ∇₀c) = J r(c) (docs/model.md (M64)), with
 /// J = det F, C = FᵀF, and the surface condition of [`NutrientSupply`]. On the undeformed
 /// body (F = I) it is d Δc = r(c). Units: d length²/time, c concentration, r
 /// concentration/time.

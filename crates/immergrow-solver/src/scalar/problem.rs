@@ -135,8 +135,8 @@ impl<'a> ScalarProblem<'a> {
         })
     }
 
-    /// The ghost penalty γ k Σ_F Σ_j h^(2j−1)/(j!)² ∫_F [∂ⁿʲc][∂ⁿʲv] on the faces of the cut
-    /// cells, k = [`ScalarLaw::stiffness_scale`] at the smallest cell size (docs/model.md (M32),
+    /// The ghost penalty γ k Σ_F Σ_j h^(2j−1)/(j!)² ∫_F \[∂ⁿʲc\]\[∂ⁿʲv\] on the faces of the cut
+    /// cells, k = [`ScalarLaw::stiffness_scale`] at the smallest cell size (docs/model.md (M66),
     /// the displacement's form for one component).
     pub fn with_ghost_penalty(mut self, gamma: f64) -> Result<Self, SolverError> {
         let scale = self.law.stiffness_scale(self.h_min());
@@ -584,7 +584,9 @@ impl ScalarProblem<'_> {
         self.point_values(c, None)
             .into_iter()
             .map(|points| {
-                let (sum, weight) = points.iter().fold((0.0, 0.0), |acc, (v, w, _)| (acc.0 + v * w, acc.1 + w));
+                let (sum, weight) = points
+                    .iter()
+                    .fold((0.0, 0.0), |acc, (v, w, _)| (acc.0 + v * w, acc.1 + w));
                 if weight > 0.0 {
                     sum / weight
                 } else {

@@ -166,6 +166,7 @@ impl Run<'_> {
             error: None,
             nutrient: field.as_ref().zip(staggered.as_ref()),
             nutrient_solves: 0,
+            nutrient_seconds: 0.0,
         };
         let mut observer =
             |record: &StepRecord, u: &[f64], reached: &LoadPosition| writer.converged(record, u, reached);
@@ -281,8 +282,9 @@ struct StepWriter<'w, 'o, H> {
     error: Option<RunError>,
     /// The nutrient (with `[nutrient]`).
     nutrient: Option<NutrientParts<'w, H>>,
-    /// Nutrient solves reported in earlier steps.
+    /// Nutrient solves and their seconds reported in earlier steps.
     nutrient_solves: usize,
+    nutrient_seconds: f64,
 }
 
 impl<H: Hyperelastic + Sync + Send + Clone + 'static> StepWriter<'_, '_, H> {
@@ -416,7 +418,9 @@ impl<H: Hyperelastic + Sync + Send + Clone + 'static> StepWriter<'_, '_, H> {
         let range = field.statistics(&values, Some(u), threshold);
         let statistics = staggered.statistics();
         let new = statistics.solves.saturating_sub(self.nutrient_solves);
+        let seconds = statistics.seconds - self.nutrient_seconds;
         self.nutrient_solves = statistics.solves;
+        self.nutrient_seconds = statistics.seconds;
         let iterations = &statistics.newton_iterations;
         Some(NutrientStepSummary {
             min: range.min,
@@ -425,7 +429,7 @@ impl<H: Hyperelastic + Sync + Send + Clone + 'static> StepWriter<'_, '_, H> {
             staggered_iterations: 1 + record.coupled_solves.len(),
             coupling_changes: record.coupling_changes.clone(),
             newton_iterations: iterations[iterations.len() - new..].to_vec(),
-            seconds: statistics.seconds,
+            seconds,
         })
     }
 
