@@ -61,7 +61,8 @@ fn the_field_alone_follows_the_ball_profile() {
         let n = step.nutrient.as_ref().expect("the nutrient per step");
         // Prescribed growth does not read c: one mechanics solve per step.
         assert_eq!(n.staggered_iterations, 1);
-        assert!(n.newton_iterations.iter().all(|&i| i <= 2), "{:?}", n.newton_iterations);
+        // One linear solve per step, after it (the mechanics does not read c).
+        assert_eq!(n.newton_iterations, [1], "{n:?}");
         // c(0) = 3/sinh 3 = 0.2999 < 0.5 < c(R) = 1: a necrotic core of radius r₀ with
         // c(r₀) = 0.5, r₀ ≈ 0.597: volume π r₀³/6 ≈ 0.111 (an eighth), to the mesh's error.
         assert!(n.min > 0.25 && n.min < 0.35 && (n.max - 1.0).abs() < 0.05, "{n:?}");
@@ -114,6 +115,40 @@ fn without_uptake_the_ball_grows_by_the_scalar_sequence() {
         assert!((n.min - 2.0).abs() < 1e-10 && (n.max - 2.0).abs() < 1e-10, "{n:?}");
         assert_eq!(n.staggered_iterations, 1, "{n:?}");
         assert_eq!(n.necrotic_volume, 0.0);
+    }
+}
+
+/// The same free growth in two stages: the second stage's body is the mapped one and its
+/// nutrient is solved on it; without uptake c ≡ c∞ on every body, so ϑ stays on the scalar
+/// sequence across the mapping (the stage's growth transfer carries the uniform field
+/// exactly).
+#[test]
+fn without_uptake_two_stages_stay_on_the_scalar_sequence() {
+    let steps = 4;
+    let scene = ball(
+        "law = \"nutrient_driven\"\nk0 = 0.5\ntheta_max = 2.0\ngamma = 1.0\nc_crit = 0.2",
+        "diffusivity = 1.0\nrate = 0.0\nsurface_value = 2.0",
+        &format!("[time]\nend = 2.0\nsteps = {steps}\n[stages]\ncount = 2"),
+    );
+    let dir = out_dir("stages");
+    let summary = run(&scene, &dir, &mut |_| {}).unwrap();
+    std::fs::remove_dir_all(&dir).ok();
+    assert_eq!(summary.steps.len(), steps);
+    assert_eq!(summary.steps.last().unwrap().stage, 2);
+    let dt = 2.0 / steps as f64;
+    let mut theta = 1.0;
+    for step in &summary.steps {
+        theta = (theta + 0.8 * dt) / (1.0 + 0.4 * dt);
+        let [lo, _, hi] = step.theta.unwrap();
+        // The transfer's least-squares fit reproduces a uniform field to round-off; Newton's
+        // tolerance bounds the rest.
+        assert!(
+            (lo - theta).abs() < 1e-9 && (hi - theta).abs() < 1e-9,
+            "stage {}: {lo} {hi} against {theta}",
+            step.stage
+        );
+        let n = step.nutrient.as_ref().unwrap();
+        assert!((n.min - 2.0).abs() < 1e-10 && (n.max - 2.0).abs() < 1e-10, "{n:?}");
     }
 }
 

@@ -241,7 +241,8 @@ impl<S: NonlinearSystem + ?Sized> NonlinearSystem for Staggered<'_, '_, S> {
     }
 
     /// The field at the last converged configuration `u` (not solved again when it was
-    /// already solved there: a cut-back retries from the same u).
+    /// already solved there: a cut-back retries from the same u); nothing for a field the
+    /// mechanics does not read (it is solved after the step).
     fn begin_step(&self, u: &[f64], t: f64, dt: f64) -> Result<(), SolverError> {
         self.mechanics.begin_step(u, t, dt)?;
         let solved = {
@@ -249,7 +250,7 @@ impl<S: NonlinearSystem + ?Sized> NonlinearSystem for Staggered<'_, '_, S> {
             state.updates = 0;
             state.solved_at.as_deref() == Some(u)
         };
-        if !solved {
+        if self.feeds_back && !solved {
             self.solve_at(u)?;
         }
         Ok(())
