@@ -20,6 +20,8 @@
 //! - [`linear`]: the [`LinearSolver`] trait: Cholesky (cached symbolic factor), LU, CG, auto
 //!   (re-exported from `immergrow-linalg`, with [`condition`], [`SparsityPattern`] and
 //!   [`Communicator`]);
+//! - [`multigrid`]: CG preconditioned by a geometric V-cycle on the background grid
+//!   ([`GeometricMultigrid`], Q1);
 //! - [`mapping`]: pre-images of a deformed configuration, L² projection of the grown level
 //!   set and transfer of the accumulated state (staged growth without remeshing);
 //! - [`newton`]: load stepping with cut-back, Newton–Raphson with line search ([`Newton`]),
@@ -70,6 +72,7 @@ pub mod history_transfer;
 /// The linear solvers ([`immergrow_linalg::linear`]).
 pub use immergrow_linalg::linear;
 pub mod mapping;
+pub mod multigrid;
 pub mod newton;
 pub mod nonlinear;
 pub mod ordering;
@@ -93,6 +96,7 @@ pub use linear::{
     solve_direct, AutoSolver, CgSolver, CholeskySolver, FactorPrecision, Factorisation, LinearSolution, LinearSolver,
     LuSolver, Ordering,
 };
+pub use multigrid::{GeometricMultigrid, MultigridOptions, MultigridStatistics};
 pub use newton::{
     default_linear_solver, Augmentation, LineSearch, LoadPosition, Newton, NewtonOptions, NewtonResult, Predictor,
     StepObserver, StepRecord,

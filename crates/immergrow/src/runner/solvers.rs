@@ -5,7 +5,10 @@ use super::RunError;
 use crate::scene::{LinearMethod, Scene};
 use immergrow_material::{GrowthLaw, Hyperelastic};
 use immergrow_mesh::LagrangeSpace;
-use immergrow_solver::{AutoSolver, CgSolver, CholeskySolver, DofMap, LinearSolver, LuSolver, Ordering, Problem};
+use immergrow_solver::{
+    AutoSolver, CgSolver, CholeskySolver, DofMap, GeometricMultigrid, LinearSolver, LuSolver, MultigridOptions,
+    Ordering, Problem,
+};
 
 /// The linear solver of `[solver] linear` for the stage's `problem`.
 pub(super) fn linear_solver<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
@@ -37,6 +40,18 @@ pub(super) fn linear_solver<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
         }
         LinearMethod::Cg => Box::new(CgSolver::default()),
         LinearMethod::Petsc => petsc_solver(scene, space, dofs, row_starts, symmetric)?,
+        LinearMethod::Multigrid => {
+            if row_starts.is_some() {
+                return Err(RunError::Unsupported {
+                    key: "solver.linear",
+                    reason: "\"multigrid\" runs on one process; use \"petsc\" under mpirun".into(),
+                });
+            }
+            Box::new(
+                GeometricMultigrid::new(space, dofs, MultigridOptions::default())
+                    .map_err(|e| RunError::setting("solver.linear", e))?,
+            )
+        }
     })
 }
 

@@ -26,6 +26,9 @@ pub enum LinearMethod {
     /// PETSc (Krylov + AMG, on one rank or under `mpirun`), configured by `[solver.petsc]`;
     /// needs immergrow built with the `petsc` feature.
     Petsc,
+    /// CG preconditioned by a geometric multigrid V-cycle on the background grid
+    /// ([`immergrow_solver::GeometricMultigrid`]): Q1, a symmetric tangent, one process.
+    Multigrid,
 }
 
 impl LinearMethod {
@@ -37,6 +40,7 @@ impl LinearMethod {
             LinearMethod::Lu => "lu",
             LinearMethod::Cg => "cg",
             LinearMethod::Petsc => "petsc",
+            LinearMethod::Multigrid => "multigrid",
         }
     }
 }
@@ -360,7 +364,20 @@ pub(crate) fn validate(scene: &Scene) -> Result<(), SceneProblem> {
             SceneProblem::invalid("solver.max_iterations", "at least 1 Newton iteration is needed").with_value(0usize),
         );
     }
-    if !scene.has_symmetric_tangent() && matches!(s.linear, LinearMethod::Cholesky | LinearMethod::Cg) {
+    if s.linear == LinearMethod::Multigrid && scene.mesh.degree != 1 {
+        return Err(SceneProblem::invalid(
+            "solver.linear",
+            "\"multigrid\" works on Q1 meshes (mesh.degree = 1); p-multigrid for Q2 and Q3 is not there yet: use \
+             \"auto\" or \"petsc\"",
+        )
+        .with_value(scene.mesh.degree));
+    }
+    if !scene.has_symmetric_tangent()
+        && matches!(
+            s.linear,
+            LinearMethod::Cholesky | LinearMethod::Cg | LinearMethod::Multigrid
+        )
+    {
         return Err(SceneProblem::invalid(
             "solver.linear",
             format!(

@@ -1,0 +1,124 @@
+//! Geometric multigrid (docs/solver.md, "Multigrid"): the prolongation reproduces linear
+//! fields (the rigid-body modes), the solution is the direct one to the CG tolerance, the
+//! iteration count does not grow with the refinement, and Newton with it converges to the
+//! direct solver's state.
+
+mod common;
+
+use common::{eighth_ball, material, radial};
+use immergrow_solver::stabilization::GhostPenalty;
+use immergrow_solver::{
+    CholeskySolver, GeometricMultigrid, LinearSolver, MultigridOptions, Newton, NewtonOptions, Ordering, Problem,
+};
+
+const SYMMETRY: [&str; 3] = ["x_min", "y_min", "z_min"];
+
+/// P of every level maps a linear field u(X) = a + B X on the coarse nodes to the same field
+/// on the fine nodes, exactly (trilinear interpolation is exact on linears): rigid
+/// translations and rotations are in every coarse space. No constraints, so no row is cut.
+#[test]
+fn the_prolongation_reproduces_linear_fields() {
+    let setup = eighth_ball(16, 1, 1.25, &[]);
+    let options = MultigridOptions {
+        coarse_dofs: 10,
+        ..MultigridOptions::default()
+    };
+    let multigrid = GeometricMultigrid::new(&setup.space, &setup.dofs, options).unwrap();
+    assert!(multigrid.levels() >= 3, "{} levels", multigrid.levels());
+    let (a, b) = ([0.3, -0.2, 0.1], [[0.5, -1.0, 0.25], [1.0, 0.1, -0.3], [0.2, 0.4, 0.6]]);
+    let field =
+        |x: [f64; 3]| -> [f64; 3] { std::array::from_fn(|i| a[i] + b[i][0] * x[0] + b[i][1] * x[1] + b[i][2] * x[2]) };
+    // Level l's node of lattice index m sits at the grid vertex 2^l m.
+    let h = 1.25 / 16.0;
+    let position = |level: usize, m: [usize; 3]| m.map(|k| (k << level) as f64 * h);
+    for level in 0..multigrid.levels() - 1 {
+        let p = multigrid.prolongation(level).unwrap();
+        let coarse_nodes = multigrid.level_nodes(level + 1).unwrap();
+        let fine_nodes = multigrid.level_nodes(level).unwrap();
+        let coarse: Vec<f64> = coarse_nodes
+            .iter()
+            .flat_map(|&m| field(position(level + 1, m)))
+            .collect();
+        let fine = immergrow_solver::linear::matvec(p, &coarse);
+        let worst = fine_nodes
+            .iter()
+            .enumerate()
+            .flat_map(|(i, &m)| {
+                let exact = field(position(level, m));
+                (0..3).map(move |c| (3 * i + c, exact[c]))
+            })
+            .map(|(d, exact)| (fine[d] - exact).abs())
+            .fold(0.0, f64::max);
+        // Sums of at most 8 terms of size ≲ 2: a few ulp.
+        assert!(worst < 1e-14, "level {level}: {worst:e}");
+    }
+}
+
+#[test]
+fn multigrid_cg_matches_cholesky_with_bounded_iterations() {
+    let mut iterations = Vec::new();
+    for n in [16, 32] {
+        let setup = eighth_ball(n, 1, 1.25, &SYMMETRY);
+        let material = material(10.0, 1.0, |x| 1.0 + 0.3 * radial(x));
+        let ghost = GhostPenalty::new(&setup.space, &setup.dofs, &setup.rules, 0.1, 1.0).unwrap();
+        let problem = Problem::new(&setup.space, &setup.rules, &setup.dofs, &material)
+            .unwrap()
+            .with_constant_form(&ghost)
+            .unwrap();
+        let u = vec![0.0; setup.dofs.n_dofs()];
+        let values = problem.assemble(&u, 0.0, 0.0, true).unwrap().tangent.unwrap();
+        let k = problem.matrix(&values).unwrap();
+        let b: Vec<f64> = problem.residual(&u, 1.0, 1.0).unwrap().iter().map(|r| -r).collect();
+        let mut multigrid = GeometricMultigrid::new(&setup.space, &setup.dofs, MultigridOptions::default()).unwrap();
+        assert!(multigrid.levels() >= 2);
+        let x = multigrid.solve(k, &b).unwrap().x;
+        let y = CholeskySolver::new(Ordering::Amd).solve(k, &b).unwrap().x;
+        let scale = y.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let worst = x.iter().zip(&y).fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+        assert!(worst < 1e-8 * scale, "n = {n}: {worst:e} of {scale:e}");
+        for (d, xd) in x.iter().enumerate() {
+            if setup.dofs.is_constrained(d) {
+                assert_eq!(*xd, 0.0, "held dof {d}");
+            }
+        }
+        iterations.push(multigrid.statistics().iterations);
+    }
+    assert!(iterations[1] <= iterations[0] + 2, "iterations {iterations:?}");
+}
+
+/// Newton on the growing sphere with the multigrid solver (inexact: the forcing terms)
+/// reaches the direct solver's state to Newton's tolerance.
+#[test]
+fn newton_with_multigrid_reaches_the_direct_solution() {
+    let setup = eighth_ball(16, 1, 1.25, &SYMMETRY);
+    let material = material(10.0, 1.0, |x| 1.0 + 0.3 * radial(x));
+    let ghost = GhostPenalty::new(&setup.space, &setup.dofs, &setup.rules, 0.1, 1.0).unwrap();
+    let problem = Problem::new(&setup.space, &setup.rules, &setup.dofs, &material)
+        .unwrap()
+        .with_constant_form(&ghost)
+        .unwrap();
+    let options = NewtonOptions {
+        load_steps: 2,
+        ..NewtonOptions::default()
+    };
+    let direct = Newton::new(&problem, options).run().unwrap();
+    let mut multigrid = GeometricMultigrid::new(&setup.space, &setup.dofs, MultigridOptions::default()).unwrap();
+    let iterative = Newton::new(&problem, options)
+        .linear_solver(&mut multigrid)
+        .run()
+        .unwrap();
+    let scale = direct.displacement.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let worst = direct
+        .displacement
+        .iter()
+        .zip(&iterative.displacement)
+        .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+    // Both stop at ‖R‖ ≤ 1e-10 S; the states differ by that residual over the stiffness.
+    assert!(worst < 1e-7 * scale, "{worst:e} of {scale:e}");
+}
+
+#[test]
+fn multigrid_refuses_higher_degrees() {
+    let setup = eighth_ball(4, 2, 1.25, &SYMMETRY);
+    assert!(GeometricMultigrid::new(&setup.space, &setup.dofs, MultigridOptions::default()).is_err());
+}
