@@ -1,13 +1,17 @@
 //! Geometric multigrid against the direct solver on the growing sphere's first Newton system
-//! (docs/solver.md, "Multigrid"): the eighth ball R on [0, 1.25]³, Q1, Neo-Hookean λ = 10,
+//! (docs/solver.md, "Multigrid"): the eighth ball R on [0, 1.25]³, Q1 (or Q2), Neo-Hookean λ = 10,
 //! μ = 1, ϑ = 1 + 0.3 r, the ghost penalty γ = 0.1, the tangent at rest and the load of the
 //! grown state. Per row: CG iterations of the V-cycle preconditioner to 1e-10, levels,
 //! time (set-up + CG) against one Cholesky (nested dissection), and the difference of the
 //! solutions.
 //!
 //! ```text
-//! cargo run --release --example multigrid [-- --max-n 64] [--cuts]
+//! cargo run --release --example multigrid [-- --max-n 64] [--degree 2] [--cuts]
 //! ```
+//!
+//! `--degree 2`: Q2, whose first coarse level is Q1 on the same grid (the Q2 node lattice
+//! is the Q1 lattice of the grid refined once, so the trilinear prolongation is the exact
+//! embedding of Q1 in Q2: p-multigrid by the same transfer); n·p ≤ max-n.
 //!
 //! `--cuts`: n = 16 with the radius moved by fractions of h (down to 1e-6 of a cell), the
 //! iteration count against the cut position.
@@ -33,16 +37,16 @@ struct Row {
     difference: f64,
 }
 
-fn measure(n: usize, radius: f64, direct: bool) -> Result<Row, Box<dyn std::error::Error>> {
+fn measure(n: usize, degree: usize, radius: f64, direct: bool) -> Result<Row, Box<dyn std::error::Error>> {
     let grid = Grid::new([0.0; 3], [1.25; 3], [n; 3])?;
-    let space = LagrangeSpace::new(grid.clone(), 1)?;
+    let space = LagrangeSpace::new(grid.clone(), degree)?;
     let ball = DiscreteLevelSet::interpolate(space.clone(), &Sphere::new([0.0; 3], radius)?);
     let options = RuleOptions {
-        geometry_degree: 1,
-        interior_order: 2,
+        geometry_degree: degree,
+        interior_order: degree + 1,
         surface: false,
     };
-    let rules = CellRules::build(&grid, &ball, &Saye::new(3)?, options)?;
+    let rules = CellRules::build(&grid, &ball, &Saye::new(degree + 2)?, options)?;
     let dofs = DofMap::new(&space, &rules, &["x_min", "y_min", "z_min"])?;
     let material = GrowthMaterial::new(
         NeoHookean::new(10.0, 1.0)?,
@@ -63,7 +67,7 @@ fn measure(n: usize, radius: f64, direct: bool) -> Result<Row, Box<dyn std::erro
         .map(|r| -r)
         .collect();
     let start = Instant::now();
-    let mut multigrid = GeometricMultigrid::new(&space, &dofs, MultigridOptions::default())?;
+    let mut multigrid = GeometricMultigrid::new(&space, &dofs, MultigridOptions::for_degree(degree))?;
     let x = multigrid.solve(k, &b)?.x;
     let multigrid_seconds = start.elapsed().as_secs_f64();
     let statistics = multigrid.statistics();
@@ -99,18 +103,22 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         None => 48,
     };
     let cuts = args.iter().any(|a| a == "--cuts");
+    let degree: usize = match args.iter().position(|a| a == "--degree") {
+        Some(i) => args.get(i + 1).ok_or("--degree needs a value")?.parse()?,
+        None => 1,
+    };
     let mut rows = Vec::new();
     if cuts {
         let h = 1.25 / 16.0;
         for fraction in [0.0, 1e-6, 1e-3, 0.1, 0.25, 0.5, 0.75, 0.999] {
-            rows.push(measure(16, 1.0 + fraction * h, false)?);
+            rows.push(measure(16, degree, 1.0 + fraction * h, false)?);
         }
     } else {
         for n in [8usize, 16, 24, 32, 48, 64, 96, 128]
             .into_iter()
-            .filter(|&n| n <= max_n)
+            .filter(|&n| n * degree <= max_n)
         {
-            rows.push(measure(n, 1.0, n <= 64)?);
+            rows.push(measure(n, degree, 1.0, n * degree <= 64)?);
         }
     }
     println!("| n | R | dofs | levels | coarse dofs | CG iterations | multigrid (s) | of it set-up (s) | Cholesky (s) | max |Δx|/max |x| |");

@@ -6,7 +6,9 @@
 //!   (trilinear prolongation P: a fine vertex at an even lattice index per axis takes the
 //!   coarse vertex there, one at an odd index the mean of its two neighbours), so the coarse
 //!   space reproduces every linear field, the rigid-body modes included. Coarsening stops at
-//!   [`MultigridOptions::coarse_dofs`] unknowns or when a cell count per axis is odd.
+//!   [`MultigridOptions::coarse_dofs`] unknowns, when a cell count per axis is odd or below 4,
+//!   or when the coarse grid no longer resolves the body (more than half as many nodes as the
+//!   fine level: the interpolation would be nearly rank-deficient).
 //! - **Constraints.** A fine dof that a symmetry plane or a fixed face holds has a zero row
 //!   in P; a coarse dof is held when the fine dof at its position is (or, where no fine node
 //!   sits there, when every fine dof it interpolates to is), and has a zero column in P and a
@@ -19,7 +21,9 @@
 //!   (deterministic); the same polynomial before and after the coarse correction, so the
 //!   V-cycle is symmetric and preconditions CG.
 //!
-//! Q1 only here; higher degrees through p-multigrid are not yet there.
+//! Q1 and Q2. For Q2 the first coarse level is Q1 on the same grid: the Q2 node lattice is
+//! the Q1 lattice of the grid refined once, so the same trilinear prolongation is the exact
+//! embedding of Q1 in Q2 (p-multigrid by the h-transfer). Q3 is not there yet.
 
 use crate::{CholeskySolver, DofMap, Factorisation, LinalgError, LinearSolution, LinearSolver, Ordering, SolverError};
 use faer::sparse::linalg::matmul::sparse_sparse_matmul;
@@ -43,6 +47,18 @@ pub struct MultigridOptions {
     pub tolerance: f64,
     /// Power iterations of the λ_max estimate. Default 20.
     pub power_iterations: usize,
+}
+
+impl MultigridOptions {
+    /// The defaults with the smoothing degree measured best for the element degree p: 3 for
+    /// Q1, 5 for Q2 (examples/multigrid.rs: Q2 n = 16, 27 → 23 iterations, 4.1 → 3.5 s; Q1
+    /// n = 64, 12 → 9 iterations but 3.6 → 4.2 s).
+    pub fn for_degree(p: usize) -> Self {
+        Self {
+            smoothing_degree: if p >= 2 { 5 } else { 3 },
+            ..Self::default()
+        }
+    }
 }
 
 impl Default for MultigridOptions {
@@ -127,11 +143,11 @@ struct LevelNodes {
 impl GeometricMultigrid {
     /// The hierarchy of `dofs` on the Q1 `space`. Errors for another degree.
     pub fn new(space: &LagrangeSpace<3>, dofs: &DofMap, options: MultigridOptions) -> Result<Self, SolverError> {
-        if space.degree() != 1 {
+        if space.degree() > 2 {
             return Err(SolverError::InvalidParameter {
                 name: "degree",
                 reason: format!(
-                    "geometric multigrid works on Q1 (p-multigrid is not there yet), got Q{}",
+                    "geometric multigrid works on Q1 and Q2 (p-multigrid from Q3 is not there yet), got Q{}",
                     space.degree()
                 ),
             });
@@ -153,8 +169,13 @@ impl GeometricMultigrid {
         };
         let mut transfers = Vec::new();
         let mut lattices = vec![nodes.lattice.clone()];
-        while 3 * nodes.lattice.len() > options.coarse_dofs && nodes.dims.iter().all(|&d| d >= 3 && (d - 1) % 2 == 0) {
+        while 3 * nodes.lattice.len() > options.coarse_dofs && nodes.dims.iter().all(|&d| d >= 9 && (d - 1) % 2 == 0) {
             let (transfer, coarse) = coarsen(&nodes)?;
+            if 2 * coarse.lattice.len() > nodes.lattice.len() {
+                // The coarse grid no longer resolves the body (its nodes are not fewer than
+                // half the fine ones): its interpolation would be (nearly) rank-deficient.
+                break;
+            }
             transfers.push(transfer);
             lattices.push(coarse.lattice.clone());
             nodes = coarse;
@@ -226,7 +247,13 @@ fn v_cycle(
     b: &[f64],
 ) -> Result<Vec<f64>, LinalgError> {
     if l + 1 == levels.len() {
-        return Ok(coarse.solve(levels[l].a.as_ref(), b)?.x);
+        return coarse.solve(levels[l].a.as_ref(), b).map(|s| s.x).map_err(|e| {
+            LinalgError::Failed(format!(
+                "the coarsest multigrid level ({} unknowns) could not be factored ({e}): a grid that coarse no \
+                 longer resolves the body; raise `coarse_dofs`",
+                b.len()
+            ))
+        });
     }
     let level = &levels[l];
     let transfer = &transfers[l];

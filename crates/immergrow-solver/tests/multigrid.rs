@@ -7,9 +7,7 @@ mod common;
 
 use common::{eighth_ball, material, radial};
 use immergrow_solver::stabilization::GhostPenalty;
-use immergrow_solver::{
-    CholeskySolver, GeometricMultigrid, LinearSolver, MultigridOptions, Newton, NewtonOptions, Ordering, Problem,
-};
+use immergrow_solver::{GeometricMultigrid, LinearSolver, MultigridOptions, Newton, NewtonOptions, Problem};
 
 const SYMMETRY: [&str; 3] = ["x_min", "y_min", "z_min"];
 
@@ -54,11 +52,15 @@ fn the_prolongation_reproduces_linear_fields() {
     }
 }
 
-#[test]
-fn multigrid_cg_matches_cholesky_with_bounded_iterations() {
+/// The first system of the growing sphere (K at rest, the grown state's load), the ghost
+/// penalty on, Q`degree` on n = `ns` cells with coarsening to `coarse_dofs`: multigrid CG
+/// meets its contract on the true residual, ‖b − K x‖ ≤ 1e-10 ‖b‖ (computed here, not CG's
+/// recursive residual), and is exactly zero at the held dofs; returns the iterations. (The
+/// state Newton reaches with it is compared with the direct solver's below.)
+fn iterations_to_the_residual(degree: usize, ns: &[usize], coarse_dofs: usize) -> Vec<usize> {
     let mut iterations = Vec::new();
-    for n in [16, 32] {
-        let setup = eighth_ball(n, 1, 1.25, &SYMMETRY);
+    for &n in ns {
+        let setup = eighth_ball(n, degree, 1.25, &SYMMETRY);
         let material = material(10.0, 1.0, |x| 1.0 + 0.3 * radial(x));
         let ghost = GhostPenalty::new(&setup.space, &setup.dofs, &setup.rules, 0.1, 1.0).unwrap();
         let problem = Problem::new(&setup.space, &setup.rules, &setup.dofs, &material)
@@ -69,13 +71,25 @@ fn multigrid_cg_matches_cholesky_with_bounded_iterations() {
         let values = problem.assemble(&u, 0.0, 0.0, true).unwrap().tangent.unwrap();
         let k = problem.matrix(&values).unwrap();
         let b: Vec<f64> = problem.residual(&u, 1.0, 1.0).unwrap().iter().map(|r| -r).collect();
-        let mut multigrid = GeometricMultigrid::new(&setup.space, &setup.dofs, MultigridOptions::default()).unwrap();
-        assert!(multigrid.levels() >= 2);
+        let options = MultigridOptions {
+            coarse_dofs,
+            ..MultigridOptions::for_degree(degree)
+        };
+        let mut multigrid = GeometricMultigrid::new(&setup.space, &setup.dofs, options).unwrap();
+        assert!(
+            multigrid.levels() >= 2,
+            "Q{degree} n = {n}: {} levels",
+            multigrid.levels()
+        );
         let x = multigrid.solve(k, &b).unwrap().x;
-        let y = CholeskySolver::new(Ordering::Amd).solve(k, &b).unwrap().x;
-        let scale = y.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        let worst = x.iter().zip(&y).fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
-        assert!(worst < 1e-8 * scale, "n = {n}: {worst:e} of {scale:e}");
+        let kx = immergrow_solver::linear::matvec(k, &x);
+        let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+        let r: Vec<f64> = b.iter().zip(&kx).map(|(bi, ki)| bi - ki).collect();
+        assert!(
+            norm(&r) <= 1e-10 * norm(&b),
+            "Q{degree} n = {n}: residual {:e}",
+            norm(&r) / norm(&b)
+        );
         for (d, xd) in x.iter().enumerate() {
             if setup.dofs.is_constrained(d) {
                 assert_eq!(*xd, 0.0, "held dof {d}");
@@ -83,7 +97,23 @@ fn multigrid_cg_matches_cholesky_with_bounded_iterations() {
         }
         iterations.push(multigrid.statistics().iterations);
     }
+    iterations
+}
+
+/// Q1: the iterations do not grow from n = 16 to 32 (the V-cycle's h-independence: at most 2
+/// more; docs/solver.md has n = 8 … 128 and the solutions against Cholesky).
+#[test]
+fn multigrid_cg_meets_its_residual_with_bounded_iterations() {
+    let iterations = iterations_to_the_residual(1, &[16, 32], MultigridOptions::default().coarse_dofs);
     assert!(iterations[1] <= iterations[0] + 2, "iterations {iterations:?}");
+}
+
+/// Q2 through its Q1 level (p-multigrid): the same, from n = 8 (Q2 → Q1) to 16 (Q2 → Q1 →
+/// Q1 on n = 8).
+#[test]
+fn q2_multigrid_meets_its_residual_with_bounded_iterations() {
+    let iterations = iterations_to_the_residual(2, &[8, 16], MultigridOptions::default().coarse_dofs);
+    assert!(iterations[1] <= iterations[0] + 3, "iterations {iterations:?}");
 }
 
 /// Newton on the growing sphere with the multigrid solver (inexact: the forcing terms)
@@ -118,7 +148,7 @@ fn newton_with_multigrid_reaches_the_direct_solution() {
 }
 
 #[test]
-fn multigrid_refuses_higher_degrees() {
-    let setup = eighth_ball(4, 2, 1.25, &SYMMETRY);
+fn multigrid_refuses_q3() {
+    let setup = eighth_ball(4, 3, 1.25, &SYMMETRY);
     assert!(GeometricMultigrid::new(&setup.space, &setup.dofs, MultigridOptions::default()).is_err());
 }

@@ -47,9 +47,10 @@ fn multigrid_reaches_the_direct_solvers_probes() {
 }
 
 #[test]
-fn multigrid_needs_q1_and_a_symmetric_tangent() {
-    let q2 = Scene::from_toml_str(&sphere("multigrid", "degree = 2"), "mg.toml").unwrap_err();
-    assert_eq!(q2.key, "solver.linear", "{q2}");
+fn multigrid_needs_q1_or_q2_and_a_symmetric_tangent() {
+    let q3 = Scene::from_toml_str(&sphere("multigrid", "degree = 3"), "mg.toml").unwrap_err();
+    assert_eq!(q3.key, "solver.linear", "{q3}");
+    assert!(Scene::from_toml_str(&sphere("multigrid", "degree = 2"), "mg.toml").is_ok());
     let nitsche = sphere("multigrid", "").replace(
         "[solver]",
         "[boundary.surface]\nmethod = \"nitsche\"\ndisplacement = [\"0\", \"0\", \"0\"]\n[solver]",

@@ -48,7 +48,7 @@ pub(super) fn linear_solver<H: Hyperelastic + Sync, L: GrowthLaw + Sync>(
                 });
             }
             Box::new(
-                GeometricMultigrid::new(space, dofs, MultigridOptions::default())
+                GeometricMultigrid::new(space, dofs, MultigridOptions::for_degree(space.degree()))
                     .map_err(|e| RunError::setting("solver.linear", e))?,
             )
         }

@@ -27,7 +27,7 @@ pub enum LinearMethod {
     /// needs immergrow built with the `petsc` feature.
     Petsc,
     /// CG preconditioned by a geometric multigrid V-cycle on the background grid
-    /// ([`immergrow_solver::GeometricMultigrid`]): Q1, a symmetric tangent, one process.
+    /// ([`immergrow_solver::GeometricMultigrid`]): Q1 or Q2, a symmetric tangent, one process.
     Multigrid,
 }
 
@@ -364,11 +364,11 @@ pub(crate) fn validate(scene: &Scene) -> Result<(), SceneProblem> {
             SceneProblem::invalid("solver.max_iterations", "at least 1 Newton iteration is needed").with_value(0usize),
         );
     }
-    if s.linear == LinearMethod::Multigrid && scene.mesh.degree != 1 {
+    if s.linear == LinearMethod::Multigrid && scene.mesh.degree > 2 {
         return Err(SceneProblem::invalid(
             "solver.linear",
-            "\"multigrid\" works on Q1 meshes (mesh.degree = 1); p-multigrid for Q2 and Q3 is not there yet: use \
-             \"auto\" or \"petsc\"",
+            "\"multigrid\" works on Q1 and Q2 meshes (mesh.degree = 1 or 2); p-multigrid from Q3 is not there yet: \
+             use \"auto\" or \"petsc\"",
         )
         .with_value(scene.mesh.degree));
     }
