@@ -29,7 +29,14 @@ use crate::{CholeskySolver, DofMap, Factorisation, LinalgError, LinearSolution, 
 use faer::sparse::linalg::matmul::sparse_sparse_matmul;
 use faer::sparse::{SparseColMat, SparseColMatRef, SymbolicSparseColMat, Triplet};
 use immergrow_mesh::LagrangeSpace;
+use rayon::prelude::*;
 use std::collections::BTreeMap;
+
+/// CG iterations with kept levels at least before they are rebuilt.
+pub const REUSE_MIN_ITERATIONS: usize = 20;
+
+/// The relative residual of the coarsest level's solves inside a V-cycle.
+const COARSE_TOLERANCE: f64 = 1e-12;
 
 /// The settings of [`GeometricMultigrid`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -47,6 +54,9 @@ pub struct MultigridOptions {
     pub tolerance: f64,
     /// Power iterations of the λ_max estimate. Default 20.
     pub power_iterations: usize,
+    /// Keep the levels of a solve to precondition the next systems (Newton's) until they no
+    /// longer pay; [`LinearSolver::restart`] drops them. Default true.
+    pub reuse_levels: bool,
 }
 
 impl MultigridOptions {
@@ -70,6 +80,7 @@ impl Default for MultigridOptions {
             max_iterations: 500,
             tolerance: 1e-10,
             power_iterations: 20,
+            reuse_levels: true,
         }
     }
 }
@@ -108,6 +119,8 @@ pub struct MultigridStatistics {
     pub setup_seconds: f64,
     /// Seconds in CG.
     pub solve_seconds: f64,
+    /// Whether the levels of an earlier system preconditioned this one.
+    pub reused: bool,
 }
 
 /// CG preconditioned by a geometric V-cycle (see the module documentation), for the
@@ -121,6 +134,8 @@ pub struct GeometricMultigrid {
     coarse: CholeskySolver,
     forcing: Option<f64>,
     statistics: MultigridStatistics,
+    /// The levels of the last fresh solve and its iterations ([`MultigridOptions::reuse_levels`]).
+    kept: Option<(Vec<Level>, usize)>,
 }
 
 impl std::fmt::Debug for GeometricMultigrid {
@@ -187,6 +202,7 @@ impl GeometricMultigrid {
             coarse: CholeskySolver::new(Ordering::Amd),
             forcing: None,
             statistics: MultigridStatistics::default(),
+            kept: None,
         })
     }
 
@@ -212,7 +228,9 @@ impl GeometricMultigrid {
         self.statistics
     }
 
-    fn build_levels(&self, k: SparseColMatRef<'_, u32, f64>) -> Result<Vec<Level>, LinalgError> {
+    fn build_levels(&mut self, k: SparseColMatRef<'_, u32, f64>) -> Result<Vec<Level>, LinalgError> {
+        // A new coarsest operator: the factor of the last one is not to be reused.
+        self.coarse.restart();
         let mut levels = Vec::with_capacity(self.transfers.len() + 1);
         let symbolic = SymbolicSparseColMat::new_checked(
             k.nrows(),
@@ -247,7 +265,13 @@ fn v_cycle(
     b: &[f64],
 ) -> Result<Vec<f64>, LinalgError> {
     if l + 1 == levels.len() {
-        return coarse.solve(levels[l].a.as_ref(), b).map(|s| s.x).map_err(|e| {
+        // The factor of this hierarchy's coarsest operator, kept from its first solve: CG
+        // preconditioned by the exact factor stops after one iteration.
+        let a = levels[l].a.as_ref();
+        if let Some(solution) = coarse.solve_with_kept_factor(a, b, 2, COARSE_TOLERANCE)? {
+            return Ok(solution.x);
+        }
+        return coarse.solve(a, b).map(|s| s.x).map_err(|e| {
             LinalgError::Failed(format!(
                 "the coarsest multigrid level ({} unknowns) could not be factored ({e}): a grid that coarse no \
                  longer resolves the body; raise `coarse_dofs`",
@@ -259,11 +283,13 @@ fn v_cycle(
     let transfer = &transfers[l];
     let mut x = vec![0.0; b.len()];
     level.smooth(&mut x, b, options);
-    let ax = matvec(level.a.as_ref(), &x);
+    let ax = column_dots(level.a.as_ref(), &x);
     let residual: Vec<f64> = b.iter().zip(&ax).map(|(bi, ai)| bi - ai).collect();
-    let coarse_b = matvec(transfer.r.as_ref(), &residual);
+    // Pᵀ r and P x as column dot products of P and of Pᵀ: in parallel, each entry by one
+    // thread.
+    let coarse_b = column_dots(transfer.p.as_ref(), &residual);
     let coarse_x = v_cycle(transfers, levels, coarse, options, l + 1, &coarse_b)?;
-    for (xi, ci) in x.iter_mut().zip(matvec(transfer.p.as_ref(), &coarse_x)) {
+    for (xi, ci) in x.iter_mut().zip(column_dots(transfer.r.as_ref(), &coarse_x)) {
         *xi += ci;
     }
     level.smooth(&mut x, b, options);
@@ -282,14 +308,18 @@ impl Level {
         Ok(level)
     }
 
-    /// z = D⁻¹ r.
+    /// z = D⁻¹ r (node by node, in parallel).
     fn precondition(&self, r: &[f64]) -> Vec<f64> {
         let mut z = vec![0.0; r.len()];
-        for (i, block) in self.inverse_blocks.iter().enumerate() {
-            for row in 0..3 {
-                z[3 * i + row] = (0..3).map(|c| block[3 * row + c] * r[3 * i + c]).sum();
-            }
-        }
+        z.par_chunks_mut(3)
+            .zip(r.par_chunks(3))
+            .zip(self.inverse_blocks.par_iter())
+            .with_min_len(1024)
+            .for_each(|((zi, ri), block)| {
+                for row in 0..3 {
+                    zi[row] = (0..3).map(|c| block[3 * row + c] * ri[c]).sum();
+                }
+            });
         z
     }
 
@@ -299,7 +329,7 @@ impl Level {
         let mut v: Vec<f64> = (0..n).map(|i| 1.0 + ((i * 7919) % 97) as f64 / 97.0).collect();
         let mut lambda = 1.0;
         for _ in 0..iterations.max(1) {
-            let w = self.precondition(&matvec(self.a.as_ref(), &v));
+            let w = self.precondition(&column_dots(self.a.as_ref(), &v));
             let norm_v = norm(&v);
             let norm_w = norm(&w);
             if !(norm_w > 0.0 && norm_w.is_finite()) {
@@ -322,7 +352,7 @@ impl Level {
         let sigma = theta / delta;
         let mut rho = 1.0 / sigma;
         let residual = |x: &[f64]| -> Vec<f64> {
-            let ax = matvec(self.a.as_ref(), x);
+            let ax = column_dots(self.a.as_ref(), x);
             b.iter().zip(&ax).map(|(bi, ai)| bi - ai).collect()
         };
         let mut d: Vec<f64> = self.precondition(&residual(x)).iter().map(|z| z / theta).collect();
@@ -346,74 +376,133 @@ impl LinearSolver for GeometricMultigrid {
         "multigrid"
     }
 
-    /// CG with the V-cycle to the relative residual max(tolerance, forcing).
+    /// CG with the V-cycle to the relative residual max(tolerance, forcing). With
+    /// [`MultigridOptions::reuse_levels`] the coarse operators, smoothers and coarse factor of
+    /// the last system precondition this one first; they are rebuilt when CG with them does
+    /// not converge within twice the iterations of the fresh solve they were built for (at
+    /// least [`REUSE_MIN_ITERATIONS`]).
     fn solve(&mut self, k: SparseColMatRef<'_, u32, f64>, b: &[f64]) -> Result<LinearSolution, LinalgError> {
         let start = std::time::Instant::now();
-        let levels = self.build_levels(k)?;
-        let setup_seconds = start.elapsed().as_secs_f64();
         let tolerance = self
             .forcing
             .take()
             .map_or(self.options.tolerance, |eta| eta.max(self.options.tolerance));
-        let b_norm = norm(b);
-        let mut x = vec![0.0; b.len()];
-        let mut statistics = MultigridStatistics {
+        if let Some((levels, fresh_iterations)) = self.kept.take() {
+            let limit = (2 * fresh_iterations).max(REUSE_MIN_ITERATIONS);
+            let outcome = pcg(self, &levels, k, b, tolerance, limit)?;
+            if let Some((x, iterations, relative)) = outcome {
+                self.statistics = MultigridStatistics {
+                    levels: levels.len(),
+                    coarse_dofs: levels.last().map_or(0, |l| l.a.nrows()),
+                    iterations,
+                    relative_residual: relative,
+                    setup_seconds: 0.0,
+                    solve_seconds: start.elapsed().as_secs_f64(),
+                    reused: true,
+                };
+                self.kept = Some((levels, fresh_iterations));
+                return Ok(solution(x, iterations));
+            }
+        }
+        let levels = self.build_levels(k)?;
+        let setup_seconds = start.elapsed().as_secs_f64();
+        let max_iterations = self.options.max_iterations;
+        let (x, iterations, relative) = pcg(self, &levels, k, b, tolerance, max_iterations)?.ok_or_else(|| {
+            LinalgError::Failed(format!(
+                "multigrid CG did not reach {tolerance:e} in {max_iterations} iterations"
+            ))
+        })?;
+        self.statistics = MultigridStatistics {
             levels: levels.len(),
             coarse_dofs: levels.last().map_or(0, |l| l.a.nrows()),
+            iterations,
+            relative_residual: relative,
             setup_seconds,
-            ..MultigridStatistics::default()
+            solve_seconds: start.elapsed().as_secs_f64() - setup_seconds,
+            reused: false,
         };
-        if b_norm == 0.0 {
-            self.statistics = statistics;
-            return Ok(solution(x, 0));
+        if self.options.reuse_levels {
+            self.kept = Some((levels, iterations));
         }
-        let mut r = b.to_vec();
-        let mut z = v_cycle(&self.transfers, &levels, &mut self.coarse, &self.options, 0, &r)?;
-        let mut p = z.clone();
-        let mut rz = dot(&r, &z);
-        let fine = levels[0].a.as_ref();
-        for iteration in 1..=self.options.max_iterations {
-            let ap = matvec(fine, &p);
-            let curvature = dot(&p, &ap);
-            if !(curvature > 0.0 && curvature.is_finite()) {
-                return Err(LinalgError::Failed(format!(
-                    "multigrid CG: non-positive curvature {curvature:e} at iteration {iteration} (the tangent is not SPD)"
-                )));
-            }
-            let alpha = rz / curvature;
-            for ((xi, ri), (pi, api)) in x.iter_mut().zip(r.iter_mut()).zip(p.iter().zip(&ap)) {
-                *xi += alpha * pi;
-                *ri -= alpha * api;
-            }
-            let relative = norm(&r) / b_norm;
-            if relative <= tolerance {
-                statistics.iterations = iteration;
-                statistics.relative_residual = relative;
-                statistics.solve_seconds = start.elapsed().as_secs_f64() - setup_seconds;
-                self.statistics = statistics;
-                return Ok(solution(x, iteration));
-            }
-            z = v_cycle(&self.transfers, &levels, &mut self.coarse, &self.options, 0, &r)?;
-            let rz_next = dot(&r, &z);
-            let beta = rz_next / rz;
-            rz = rz_next;
-            for (pi, zi) in p.iter_mut().zip(&z) {
-                *pi = zi + beta * *pi;
-            }
-        }
-        Err(LinalgError::Failed(format!(
-            "multigrid CG did not reach {tolerance:e} in {} iterations",
-            self.options.max_iterations
-        )))
+        Ok(solution(x, iterations))
+    }
+
+    /// Forgets the kept levels and coarse factor: the next solve depends on its matrix alone
+    /// (Newton calls it after every converged step, so that a resumed run is bitwise the
+    /// uninterrupted one).
+    fn restart(&mut self) {
+        self.kept = None;
+        self.coarse.restart();
     }
 
     fn reset(&mut self) {
+        self.kept = None;
         self.coarse.reset();
     }
 
     fn set_forcing(&mut self, eta: f64) {
         self.forcing = Some(eta.min(crate::linear::MAX_FORCING));
     }
+}
+
+/// CG for `k x = b` from 0 preconditioned by the V-cycle of `levels`, to the true relative
+/// residual `tolerance` within `max_iterations`: (x, iterations, relative residual), or
+/// `None` without convergence. Non-positive curvature (K not SPD) is an error.
+fn pcg(
+    multigrid: &mut GeometricMultigrid,
+    levels: &[Level],
+    k: SparseColMatRef<'_, u32, f64>,
+    b: &[f64],
+    tolerance: f64,
+    max_iterations: usize,
+) -> Result<Option<(Vec<f64>, usize, f64)>, LinalgError> {
+    let b_norm = norm(b);
+    let mut x = vec![0.0; b.len()];
+    if b_norm == 0.0 {
+        return Ok(Some((x, 0, 0.0)));
+    }
+    let GeometricMultigrid {
+        transfers,
+        coarse,
+        options,
+        ..
+    } = multigrid;
+    let mut r = b.to_vec();
+    let mut z = v_cycle(transfers, levels, coarse, options, 0, &r)?;
+    let mut p = z.clone();
+    let mut rz = dot(&r, &z);
+    for iteration in 1..=max_iterations {
+        let kp = column_dots(k, &p);
+        let curvature = dot(&p, &kp);
+        if !(curvature > 0.0 && curvature.is_finite()) {
+            return Err(LinalgError::Failed(format!(
+                "multigrid CG: non-positive curvature {curvature:e} at iteration {iteration} (the tangent is not SPD)"
+            )));
+        }
+        let alpha = rz / curvature;
+        for ((xi, ri), (pi, kpi)) in x.iter_mut().zip(r.iter_mut()).zip(p.iter().zip(&kp)) {
+            *xi += alpha * pi;
+            *ri -= alpha * kpi;
+        }
+        let mut relative = norm(&r) / b_norm;
+        if relative <= tolerance {
+            // Confirm on the true residual (the recursive one drifts).
+            let kx = matvec(k, &x);
+            r = b.iter().zip(&kx).map(|(bi, ki)| bi - ki).collect();
+            relative = norm(&r) / b_norm;
+            if relative <= tolerance {
+                return Ok(Some((x, iteration, relative)));
+            }
+        }
+        z = v_cycle(transfers, levels, coarse, options, 0, &r)?;
+        let rz_next = dot(&r, &z);
+        let beta = rz_next / rz;
+        rz = rz_next;
+        for (pi, zi) in p.iter_mut().zip(&z) {
+            *pi = zi + beta * *pi;
+        }
+    }
+    Ok(None)
 }
 
 fn solution(x: Vec<f64>, iterations: usize) -> LinearSolution {
@@ -527,7 +616,9 @@ fn coarsen(fine: &LevelNodes) -> Result<(Transfer, LevelNodes), SolverError> {
 /// Pᵀ A P with a unit diagonal at the held coarse dofs (whose columns and rows are empty).
 fn galerkin(a: SparseColMatRef<'_, u32, f64>, transfer: &Transfer) -> Result<SparseColMat<u32, f64>, LinalgError> {
     let failed = |e: faer::sparse::FaerError| LinalgError::Failed(format!("Galerkin product: {e:?}"));
-    let par = faer::Par::Seq;
+    // Each column of a product is computed by one task: the result does not depend on the
+    // thread count.
+    let par = faer::Par::rayon(0);
     let ap = sparse_sparse_matmul(a, transfer.p.as_ref(), 1.0, par).map_err(failed)?;
     let rap = sparse_sparse_matmul(transfer.r.as_ref(), ap.as_ref(), 1.0, par).map_err(failed)?;
     if transfer.held.is_empty() {
@@ -597,6 +688,24 @@ fn inverse_node_blocks(a: SparseColMatRef<'_, u32, f64>) -> Result<Vec<[f64; 9]>
 
 fn matvec(a: SparseColMatRef<'_, u32, f64>, x: &[f64]) -> Vec<f64> {
     crate::linear::matvec(a, x)
+}
+
+/// Aᵀ x: the dot product of every column of `a` with `x`, in parallel (each entry by one
+/// thread, so the result does not depend on the thread count); A x for a symmetric `a`.
+fn column_dots(a: SparseColMatRef<'_, u32, f64>, x: &[f64]) -> Vec<f64> {
+    let (col_ptr, row_idx, values) = (a.symbolic().col_ptr(), a.symbolic().row_idx(), a.val());
+    (0..a.ncols())
+        .into_par_iter()
+        .with_min_len(4096)
+        .map(|j| {
+            let range = col_ptr[j] as usize..col_ptr[j + 1] as usize;
+            row_idx[range.clone()]
+                .iter()
+                .zip(&values[range])
+                .map(|(&i, v)| v * x[i as usize])
+                .sum()
+        })
+        .collect()
 }
 
 fn dot(a: &[f64], b: &[f64]) -> f64 {

@@ -152,3 +152,63 @@ fn multigrid_refuses_q3() {
     let setup = eighth_ball(4, 3, 1.25, &SYMMETRY);
     assert!(GeometricMultigrid::new(&setup.space, &setup.dofs, MultigridOptions::default()).is_err());
 }
+
+/// The solve does not depend on the number of threads, bit for bit (every parallel product
+/// computes each entry on one thread).
+#[test]
+fn multigrid_is_bitwise_the_same_on_1_and_2_threads() {
+    let setup = eighth_ball(16, 1, 1.25, &SYMMETRY);
+    let material = material(10.0, 1.0, |x| 1.0 + 0.3 * radial(x));
+    let ghost = GhostPenalty::new(&setup.space, &setup.dofs, &setup.rules, 0.1, 1.0).unwrap();
+    let problem = Problem::new(&setup.space, &setup.rules, &setup.dofs, &material)
+        .unwrap()
+        .with_constant_form(&ghost)
+        .unwrap();
+    let u = vec![0.0; setup.dofs.n_dofs()];
+    let values = problem.assemble(&u, 0.0, 0.0, true).unwrap().tangent.unwrap();
+    let k = problem.matrix(&values).unwrap();
+    let b: Vec<f64> = problem.residual(&u, 1.0, 1.0).unwrap().iter().map(|r| -r).collect();
+    let solve = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| {
+            let mut multigrid =
+                GeometricMultigrid::new(&setup.space, &setup.dofs, MultigridOptions::default()).unwrap();
+            multigrid.solve(k, &b).unwrap().x
+        })
+    };
+    assert_eq!(solve(1), solve(2));
+}
+
+/// The levels of one system precondition the next (Newton's next tangent) while CG with them
+/// converges, to the same true residual; `restart` drops them, so the next solve is fresh and
+/// equal, bit for bit, to a first solve of the same system.
+#[test]
+fn kept_levels_precondition_the_next_system_until_restart() {
+    let setup = eighth_ball(16, 1, 1.25, &SYMMETRY);
+    let material = material(10.0, 1.0, |x| 1.0 + 0.3 * radial(x));
+    let ghost = GhostPenalty::new(&setup.space, &setup.dofs, &setup.rules, 0.1, 1.0).unwrap();
+    let problem = Problem::new(&setup.space, &setup.rules, &setup.dofs, &material)
+        .unwrap()
+        .with_constant_form(&ghost)
+        .unwrap();
+    let u0 = vec![0.0; setup.dofs.n_dofs()];
+    let first = problem.assemble(&u0, 0.0, 0.0, true).unwrap().tangent.unwrap();
+    // The next system: the tangent at a small growth (t = 0.1), as a Newton step sees it.
+    let second = problem.assemble(&u0, 0.1, 0.1, true).unwrap().tangent.unwrap();
+    let b: Vec<f64> = problem.residual(&u0, 1.0, 1.0).unwrap().iter().map(|r| -r).collect();
+    let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+    let mut multigrid = GeometricMultigrid::new(&setup.space, &setup.dofs, MultigridOptions::default()).unwrap();
+    multigrid.solve(problem.matrix(&first).unwrap(), &b).unwrap();
+    assert!(!multigrid.statistics().reused);
+    let k2 = problem.matrix(&second).unwrap();
+    let x = multigrid.solve(k2, &b).unwrap().x;
+    assert!(multigrid.statistics().reused, "{:?}", multigrid.statistics());
+    let kx = immergrow_solver::linear::matvec(k2, &x);
+    let r: Vec<f64> = b.iter().zip(&kx).map(|(bi, ki)| bi - ki).collect();
+    assert!(norm(&r) <= 1e-10 * norm(&b));
+    multigrid.restart();
+    let again = multigrid.solve(k2, &b).unwrap().x;
+    assert!(!multigrid.statistics().reused);
+    let mut fresh = GeometricMultigrid::new(&setup.space, &setup.dofs, MultigridOptions::default()).unwrap();
+    assert_eq!(again, fresh.solve(k2, &b).unwrap().x);
+}
