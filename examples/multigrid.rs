@@ -6,12 +6,15 @@
 //! solutions.
 //!
 //! ```text
-//! cargo run --release --example multigrid [-- --max-n 64] [--degree 2] [--cuts]
+//! cargo run --release --example multigrid [-- --max-n 64] [--degree 2] [--alpha 1e-3] [--cuts]
 //! ```
 //!
 //! `--degree 2`: Q2, whose first coarse level is Q1 on the same grid (the Q2 node lattice
 //! is the Q1 lattice of the grid refined once, so the trilinear prolongation is the exact
 //! embedding of Q1 in Q2: p-multigrid by the same transfer); n·p ≤ max-n.
+//!
+//! `--alpha A`: the finite cell α-method (fictitious part weighted by A) instead of the
+//! ghost penalty.
 //!
 //! `--cuts`: n = 16 with the radius moved by fractions of h (down to 1e-6 of a cell), the
 //! iteration count against the cut position.
@@ -37,7 +40,13 @@ struct Row {
     difference: f64,
 }
 
-fn measure(n: usize, degree: usize, radius: f64, direct: bool) -> Result<Row, Box<dyn std::error::Error>> {
+fn measure(
+    n: usize,
+    degree: usize,
+    radius: f64,
+    direct: bool,
+    alpha: Option<f64>,
+) -> Result<Row, Box<dyn std::error::Error>> {
     let grid = Grid::new([0.0; 3], [1.25; 3], [n; 3])?;
     let space = LagrangeSpace::new(grid.clone(), degree)?;
     let ball = DiscreteLevelSet::interpolate(space.clone(), &Sphere::new([0.0; 3], radius)?);
@@ -46,7 +55,11 @@ fn measure(n: usize, degree: usize, radius: f64, direct: bool) -> Result<Row, Bo
         interior_order: degree + 1,
         surface: false,
     };
-    let rules = CellRules::build(&grid, &ball, &Saye::new(degree + 2)?, options)?;
+    let saye = Saye::new(degree + 2)?;
+    let mut rules = CellRules::build(&grid, &ball, &saye, options)?;
+    if alpha.is_some() {
+        rules.build_fictitious(&ball, &saye, degree)?;
+    }
     let dofs = DofMap::new(&space, &rules, &["x_min", "y_min", "z_min"])?;
     let material = GrowthMaterial::new(
         NeoHookean::new(10.0, 1.0)?,
@@ -54,7 +67,10 @@ fn measure(n: usize, degree: usize, radius: f64, direct: bool) -> Result<Row, Bo
         EnergyConvention::PerReferenceVolume,
     );
     let ghost = GhostPenalty::new(&space, &dofs, &rules, 0.1, 1.0)?;
-    let problem = Problem::new(&space, &rules, &dofs, &material)?.with_constant_form(&ghost)?;
+    let problem = match alpha {
+        Some(alpha) => Problem::new(&space, &rules, &dofs, &material)?.with_fictitious_material(alpha)?,
+        None => Problem::new(&space, &rules, &dofs, &material)?.with_constant_form(&ghost)?,
+    };
     let u = vec![0.0; dofs.n_dofs()];
     // K at rest (t = 0: ϑ = 1, SPD) and the load −R(0) of the grown state (t = 1): the
     // tangent at u = 0 of the grown state is compressed and indefinite.
@@ -103,6 +119,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         None => 48,
     };
     let cuts = args.iter().any(|a| a == "--cuts");
+    let alpha: Option<f64> = match args.iter().position(|a| a == "--alpha") {
+        Some(i) => Some(args.get(i + 1).ok_or("--alpha needs a value")?.parse()?),
+        None => None,
+    };
     let degree: usize = match args.iter().position(|a| a == "--degree") {
         Some(i) => args.get(i + 1).ok_or("--degree needs a value")?.parse()?,
         None => 1,
@@ -111,14 +131,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     if cuts {
         let h = 1.25 / 16.0;
         for fraction in [0.0, 1e-6, 1e-3, 0.1, 0.25, 0.5, 0.75, 0.999] {
-            rows.push(measure(16, degree, 1.0 + fraction * h, false)?);
+            rows.push(measure(16, degree, 1.0 + fraction * h, false, alpha)?);
         }
     } else {
         for n in [8usize, 16, 24, 32, 48, 64, 96, 128]
             .into_iter()
             .filter(|&n| n * degree <= max_n)
         {
-            rows.push(measure(n, degree, 1.0, n * degree <= 64)?);
+            rows.push(measure(n, degree, 1.0, n * degree <= 64, alpha)?);
         }
     }
     println!("| n | R | dofs | levels | coarse dofs | CG iterations | multigrid (s) | of it set-up (s) | Cholesky (s) | max |Δx|/max |x| |");
