@@ -6,10 +6,48 @@
 mod common;
 
 use common::{eighth_ball, material, radial};
+use faer::sparse::{SparseColMat, SymbolicSparseColMat};
 use immergrow_solver::stabilization::GhostPenalty;
 use immergrow_solver::{GeometricMultigrid, LinearSolver, MultigridOptions, Newton, NewtonOptions, Problem};
 
 const SYMMETRY: [&str; 3] = ["x_min", "y_min", "z_min"];
+
+/// The growing sphere's first system on Q`degree`, n³ cells, the ghost penalty on: the
+/// tangent at u = 0 and growth load parameter `t` (t = 0: at rest, SPD), and the load
+/// b = −R(0) of the grown state (t = 1).
+struct FirstSystem {
+    setup: common::Setup,
+    k: SparseColMat<u32, f64>,
+    b: Vec<f64>,
+}
+
+fn first_system(n: usize, degree: usize, t: f64) -> FirstSystem {
+    let setup = eighth_ball(n, degree, 1.25, &SYMMETRY);
+    let material = material(10.0, 1.0, |x| 1.0 + 0.3 * radial(x));
+    let ghost = GhostPenalty::new(&setup.space, &setup.dofs, &setup.rules, 0.1, 1.0).unwrap();
+    let problem = Problem::new(&setup.space, &setup.rules, &setup.dofs, &material)
+        .unwrap()
+        .with_constant_form(&ghost)
+        .unwrap();
+    let u = vec![0.0; setup.dofs.n_dofs()];
+    let values = problem.assemble(&u, t, t, true).unwrap().tangent.unwrap();
+    let k = problem.matrix(&values).unwrap();
+    let symbolic = SymbolicSparseColMat::new_checked(
+        k.nrows(),
+        k.ncols(),
+        k.symbolic().col_ptr().to_vec(),
+        None,
+        k.symbolic().row_idx().to_vec(),
+    );
+    let k = SparseColMat::new(symbolic, values);
+    let b = problem.residual(&u, 1.0, 1.0).unwrap().iter().map(|r| -r).collect();
+    drop(problem);
+    FirstSystem { setup, k, b }
+}
+
+fn norm(v: &[f64]) -> f64 {
+    v.iter().map(|x| x * x).sum::<f64>().sqrt()
+}
 
 /// P of every level maps a linear field u(X) = a + B X on the coarse nodes to the same field
 /// on the fine nodes, exactly (trilinear interpolation is exact on linears): rigid
@@ -60,17 +98,8 @@ fn the_prolongation_reproduces_linear_fields() {
 fn iterations_to_the_residual(degree: usize, ns: &[usize], coarse_dofs: usize) -> Vec<usize> {
     let mut iterations = Vec::new();
     for &n in ns {
-        let setup = eighth_ball(n, degree, 1.25, &SYMMETRY);
-        let material = material(10.0, 1.0, |x| 1.0 + 0.3 * radial(x));
-        let ghost = GhostPenalty::new(&setup.space, &setup.dofs, &setup.rules, 0.1, 1.0).unwrap();
-        let problem = Problem::new(&setup.space, &setup.rules, &setup.dofs, &material)
-            .unwrap()
-            .with_constant_form(&ghost)
-            .unwrap();
-        let u = vec![0.0; setup.dofs.n_dofs()];
-        let values = problem.assemble(&u, 0.0, 0.0, true).unwrap().tangent.unwrap();
-        let k = problem.matrix(&values).unwrap();
-        let b: Vec<f64> = problem.residual(&u, 1.0, 1.0).unwrap().iter().map(|r| -r).collect();
+        let FirstSystem { setup, k, b } = first_system(n, degree, 0.0);
+        let k = k.as_ref();
         let options = MultigridOptions {
             coarse_dofs,
             ..MultigridOptions::for_degree(degree)
@@ -83,7 +112,6 @@ fn iterations_to_the_residual(degree: usize, ns: &[usize], coarse_dofs: usize) -
         );
         let x = multigrid.solve(k, &b).unwrap().x;
         let kx = immergrow_solver::linear::matvec(k, &x);
-        let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
         let r: Vec<f64> = b.iter().zip(&kx).map(|(bi, ki)| bi - ki).collect();
         assert!(
             norm(&r) <= 1e-10 * norm(&b),
@@ -157,17 +185,8 @@ fn multigrid_refuses_q3() {
 /// computes each entry on one thread).
 #[test]
 fn multigrid_is_bitwise_the_same_on_1_and_2_threads() {
-    let setup = eighth_ball(16, 1, 1.25, &SYMMETRY);
-    let material = material(10.0, 1.0, |x| 1.0 + 0.3 * radial(x));
-    let ghost = GhostPenalty::new(&setup.space, &setup.dofs, &setup.rules, 0.1, 1.0).unwrap();
-    let problem = Problem::new(&setup.space, &setup.rules, &setup.dofs, &material)
-        .unwrap()
-        .with_constant_form(&ghost)
-        .unwrap();
-    let u = vec![0.0; setup.dofs.n_dofs()];
-    let values = problem.assemble(&u, 0.0, 0.0, true).unwrap().tangent.unwrap();
-    let k = problem.matrix(&values).unwrap();
-    let b: Vec<f64> = problem.residual(&u, 1.0, 1.0).unwrap().iter().map(|r| -r).collect();
+    let FirstSystem { setup, k, b } = first_system(16, 1, 0.0);
+    let k = k.as_ref();
     let solve = |threads: usize| {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
         pool.install(|| {
@@ -184,23 +203,13 @@ fn multigrid_is_bitwise_the_same_on_1_and_2_threads() {
 /// equal, bit for bit, to a first solve of the same system.
 #[test]
 fn kept_levels_precondition_the_next_system_until_restart() {
-    let setup = eighth_ball(16, 1, 1.25, &SYMMETRY);
-    let material = material(10.0, 1.0, |x| 1.0 + 0.3 * radial(x));
-    let ghost = GhostPenalty::new(&setup.space, &setup.dofs, &setup.rules, 0.1, 1.0).unwrap();
-    let problem = Problem::new(&setup.space, &setup.rules, &setup.dofs, &material)
-        .unwrap()
-        .with_constant_form(&ghost)
-        .unwrap();
-    let u0 = vec![0.0; setup.dofs.n_dofs()];
-    let first = problem.assemble(&u0, 0.0, 0.0, true).unwrap().tangent.unwrap();
+    let FirstSystem { setup, k: first, b } = first_system(16, 1, 0.0);
     // The next system: the tangent at a small growth (t = 0.1), as a Newton step sees it.
-    let second = problem.assemble(&u0, 0.1, 0.1, true).unwrap().tangent.unwrap();
-    let b: Vec<f64> = problem.residual(&u0, 1.0, 1.0).unwrap().iter().map(|r| -r).collect();
-    let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+    let second = first_system(16, 1, 0.1).k;
     let mut multigrid = GeometricMultigrid::new(&setup.space, &setup.dofs, MultigridOptions::default()).unwrap();
-    multigrid.solve(problem.matrix(&first).unwrap(), &b).unwrap();
+    multigrid.solve(first.as_ref(), &b).unwrap();
     assert!(!multigrid.statistics().reused);
-    let k2 = problem.matrix(&second).unwrap();
+    let k2 = second.as_ref();
     let x = multigrid.solve(k2, &b).unwrap().x;
     assert!(multigrid.statistics().reused, "{:?}", multigrid.statistics());
     let kx = immergrow_solver::linear::matvec(k2, &x);

@@ -86,26 +86,43 @@ fn the_field_alone_follows_the_ball_profile() {
     }
 }
 
-/// Without uptake c ≡ c∞ (a constant is in the space), so ϑ̇ = k(ϑ)(1 − c_crit) at every
-/// point: stress-free homogeneous growth, the scalar implicit-Euler sequence of
-/// k(ϑ) = 0.5 (2 − ϑ) times 1 − c_crit = 0.8, to Newton's tolerance; the staggered update
-/// changes nothing after the first.
-#[test]
-fn without_uptake_the_ball_grows_by_the_scalar_sequence() {
-    let steps = 4;
+/// The eighth ball under nutrient-driven growth without uptake (c ≡ c∞ = 2), k₀ = 0.5,
+/// ϑ_max = 2, γ = 1, c_crit = 0.2, over (0, 2] in `STEPS` steps, with `extra` tables.
+fn without_uptake(extra: &str, name: &str) -> immergrow::runner::Summary {
     let scene = ball(
         "law = \"nutrient_driven\"\nk0 = 0.5\ntheta_max = 2.0\ngamma = 1.0\nc_crit = 0.2",
         "diffusivity = 1.0\nrate = 0.0\nsurface_value = 2.0",
-        &format!("[time]\nend = 2.0\nsteps = {steps}"),
+        &format!("[time]\nend = 2.0\nsteps = {STEPS}\n{extra}"),
     );
-    let dir = out_dir("uniform");
+    let dir = out_dir(name);
     let summary = run(&scene, &dir, &mut |_| {}).unwrap();
     std::fs::remove_dir_all(&dir).ok();
-    let dt = 2.0 / steps as f64;
+    summary
+}
+
+const STEPS: usize = 4;
+
+/// The scalar implicit-Euler sequence of ϑ̇ = k(ϑ)(1 − c_crit), k(ϑ) = 0.5 (2 − ϑ):
+/// ϑ = ϑ_n + dt 0.5 (2 − ϑ) 0.8  ⇒  ϑ (1 + 0.4 dt) = ϑ_n + 0.8 dt.
+fn scalar_sequence() -> Vec<f64> {
+    let dt = 2.0 / STEPS as f64;
     let mut theta = 1.0;
-    for step in &summary.steps {
-        // ϑ = ϑ_n + dt 0.5 (2 − ϑ) 0.8  ⇒  ϑ (1 + 0.4 dt) = ϑ_n + 0.8 dt.
-        theta = (theta + 0.8 * dt) / (1.0 + 0.4 * dt);
+    (0..STEPS)
+        .map(|_| {
+            theta = (theta + 0.8 * dt) / (1.0 + 0.4 * dt);
+            theta
+        })
+        .collect()
+}
+
+/// Without uptake c ≡ c∞ (a constant is in the space), so ϑ̇ = k(ϑ)(1 − c_crit) at every
+/// point: stress-free homogeneous growth, the scalar implicit-Euler sequence, to Newton's
+/// tolerance; the staggered update changes nothing after the first.
+#[test]
+fn without_uptake_the_ball_grows_by_the_scalar_sequence() {
+    let summary = without_uptake("", "uniform");
+    assert_eq!(summary.steps.len(), STEPS);
+    for (step, theta) in summary.steps.iter().zip(scalar_sequence()) {
         let [lo, _, hi] = step.theta.unwrap();
         assert!(
             (lo - theta).abs() < 1e-10 && (hi - theta).abs() < 1e-10,
@@ -124,21 +141,10 @@ fn without_uptake_the_ball_grows_by_the_scalar_sequence() {
 /// exactly).
 #[test]
 fn without_uptake_two_stages_stay_on_the_scalar_sequence() {
-    let steps = 4;
-    let scene = ball(
-        "law = \"nutrient_driven\"\nk0 = 0.5\ntheta_max = 2.0\ngamma = 1.0\nc_crit = 0.2",
-        "diffusivity = 1.0\nrate = 0.0\nsurface_value = 2.0",
-        &format!("[time]\nend = 2.0\nsteps = {steps}\n[stages]\ncount = 2"),
-    );
-    let dir = out_dir("stages");
-    let summary = run(&scene, &dir, &mut |_| {}).unwrap();
-    std::fs::remove_dir_all(&dir).ok();
-    assert_eq!(summary.steps.len(), steps);
+    let summary = without_uptake("[stages]\ncount = 2", "stages");
+    assert_eq!(summary.steps.len(), STEPS);
     assert_eq!(summary.steps.last().unwrap().stage, 2);
-    let dt = 2.0 / steps as f64;
-    let mut theta = 1.0;
-    for step in &summary.steps {
-        theta = (theta + 0.8 * dt) / (1.0 + 0.4 * dt);
+    for (step, theta) in summary.steps.iter().zip(scalar_sequence()) {
         let [lo, _, hi] = step.theta.unwrap();
         // The transfer's least-squares fit reproduces a uniform field to round-off; Newton's
         // tolerance bounds the rest.

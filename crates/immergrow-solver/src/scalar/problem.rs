@@ -15,6 +15,7 @@ use immergrow_geometry::CellRules;
 use immergrow_mesh::LagrangeSpace;
 use nalgebra::Vector3;
 use rayon::prelude::*;
+use std::sync::{Mutex, PoisonError};
 
 /// Cells per parallel chunk.
 const CHUNK_CELLS: usize = 2048;
@@ -49,6 +50,10 @@ pub struct ScalarProblem<'a> {
     couplings: Vec<(usize, usize)>,
     pattern: SparsityPattern,
     newton: NewtonOptions,
+    /// The linear solver of [`ScalarProblem::solve`], made at the first solve and kept, so
+    /// that the ordering and the symbolic factor are computed once for the pattern (it is
+    /// restarted before every solve: no factor of an earlier system carries over).
+    linear: Mutex<Option<Box<dyn LinearSolver>>>,
 }
 
 impl std::fmt::Debug for ScalarProblem<'_> {
@@ -116,6 +121,7 @@ impl<'a> ScalarProblem<'a> {
                 line_search: LineSearch::Residual,
                 ..NewtonOptions::default()
             },
+            linear: Mutex::new(None),
         })
     }
 
@@ -246,12 +252,15 @@ impl<'a> ScalarProblem<'a> {
         initial: Option<Vec<f64>>,
     ) -> Result<ScalarSolution, SolverError> {
         let system = self.at(configuration);
-        let mut linear = system.default_linear_solver();
+        let mut kept = self.linear.lock().unwrap_or_else(PoisonError::into_inner);
+        let linear = kept.get_or_insert_with(|| system.default_linear_solver());
+        linear.restart();
         let mut newton = Newton::new(&system, self.newton).linear_solver(linear.as_mut());
         if let Some(c0) = initial {
             newton = newton.initial_guess(c0);
         }
         let newton = newton.run()?;
+        drop(kept);
         Ok(ScalarSolution {
             values: newton.displacement.clone(),
             newton,
